@@ -30,7 +30,8 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
     sys.path.insert(0, str(ROOT))
 
 from mbs_models.mesh import MeshSpec  # noqa: E402
-from mbs_models.options import ModelOptions  # noqa: E402
+from mbs_models.options import DEFAULT_LUMPED_CONTACTS, ModelOptions  # noqa: E402
+from comparisons.runs import FRFRunSpec  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
 
@@ -68,9 +69,9 @@ class Fidelity:
 
 
 #: The default fidelity chosen by the convergence study (docs/performance.md).
-DEFAULT_FIDELITY = Fidelity(lumped_contacts=15, zone_groups=15, omega_h=0.15)
+DEFAULT_FIDELITY = Fidelity(lumped_contacts=DEFAULT_LUMPED_CONTACTS, zone_groups=DEFAULT_LUMPED_CONTACTS, omega_h=FRFRunSpec().omega_h)
 #: The reference: one contact per thread on the study mesh.
-REFERENCE_FIDELITY = Fidelity(lumped_contacts=None, zone_groups=None, omega_h=0.15)
+REFERENCE_FIDELITY = Fidelity(lumped_contacts=None, zone_groups=None, omega_h=FRFRunSpec().omega_h)
 
 
 def exudyn_options(fidelity: Fidelity, **changes: Any) -> ModelOptions:
@@ -107,7 +108,7 @@ def build_model(
     preload: bool = True,
 ) -> Any:
     """Exudyn model of the FRF runs at ``fidelity`` with a force at the screw end z = 0."""
-    from mbs_models.exudyn_model import Actuation, build_exudyn_model, solve_preload
+    from mbs_models.exudyn import Actuation, build_exudyn_model, solve_preload
 
     design = PRSADesign() if design is None else design
     actuation = None if force is None else Actuation(force, z_m=0.0, direction=tuple(direction))
@@ -129,7 +130,7 @@ def marginal_ms_per_step(
     """Wall time per step of :func:`simulate` from two run lengths, ``(t2 - t1) / (n2 - n1)``:
     the cost of a step without the fixed cost of a run (initial Jacobian and
     accelerations), which an FRF sweep of ~10^4 steps does not feel."""
-    from mbs_models.exudyn_model import simulate
+    from mbs_models.exudyn import simulate
 
     walls = []
     for n in steps:
@@ -176,7 +177,7 @@ def run_small_amplitude_sweep(model: Any, holder: SignalHolder, plan: Any, ampli
     the band; lateral x for the swing mode, axial z for the axial mode).  The
     model's actuation must act in ``plan_direction(plan)``."""
     from comparisons.frf import frf_from_records, identify_modes
-    from mbs_models.exudyn_model import simulate
+    from mbs_models.exudyn import simulate
 
     amplitude = small_amplitude_n(plan) if amplitude_n is None else amplitude_n
     sweep = plan.sweep(amplitude, "up")

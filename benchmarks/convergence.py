@@ -122,7 +122,7 @@ def frequency_table() -> dict[str, Any]:
 
 def exudyn_frequencies(fidelity: Fidelity) -> dict[str, Any]:
     """Linearised Exudyn frequencies (vectorized Hertz contacts) at the preload."""
-    from mbs_models.exudyn_model import linearized_modes
+    from mbs_models.exudyn import linearized_modes
 
     started = time.perf_counter()
     model = build_model(fidelity)
@@ -139,7 +139,7 @@ def exudyn_frequencies(fidelity: Fidelity) -> dict[str, Any]:
 # -- 2./3. sweeps -----------------------------------------------------------------------
 def sweep_task(fidelity: Fidelity, modes: tuple[int, ...] = (1, 2)) -> dict[str, Any]:
     """Both sweeps of one fidelity; the model is built once."""
-    from mbs_models.exudyn_model import linearized_modes
+    from mbs_models.exudyn import linearized_modes
 
     started = time.perf_counter()
     linear: list[float] = []
@@ -168,7 +168,7 @@ def large_amplitude_task(fidelity: Fidelity, mode: int, level: int) -> dict[str,
     """One up sweep at the plan's ``level``-th default amplitude (1: 0.4 x, 2: 1.0 x the
     contact-loss estimate): tracking-filter peak (frequency, amplitude) and contact loss."""
     from comparisons.nonlinear import sweep_envelope
-    from mbs_models.exudyn_model import simulate
+    from mbs_models.exudyn import simulate
 
     started = time.perf_counter()
     plan = next(p for p in sweep_plans(fidelity.omega_h) if p.mode == mode)
@@ -200,7 +200,7 @@ def oscillator_task(omega_h: float) -> dict[str, Any]:
     from comparisons.excitation import SweptSine, sweep_rate_limit_hz_per_s
     from comparisons.frf import frf_from_records, identify_modes
     from comparisons.verify import HertzOscillatorSpec
-    from mbs_models.exudyn_model import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
+    from mbs_models.exudyn import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
 
     spec = HertzOscillatorSpec()
     holder = SignalHolder()

@@ -24,6 +24,8 @@ from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
+from mbs_models.exudyn import integrator_frequency_error
+
 from benchmarks.common import (
     ACCURACY_LIMIT_HZ,
     DEFAULT_FIDELITY,
@@ -93,44 +95,6 @@ def step_cost(quick: bool = False) -> dict[str, Any]:
     }
 
 
-def _oscillator_frequency_error(time_step_s: float, frequency_hz: float = ACCURACY_LIMIT_HZ, spectral_radius: float = 0.9) -> float:
-    """Measured frequency error of Exudyn's integrator: free vibration of a
-    linear mass-spring at ``frequency_hz``, period from upward zero crossings."""
-    import exudyn as exu
-    import exudyn.itemInterface as eii
-    import numpy as np
-
-    sc = exu.SystemContainer()
-    mbs = sc.AddSystem()
-    node = mbs.AddNode(eii.NodePoint(referenceCoordinates=[0, 0, 0], initialCoordinates=[0, 0, 1e-3]))
-    mbs.AddObject(eii.ObjectMassPoint(nodeNumber=node, mass=1.0))
-    ground = mbs.AddNode(eii.NodePointGround())
-    m0 = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
-    m1 = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=2))
-    omega = 2 * math.pi * frequency_hz
-    mbs.AddObject(eii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m0, m1], stiffness=omega**2))
-    sensor = mbs.AddSensor(
-        eii.SensorNode(nodeNumber=node, outputVariableType=exu.OutputVariableType.Displacement, storeInternal=True, writeToFile=False)
-    )
-    mbs.Assemble()
-    steps = int(round(0.05 / time_step_s))
-    ss = exu.SimulationSettings()
-    ss.solution.file.write = False
-    ss.timeIntegration.numberOfSteps = steps
-    ss.timeIntegration.endTime = steps * time_step_s
-    ss.timeIntegration.verboseMode = 0
-    ss.timeIntegration.generalizedAlpha.spectralRadius = spectral_radius
-    ss.solution.sensors.writePeriod = time_step_s
-    ss.timeIntegration.newton.relativeTolerance = 1e-12
-    ss.timeIntegration.newton.absoluteTolerance = 1e-14
-    mbs.SolveDynamic(ss)
-    data = mbs.GetSensorStoredData(sensor)
-    t, z = data[:, 0], data[:, 3]
-    i = np.where((z[:-1] < 0) & (z[1:] >= 0))[0]
-    crossings = t[i] - z[i] * (t[i + 1] - t[i]) / (z[i + 1] - z[i])
-    return float(1.0 / np.mean(np.diff(crossings)) / frequency_hz - 1.0)
-
-
 def sim_rate(quick: bool = False) -> dict[str, Any]:
     """Wall seconds per simulated second at ``h = omega_h / (2 pi 1 kHz)``."""
     omega_h = DEFAULT_FIDELITY.omega_h
@@ -155,7 +119,7 @@ def sim_rate(quick: bool = False) -> dict[str, Any]:
             "omega_h": omega_h,
             "accuracy_limit_hz": ACCURACY_LIMIT_HZ,
             "generalized_alpha_frequency_error_at_limit": generalized_alpha_frequency_error(omega_h),
-            "measured_frequency_error_at_limit": _oscillator_frequency_error(h),
+            "measured_frequency_error_at_limit": integrator_frequency_error(h, ACCURACY_LIMIT_HZ),
             "omega_h_for_0p5_percent": omega_h_for_error(0.005),
             "spectral_radius": 0.9,
         },

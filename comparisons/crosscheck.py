@@ -141,11 +141,9 @@ def cross_check(
     the Exudyn contact implementation (``"symbolic"`` connectors, or
     ``"vectorized"``, the FRF runs' default; docs/performance.md).
     """
-    from mbs_models.exudyn_model import build_exudyn_model, linearized_modes, solve_preload
-    from mbs_models.mesh import MeshSpec
+    from mbs_models.exudyn import build_exudyn_model, linearized_modes, solve_preload
 
-    mesh = MeshSpec() if lumped_contacts is None else MeshSpec(zone_groups=lumped_contacts)
-    options: ModelOptions = get_preset(preset).options_for("roller", lumped_contacts=lumped_contacts, mesh=mesh)
+    options: ModelOptions = get_preset(preset).options_for("roller").at_contact_fidelity(lumped_contacts)
     linear_model = build_linear_model(design, options)
     linear = solve_modes(linear_model, count + 12)
     linear_hz, labels = _elastic(linear, count)
@@ -156,7 +154,7 @@ def cross_check(
     per_thread = None
     if lumped_contacts is not None:
         reference = solve_modes(
-            build_linear_model(design, replace(options, lumped_contacts=None, mesh=MeshSpec())), count + 12
+            build_linear_model(design, options.at_contact_fidelity(None)), count + 12
         )
         per_thread = tuple(float(f) for f in _elastic(reference, count)[0])
     model = build_exudyn_model(design, options, user_function=user_function)  # type: ignore[arg-type]

@@ -52,8 +52,7 @@ from typing import Any, Callable, Literal, Sequence
 import numpy as np
 
 from mbs_models.linear import build_linear_model, modal_damping_ratios, solve_modes
-from mbs_models.mesh import MeshSpec
-from mbs_models.options import DampingSpec, ModelOptions
+from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOptions
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
 from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
@@ -113,7 +112,7 @@ class FRFRunSpec:
     method: Method = "sweep"
     directions: tuple[Direction, ...] = ("up", "down")
     modes: int = 2
-    lumped_contacts: int | None = 15
+    lumped_contacts: int | None = DEFAULT_LUMPED_CONTACTS
     band_fraction: float = 0.12
     rate_factor: float = 1.0
     tail_time_constants: float = 6.0
@@ -208,8 +207,7 @@ def model_options(spec: FRFRunSpec) -> ModelOptions:
     (docs/performance.md: the default N = 15 keeps the first six frequencies and
     the small-amplitude peaks within 0.5 % of the per-thread, study-mesh model).
     """
-    mesh = MeshSpec() if spec.lumped_contacts is None else MeshSpec(zone_groups=spec.lumped_contacts)
-    options = get_preset(spec.preset).options_for("roller", lumped_contacts=spec.lumped_contacts, mesh=mesh)
+    options = get_preset(spec.preset).options_for("roller").at_contact_fidelity(spec.lumped_contacts)
     return options if spec.damping is None else replace(options, damping=spec.damping)
 
 
@@ -428,14 +426,12 @@ def run_job(
     """
     import tomllib
 
-    import exudyn
-
-    from mbs_models.exudyn_model import Actuation, build_exudyn_model, linearized_modes, simulate, solve_preload
+    from mbs_models.exudyn import Actuation, build_exudyn_model, linearized_modes, quiet_console, simulate, solve_preload
 
     # Exudyn's console notes (solver retries at contact impacts, allocation warnings of
     # the vectorized contact function) would interleave with the progress bar; what
     # matters is returned in each record's ``completed`` / ``message``.
-    exudyn.config.printToConsole = False
+    quiet_console()
     design = design_from_dict(tomllib.loads(design_toml))
     holder = _SignalHolder()
     actuation = Actuation(holder, z_m=spec.force_z_m, direction=tuple(plan.force_direction))

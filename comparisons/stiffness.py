@@ -136,7 +136,7 @@ def stiffness_summary(
         axial = q * sin_b * count
     else:
         axial = float(design.axial_preload_n if axial_load_n is None else axial_load_n)
-        q = axial / (count * sin_b)
+        q = design.thread_normal_load_n(axial)
     sides: dict[str, dict[str, Any]] = {}
     for name, contact in (("screw", meshing.screw_side), ("nut", meshing.nut_side)):
         sides[name] = _side(contact, q)

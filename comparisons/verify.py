@@ -2,7 +2,7 @@
 
 The oscillator ``m x'' + c x' + k (delta0 + x)^1.5 = F0 + F(t)`` is built in Exudyn
 with the same contact law, preload solve and time integration as the PRSA model
-(:func:`mbs_models.exudyn_model.build_hertz_oscillator`) and run through the same
+(:func:`mbs_models.exudyn.build_hertz_oscillator`) and run through the same
 sweep / FFT / envelope pipeline as ``prsa frf``.  Closed forms it must reproduce:
 
 * small-amplitude frequency ``f0 = sqrt(1.5 F0 / (m delta0)) / (2 pi)`` with
@@ -118,7 +118,7 @@ class HertzOscillatorResult:
 
 def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), progress: bool = False) -> HertzOscillatorResult:
     """Run the verification (about 20 s on one core)."""
-    from mbs_models.exudyn_model import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
+    from mbs_models.exudyn import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
 
     holder: dict[str, Any] = {"force": None}
 

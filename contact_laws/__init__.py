@@ -17,6 +17,7 @@ from .assembly import (
     ThreadMeshing,
     assembly_stiffness,
     contact_layout,
+    contact_normals,
     flank_length_m,
     roller_angles_rad,
     support_stiffness_matrix,
@@ -34,10 +35,14 @@ from .geometry import (
 )
 from .hertz import HertzContact, eccentricity_parameter, hamrock_brewe_constants, study_deflection_m
 from .laws import (
+    CONTACT_DAMPING_MODELS,
+    ContactDampingModel,
+    ContactLawSet,
     HertzLaw,
     hertz_force_n,
     hertz_tangent_stiffness_n_per_m,
     preload_deflection_m,
+    series_hertz_approach_m,
     series_stiffness_coefficient,
 )
 from .materials import Material, equivalent_modulus_pa
@@ -50,6 +55,7 @@ __all__ = [
     "ThreadMeshing",
     "assembly_stiffness",
     "contact_layout",
+    "contact_normals",
     "flank_length_m",
     "roller_angles_rad",
     "support_stiffness_matrix",
@@ -66,10 +72,14 @@ __all__ = [
     "eccentricity_parameter",
     "hamrock_brewe_constants",
     "study_deflection_m",
+    "CONTACT_DAMPING_MODELS",
+    "ContactDampingModel",
+    "ContactLawSet",
     "HertzLaw",
     "hertz_force_n",
     "hertz_tangent_stiffness_n_per_m",
     "preload_deflection_m",
+    "series_hertz_approach_m",
     "series_stiffness_coefficient",
     "Material",
     "equivalent_modulus_pa",

@@ -216,9 +216,20 @@ def contact_layout(
     points = np.stack(
         [screw_radius_m * np.cos(th), screw_radius_m * np.sin(th), z[thread]], axis=1
     )
+    return ContactLayout(points, contact_normals(th, contact_angle_rad), roller, thread, theta, z)
+
+
+def contact_normals(roller_angle_rad: np.ndarray, contact_angle_rad: float) -> np.ndarray:
+    """Unit normals ``n = cos(b) e_r + sin(b) e_z`` of screw-on-roller contacts, shape (N, 3).
+
+    The project's one definition of the contact normal: beta measured from the
+    radial plane, ``e_r`` the radial unit vector at the roller azimuth theta
+    (docs/contact.md).  The force of the screw on a roller acts along +n; its
+    axial component is ``Q sin(b)``.
+    """
+    th = np.asarray(roller_angle_rad, dtype=float)
     c, s = np.cos(contact_angle_rad), np.sin(contact_angle_rad)
-    normals = np.stack([c * np.cos(th), c * np.sin(th), np.full_like(th, s)], axis=1)
-    return ContactLayout(points, normals, roller, thread, theta, z)
+    return np.stack([c * np.cos(th), c * np.sin(th), np.full_like(th, s)], axis=1)
 
 
 def support_stiffness_matrix(

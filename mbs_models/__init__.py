@@ -3,8 +3,14 @@
 Modules
 -------
 parameters  design dataclass (study Table 1 defaults), TOML I/O, validation
-
-Exudyn is imported only by ``mbs_models.exudyn_model``.
+mesh        axial discretisation of the screw
+beam        beam element matrices (Timoshenko, Euler-Bernoulli, Exudyn's linearised element)
+options     how a design is modelled (form, mesh, supports, stiffness, masses, damping, fidelity)
+contacts    the thread-contact springs (positions, normals, preloads, stiffness, laws)
+linear      linear FE model and eigen-solver, receptances
+labels      the one mode labeller of both models
+presets     named, documented modelling presets
+exudyn      the Exudyn multibody model (the one package that imports exudyn)
 """
 
 from .parameters import (

@@ -19,7 +19,7 @@ is the linear bar element with consistent mass.
 ``ObjectBeamGeometricallyExact`` (exudyn 1.13.6; Simo & Vu-Quoc 1986,
 *Comput. Methods Appl. Mech. Eng.* 58:79), identified from
 ``ComputeLinearizedSystem`` of one free element to machine precision (see
-:mod:`mbs_models.exudyn_model`): deflection and rotation both interpolated
+:mod:`mbs_models.exudyn`): deflection and rotation both interpolated
 linearly, the stiffness integrated with one Gauss point (reduced integration of the shear
 term, which avoids shear locking: ``EI/L`` bending plus ``kappa G A L g g^T``
 with the mid-point shear strain ``g . (w1, psi1, w2, psi2) = (w2 - w1)/L -
@@ -217,7 +217,7 @@ def interpolation_matrix(
     Euler-Bernoulli, linear for ``"exudyn-linear"``) and linear interpolation of
     the axial displacement.  For ``"exudyn-linear"`` this is the map Exudyn uses
     to apply a force at a point inside an element (its position is interpolated
-    on SE(3) instead; the two agree at the nodes, see :mod:`mbs_models.exudyn_model`).
+    on SE(3) instead; the two agree at the nodes, see :mod:`mbs_models.exudyn`).
     """
     if theory == "exudyn-linear":
         out = np.zeros((5, 10))

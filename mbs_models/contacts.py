@@ -28,8 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contact_laws import roller_angles_rad
+from contact_laws import ContactLawSet, contact_normals, roller_angles_rad
 
+from .mesh import thread_groups
 from .options import ModelOptions
 from .parameters import PRSADesign
 
@@ -120,12 +121,8 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
     ks *= options.stiffness_scale
     kn *= options.stiffness_scale
 
-    layout = design.contact_layout()
-    z_threads = layout.thread_positions_m
-    if options.lumped_contacts is None:
-        groups = [np.array([j]) for j in range(m)]
-    else:
-        groups = np.array_split(np.arange(m), min(options.lumped_contacts, m))
+    z_threads = design.contact_layout().thread_positions_m
+    groups = thread_groups(m, options.lumped_contacts)
     group_z = np.array([z_threads[g].mean() for g in groups])
     group_count = np.array([g.size for g in groups])
 
@@ -135,9 +132,8 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
     count = np.tile(group_count, n)
     th = theta[roller]
     e_r = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=1)
-    e_z = np.array([0.0, 0.0, 1.0])
-    normals = math.cos(beta) * e_r + math.sin(beta) * e_z
-    screw_points = design.screw_radius_m * e_r + z[:, None] * e_z
+    normals = contact_normals(th, beta)
+    screw_points = design.screw_radius_m * e_r + z[:, None] * np.array([0.0, 0.0, 1.0])
     nut_points = screw_points + (2.0 * design.roller_radius_m / math.cos(beta)) * normals
     centres = np.stack(
         [
@@ -159,4 +155,29 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
         nut_tangent_n_per_m=kn * count,
         roller_centres_m=centres,
         roller_angles_rad=theta,
+    )
+
+
+def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:
+    """The nonlinear law of every contact spring of a model, in the models' order.
+
+    Roller form: the screw sides of all contacts, then the nut sides; study form:
+    one series spring per contact.  Hertz coefficients from the tangent stiffness
+    at the preload (:func:`hertz_coefficient_from_tangent`), viscous coefficients
+    from ``options.damping`` (``c = 2 zeta k_t / (2 pi f_ref)``), the preload force
+    of each spring, and ``options.damping.contact_damping_model``.  The Exudyn
+    vectorized contacts and the harmonic balance both evaluate this law.
+    """
+    spec = options.damping
+    if options.form == "study":
+        tangent = contacts.series_tangent_n_per_m
+        preload = contacts.preload_n
+    else:
+        tangent = np.concatenate([contacts.screw_tangent_n_per_m, contacts.nut_tangent_n_per_m])
+        preload = np.concatenate([contacts.preload_n, contacts.preload_n])
+    return ContactLawSet(
+        stiffness_coefficient_n_per_m1p5=hertz_coefficient_from_tangent(tangent, preload),
+        damping_n_s_per_m=spec.contact_damping_n_s_per_m(tangent),
+        preload_n=preload,
+        damping_model=spec.contact_damping_model,
     )

@@ -26,15 +26,11 @@ import threadpoolctl
 
 from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix
 from .contacts import ContactSet, build_contacts
+from .labels import RIGID_BODY_LIMIT_HZ, mode_label
 from .mesh import ScrewMesh, screw_mesh
 from .options import ModelOptions
 from .parameters import PRSADesign
 
-#: Modes below this frequency are reported as rigid-body modes (frequency 0) [Hz].
-#: The study mesh mixes 0.4 mm and 10 mm elements; the resulting condition number
-#: puts the numerical rigid-body eigenvalues of a free screw at up to ~8 Hz
-#: (round-off of order eps * |K|).  Supported models have no mode this low.
-RIGID_BODY_LIMIT_HZ = 10.0
 
 
 @dataclass(frozen=True)
@@ -230,9 +226,7 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
     if layout.rigid_nut:
         sl = layout.nut_slice
         m_n = design.nut_mass_kg
-        ro, ri, ln = design.nut_outer_radius_m, design.nut_radius_m, design.nut_length_m
-        j_a = 0.5 * m_n * (ro**2 + ri**2)
-        j_t = m_n * (3.0 * (ro**2 + ri**2) + ln**2) / 12.0
+        j_a, j_t = design.nut_inertia_kg_m2
         mass[sl, sl] += np.diag([m_n, m_n, m_n, j_t, j_t, j_a])
         kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
         stiffness[sl, sl] += np.diag([kt, kt, kt, kr, kr, kr])
@@ -422,45 +416,18 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
 
 
 def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str, float]) -> str:
-    """Mode label from kinetic-energy fractions and the lateral shape.
-
-    ``rigid-body`` below :data:`RIGID_BODY_LIMIT_HZ`; else the dominant group:
-    ``axial``, ``roller``, ``nut``, or for lateral modes, from the deflection w(z)
-    along the mode's principal lateral direction: with at most one sign change,
-    the mass-weighted rigid fit ``w = a + b (z - z_nut)`` splits the kinetic energy
-    into translation (``sum m a^2``) and rotation about the nut
-    (``sum m b^2 (z - z_nut)^2``) -- ``lateral translation`` or ``rocking`` (the
-    screw swinging about the nut), whichever is larger; with k >= 2 sign changes
-    ``bending (k nodes)``.
-    """
-    if freq < RIGID_BODY_LIMIT_HZ:
-        return "rigid-body"
+    """Mode label (:func:`mbs_models.labels.mode_label`) from the energy split and the shape."""
+    nodes = model.layout.screw_nodes
+    w = shape[: DOF_PER_NODE * nodes].reshape(nodes, DOF_PER_NODE)[:, :2]
+    ux = np.arange(nodes) * DOF_PER_NODE
+    node_mass = model.mass[np.ix_(ux, ux)].sum(axis=1)
     groups = {
         "axial": energy["axial"],
         "roller": energy["rollers"],
         "nut": energy["nut"],
         "lateral": energy["lateral"] + energy["rotation"],
     }
-    dominant = max(groups, key=groups.get)
-    if dominant != "lateral":
-        return dominant
-    nodes = model.layout.screw_nodes
-    w = shape[: DOF_PER_NODE * nodes].reshape(nodes, DOF_PER_NODE)[:, :2]
-    _, vecs = np.linalg.eigh(w.T @ w)
-    deflection = w @ vecs[:, -1]
-    significant = deflection[np.abs(deflection) > 1e-3 * np.max(np.abs(deflection))]
-    crossings = int(np.count_nonzero(np.diff(np.sign(significant)) != 0))
-    if crossings >= 2:
-        return f"bending ({crossings} nodes)"
-    ux = np.arange(nodes) * DOF_PER_NODE
-    node_mass = model.mass[np.ix_(ux, ux)].sum(axis=1)
-    arm = model.mesh.node_z_m - model.design.nut_centre_m
-    basis = np.stack([np.ones(nodes), arm], axis=1)
-    weights = np.sqrt(np.maximum(node_mass, 0.0))
-    (a, b), *_ = np.linalg.lstsq(basis * weights[:, None], deflection * weights, rcond=None)
-    translation = float(np.sum(node_mass) * a**2)
-    rotation = float(np.sum(node_mass * arm**2) * b**2)
-    return "rocking" if rotation > translation else "lateral translation"
+    return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m)
 
 
 # -- modal frequency response -----------------------------------------------------------

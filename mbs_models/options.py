@@ -12,8 +12,15 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
+from contact_laws import CONTACT_DAMPING_MODELS, ContactDampingModel
+
 from .beam import BeamTheory
 from .mesh import MeshSpec
+
+#: Lumped contacts per roller and side of the nonlinear runs' default fidelity
+#: (docs/performance.md: the first six frequencies within 0.21 % of the per-thread
+#: model on the study mesh).  ``None`` would be one contact per thread.
+DEFAULT_LUMPED_CONTACTS = 15
 
 Form = Literal["study", "roller"]
 SupportKind = Literal["free", "pinned", "clamped", "elastic"]
@@ -69,12 +76,34 @@ class DampingSpec:
         expressed through a target ratio at ``contact_reference_hz``:
         ``c = 2 zeta k_t / (2 pi f_ref)`` (stiffness-proportional at f_ref).
     contact_reference_hz : float
+    contact_damping_model : {"viscous", "hunt-crossley"}
+        How the contact damping acts in the nonlinear models
+        (:class:`contact_laws.ContactLawSet`): ``viscous``, ``<k delta^1.5 + c
+        delta'>_+`` in contact (the force jumps to ``c delta'`` when a contact
+        closes again), or ``hunt-crossley``, ``<k delta^1.5 (1 + c delta' / F0)>_+``
+        (the force vanishes continuously at delta = 0).  Both have the same
+        small-amplitude damping ``c`` at the preload, so the linear models do not
+        depend on this choice; docs/frf.md says how much it moves the nonlinear
+        answers.
     """
 
     rayleigh_mass_per_s: float = 0.0
     rayleigh_stiffness_s: float = 0.0
     contact_damping_ratio: float = 0.0
     contact_reference_hz: float = 500.0
+    contact_damping_model: ContactDampingModel = "viscous"
+
+    def __post_init__(self) -> None:
+        for name in ("rayleigh_mass_per_s", "rayleigh_stiffness_s", "contact_damping_ratio"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"damping.{name} = {value!r} is out of range; allowed [0, inf)")
+        if not (math.isfinite(self.contact_reference_hz) and self.contact_reference_hz > 0.0):
+            raise ValueError(f"damping.contact_reference_hz = {self.contact_reference_hz!r} is out of range; allowed (0, inf) Hz")
+        if self.contact_damping_model not in CONTACT_DAMPING_MODELS:
+            raise ValueError(
+                f"damping.contact_damping_model = {self.contact_damping_model!r} is unknown; allowed {', '.join(CONTACT_DAMPING_MODELS)}"
+            )
 
     def contact_damping_n_s_per_m(self, tangent_stiffness_n_per_m: float) -> float:
         """Viscous coefficient of a contact of tangent stiffness k_t [N s/m]."""
@@ -179,6 +208,19 @@ class ModelOptions:
     def as_bare(self) -> "ModelOptions":
         """The bare-screw variant: study form, no springs or masses, free ends."""
         return replace(self, bare=True, form="study", left_end=EndSupport(), right_end=EndSupport())
+
+    def at_contact_fidelity(self, lumped_contacts: int | None) -> "ModelOptions":
+        """Copy with ``lumped_contacts`` and the mesh that fidelity needs.
+
+        The one place of the rule: ``N`` lumped contacts get the zone mesh with
+        nodes at the lumped contact positions (``MeshSpec(zone_groups=N)``), so
+        that every contact sits on a node (the Exudyn model's markers inside
+        elements are interpolated inconsistently, docs/performance.md); per-thread
+        contacts (``None``) get the study's per-thread zone mesh.  The mesh's
+        coarse elements are kept.
+        """
+        mesh = replace(self.mesh, zone_groups=lumped_contacts, zone_elements=None)
+        return replace(self, lumped_contacts=lumped_contacts, mesh=mesh)
 
     def with_(self, **changes: object) -> "ModelOptions":
         """Copy with changes (``dataclasses.replace``)."""

@@ -204,9 +204,13 @@ class PRSADesign:
     @property
     def thread_normal_preload_n(self) -> float:
         """Normal load per thread contact at the preload, ``F / (n m sin b)`` [N]."""
-        return self.axial_preload_n / (
-            self.roller_count * self.threads_per_roller * math.sin(self.contact_angle_rad)
-        )
+        return self.thread_normal_load_n(self.axial_preload_n)
+
+    def thread_normal_load_n(self, axial_load_n: float) -> float:
+        """Normal load per thread contact when ``axial_load_n`` is shared uniformly
+        by all ``n m`` contacts: ``Q = F / (n m sin b)`` [N] (the axial component
+        of a contact force is ``Q sin b``)."""
+        return axial_load_n / (self.roller_count * self.threads_per_roller * math.sin(self.contact_angle_rad))
 
     def thread_geometry(self) -> ThreadGeometry:
         """Flank geometry for :mod:`contact_laws.geometry`."""
@@ -260,6 +264,14 @@ class PRSADesign:
         """(axial, transverse) moments of inertia of one roller about its centre [kg m^2]."""
         m, r, length = self.roller_mass_kg, self.roller_radius_m, self.roller_length_m
         return 0.5 * m * r**2, m * (3.0 * r**2 + length**2) / 12.0
+
+    @property
+    def nut_inertia_kg_m2(self) -> tuple[float, float]:
+        """(axial, transverse) moments of inertia of the nut (thick-walled tube
+        ``r_n .. r_n,o`` of length L_n) about its centre [kg m^2]:
+        ``m (r_o^2 + r_i^2) / 2`` and ``m (3 (r_o^2 + r_i^2) + L^2) / 12``."""
+        m, ro, ri, length = self.nut_mass_kg, self.nut_outer_radius_m, self.nut_radius_m, self.nut_length_m
+        return 0.5 * m * (ro**2 + ri**2), m * (3.0 * (ro**2 + ri**2) + length**2) / 12.0
 
     @property
     def nut_mass_kg(self) -> float:

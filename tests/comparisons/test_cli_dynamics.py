@@ -4,7 +4,6 @@ import json
 
 import pytest
 
-pytest.importorskip("exudyn")
 
 from comparisons.cli import main  # noqa: E402
 

@@ -14,7 +14,6 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("exudyn")
 
 from comparisons.runs import FRFRunSpec, linear_reference, plan_run, run_frf, run_job  # noqa: E402
 from mbs_models.options import DampingSpec  # noqa: E402

@@ -39,4 +39,4 @@ def test_json_rows():
     row = table.to_dict()["rows"][0]
     assert {"value", "series_stiffness_n_per_um", "axial_stiffness_n_per_um", "f1_hz", "f2_hz", "labels"} <= set(row)
     assert row["value"] == 3.5
-    assert row["labels"][0] == "rocking"
+    assert row["labels"][0] == "swing"

@@ -2,7 +2,6 @@
 
 import pytest
 
-pytest.importorskip("exudyn")
 
 from comparisons.verify import BACKBONE_COEFFICIENT, verify_hertz_oscillator  # noqa: E402
 

@@ -43,7 +43,8 @@ def test_assembly_totals_closed_form(design):
     assert totals.tilting_stiffness_n_m_per_rad == pytest.approx(tilt, rel=1e-12)
     # lateral-tilt coupling from the axial force components at the flank radius
     assert abs(totals.matrix[1, 3]) == pytest.approx(k * n / 2 * m * r * math.sin(beta) * math.cos(beta), rel=1e-12)
-    assert np.allclose(totals.matrix, totals.matrix.T)
+    # symmetric to round-off (entries span 1e-28 .. 1e9; compare against the largest)
+    assert np.allclose(totals.matrix, totals.matrix.T, rtol=0.0, atol=1e-12 * np.abs(totals.matrix).max())
     # no torsional stiffness: normals have no tangential component
     assert abs(totals.matrix[5, 5]) < 1e-9 * totals.axial_stiffness_n_per_m
 

@@ -52,3 +52,81 @@ def test_bad_input():
         HertzLaw(K, damping="coulomb")
     with pytest.raises(ValueError, match="stiffness_coefficient"):
         preload_deflection_m(-1.0, 1.0)
+
+
+# -- the vectorised law of the dynamic models -------------------------------------------
+from contact_laws import ContactLawSet, series_hertz_approach_m  # noqa: E402
+
+
+def _law_set(model: str, series: float | None = None) -> ContactLawSet:
+    return ContactLawSet(
+        stiffness_coefficient_n_per_m1p5=np.array([1e10, 3e10, 5e9]),
+        damping_n_s_per_m=np.array([50.0, 20.0, 0.0]),
+        preload_n=np.array([100.0, 40.0, 10.0]),
+        damping_model=model,  # type: ignore[arg-type]
+        series_stiffness_n_per_m=None if series is None else np.full(3, series),
+    )
+
+
+@pytest.mark.parametrize("model", ["viscous", "hunt-crossley"])
+@pytest.mark.parametrize("series", [None, 2e7])
+def test_law_set_derivatives_match_finite_differences(model: str, series: float | None) -> None:
+    law = _law_set(model, series)
+    rng = np.random.default_rng(1)
+    delta = rng.uniform(0.5e-6, 5e-6, size=(20, 3))
+    rate = rng.uniform(-2e-3, 2e-3, size=(20, 3))
+    force, d_delta, d_rate = law.evaluate(delta, rate)
+    h, hv = 1e-12, 1e-9
+    fd_delta = (law.force_n(delta + h, rate) - law.force_n(delta - h, rate)) / (2 * h)
+    fd_rate = (law.force_n(delta, rate + hv) - law.force_n(delta, rate - hv)) / (2 * hv)
+    on = force > 0
+    assert np.allclose(d_delta[on], fd_delta[on], rtol=1e-5)
+    assert np.allclose(d_rate[on], fd_rate[on], rtol=1e-5, atol=1e-9)
+
+
+def test_law_set_unilateral_and_the_two_damping_models_at_closing() -> None:
+    viscous, hunt = _law_set("viscous"), _law_set("hunt-crossley")
+    tiny = np.full(3, 1e-15)
+    closing = np.full(3, 1e-2)
+    # viscous: the force jumps to c delta' when a contact closes; Hunt-Crossley: it vanishes with delta
+    assert viscous.force_n(tiny, closing)[0] == pytest.approx(50.0 * 1e-2, rel=1e-6)
+    assert hunt.force_n(tiny, closing)[0] < 1e-9
+    # open contacts carry nothing, and no contact pulls
+    assert np.all(viscous.force_n(-tiny, closing) == 0.0)
+    assert np.all(hunt.force_n(np.full(3, 1e-6), np.full(3, -1e3))[:2] == 0.0)  # (the third is undamped)
+
+
+def test_hunt_crossley_has_the_viscous_small_amplitude_damping_at_the_preload() -> None:
+    law = _law_set("hunt-crossley")
+    delta0 = (law.preload_n / law.stiffness_coefficient_n_per_m1p5) ** (2 / 3)
+    force, _, d_rate = law.evaluate(delta0, np.zeros(3))
+    assert np.allclose(force, law.preload_n, rtol=1e-12)
+    assert np.allclose(d_rate, law.damping_n_s_per_m, rtol=1e-12)
+
+
+def test_series_compliance_closed_form() -> None:
+    """delta = d_H + F / k_L with F = k d_H^1.5; the tangent is the series tangent."""
+    k, k_l = 1e10, 3e6
+    delta = np.geomspace(1e-9, 1e-3, 13)
+    d_h = series_hertz_approach_m(delta, np.full(13, k), np.full(13, k_l))
+    force = k * d_h**1.5
+    assert np.allclose(d_h + force / k_l, delta, rtol=1e-12)
+    law = ContactLawSet(np.full(13, k), 0.0, 1.0, series_stiffness_n_per_m=np.full(13, k_l))
+    f, tangent = law.elastic(delta)
+    assert np.allclose(f, force, rtol=1e-12)
+    assert np.allclose(tangent, 1 / (1 / (1.5 * k * np.sqrt(d_h)) + 1 / k_l), rtol=1e-12)
+    # the stored energy is the integral of the force
+    one = ContactLawSet(np.array([k]), 0.0, 1.0, series_stiffness_n_per_m=np.array([k_l]))
+    fine = np.linspace(1e-6, 1e-5, 2001)[:, None]
+    e = one.potential_j(fine)[:, 0]
+    mid = 0.5 * (fine[1:] + fine[:-1])
+    assert np.allclose(np.diff(e) / np.diff(fine[:, 0]), one.force_n(mid)[:, 0], rtol=1e-4)
+
+
+def test_law_set_rejects_bad_input() -> None:
+    with pytest.raises(ValueError, match="damping_model"):
+        ContactLawSet(np.ones(2), 0.0, 1.0, damping_model="coulomb")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="stiffness_coefficient"):
+        ContactLawSet(np.array([1.0, -1.0]), 0.0, 1.0)
+    with pytest.raises(ValueError, match="series_stiffness"):
+        ContactLawSet(np.ones(2), 0.0, 1.0, series_stiffness_n_per_m=np.zeros(2))

@@ -16,9 +16,9 @@ import sys
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
-from mbs_models import exudyn_model as em  # noqa: E402
+from mbs_models import exudyn as em  # noqa: E402
 from mbs_models.beam import BeamSection, beam_element_matrices  # noqa: E402
 from mbs_models.linear import build_linear_model  # noqa: E402
 from mbs_models.options import ModelOptions  # noqa: E402
@@ -50,16 +50,16 @@ def test_exudyn_linear_element_is_exudyns_linearised_element(length_m: float) ->
 
     design = PRSADesign()
     options = ModelOptions()
-    section_exu, _ = em._screw_section(design, options)
+    section_exu, _ = em.screw._screw_section(design, options)
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     nodes = [
-        mbs.AddNode(eii.NodeRigidBodyRxyz(referenceCoordinates=[0.0, 0.0, z] + list(em.SCREW_REFERENCE_ROTATION)))
+        mbs.AddNode(eii.NodeRigidBodyRxyz(referenceCoordinates=[0.0, 0.0, z] + list(em.system.SCREW_REFERENCE_ROTATION)))
         for z in (0.0, length_m)
     ]
     mbs.AddObject(eii.ObjectBeamGeometricallyExact(nodeNumbers=nodes, length=length_m, sectionData=section_exu))
     mbs.Assemble()
-    m_exu, k_exu, _ = mbs.ComputeLinearizedSystem(em._static_settings())
+    m_exu, k_exu, _ = mbs.ComputeLinearizedSystem(em.system._static_settings())
     pick = np.array([0, 1, 2, 3, 5, 6, 7, 8, 9, 11])
     sign = np.array([1, 1, 1, 1, -1, 1, 1, 1, 1, -1.0])
     k_exu = k_exu[np.ix_(pick, pick)] * np.outer(sign, sign)
@@ -147,7 +147,7 @@ def test_damping_is_rayleigh_on_the_beam_plus_viscous_contacts() -> None:
     options = ModelOptions(form="roller", beam_theory="exudyn-linear", damping=spec)
     model = em.build_exudyn_model(REDUCED, options)
     em.solve_preload(model, check_eigenvalues=False)
-    _, _, damping = model.mbs.ComputeLinearizedSystem(em._static_settings())
+    _, _, damping = model.mbs.ComputeLinearizedSystem(em.system._static_settings())
     linear = build_linear_model(REDUCED, options)
     bare = build_linear_model(REDUCED, ModelOptions(beam_theory="exudyn-linear", bare=True))
     beam_mass = np.zeros_like(linear.mass)
@@ -367,7 +367,41 @@ def test_bad_build_arguments() -> None:
 
 def test_only_the_exudyn_module_imports_exudyn() -> None:
     code = (
-        "import sys, mbs_models, mbs_models.linear, mbs_models.presets, mbs_models.exudyn_model, contact_laws\n"
+        "import sys, mbs_models, mbs_models.linear, mbs_models.presets, mbs_models.exudyn, contact_laws\n"
         "assert 'exudyn' not in sys.modules, 'exudyn imported at import time'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_no_code_outside_the_exudyn_package_imports_exudyn() -> None:
+    """The package boundary: every ``import exudyn`` of the project's code is in
+    ``mbs_models/exudyn/`` (scanned with the ast module, so comments don't count)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    offenders = []
+    for folder in ("contact_laws", "mbs_models", "comparisons", "benchmarks"):
+        for path in (root / folder).rglob("*.py"):
+            if (root / "mbs_models" / "exudyn") in path.parents:
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                    [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+                )
+                if any(n == "exudyn" or n.startswith("exudyn.") for n in names):
+                    offenders.append(f"{path.relative_to(root)}:{node.lineno}")
+    assert offenders == []
+
+
+def test_hunt_crossley_needs_the_vectorized_contacts() -> None:
+    from mbs_models.options import DampingSpec
+
+    options = ModelOptions(form="roller", damping=DampingSpec(contact_damping_ratio=0.02, contact_damping_model="hunt-crossley"))
+    with pytest.raises(ValueError, match="vectorized"):
+        em.build_exudyn_model(REDUCED, options, user_function="symbolic")
+    with pytest.raises(ValueError, match="contact_damping_model"):
+        DampingSpec(contact_damping_model="coulomb")  # type: ignore[arg-type]
+    model = em.build_exudyn_model(REDUCED, options, user_function="vectorized")
+    preload = em.solve_preload(model)
+    assert preload.force_error < 1e-6

@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pytest
 
-exu = pytest.importorskip("exudyn")
+import exudyn as exu  # noqa: E402
 
-from mbs_models import exudyn_model as em  # noqa: E402
+from mbs_models import exudyn as em  # noqa: E402
 from mbs_models.mesh import MeshSpec  # noqa: E402
 from mbs_models.options import DampingSpec, ModelOptions  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
@@ -45,7 +45,7 @@ def test_analytic_jacobian_equals_finite_differences() -> None:
     model = em.build_exudyn_model(REDUCED, ModelOptions(form="roller", damping=spec), user_function="vectorized")
     em.solve_preload(model, check_eigenvalues=False)
     vc = model._vectorized
-    q, v = em._state_vectors(model, "initial")
+    q, v = em.types._state_vectors(model, "initial")
     q, v = q[vc.system_index], v[vc.system_index] + 1e-4
     rng = np.random.default_rng(1)
     dq = 1e-9 * rng.standard_normal(q.size)

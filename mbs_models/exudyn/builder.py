@@ -1,0 +1,266 @@
+"""Build the Exudyn model of a PRSA design (:func:`build_exudyn_model`)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+from ..contacts import ContactSet, build_contacts, contact_law_set
+from ..mesh import ScrewMesh, screw_mesh
+from ..options import ModelOptions
+from ..parameters import PRSADesign
+from .bodies import _add_nut, _add_rollers
+from .contacts import (
+    _contact_coefficients,
+    _ContactForces,
+    _ContactParts,
+    _expected_static,
+    _Springs,
+)
+from .context import _Context, _new_system
+from .kinematics import _body_end, _End, _ground_end, _screw_end
+from .screw import _add_screw
+from .system import (
+    CONTACT_LAWS,
+    USER_FUNCTION_KINDS,
+    ContactLaw,
+    UserFunctionKind,
+    _eii,
+    _exu,
+)
+from .types import Actuation, ExudynModel, _ModelState
+
+
+def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str, user_function: str) -> None:
+    if contact_law not in CONTACT_LAWS:
+        raise ValueError(f"contact_law must be one of {CONTACT_LAWS}, got {contact_law!r}")
+    if user_function not in USER_FUNCTION_KINDS:
+        raise ValueError(f"user_function must be one of {USER_FUNCTION_KINDS}, got {user_function!r}")
+    _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function)
+
+
+def _check_law_implementation(damping_model: str, contact_law: str, user_function: str) -> None:
+    """The connectors' user functions implement the viscous Hertz law only."""
+    if contact_law == "hertz" and damping_model != "viscous" and user_function != "vectorized":
+        raise ValueError(
+            f"contact_damping_model = {damping_model!r} needs user_function = 'vectorized' "
+            f"(the {user_function!r} connectors implement the viscous law only)"
+        )
+
+def _add_thread_contacts(
+    ctx: _Context,
+    springs: _Springs,
+    design: PRSADesign,
+    options: ModelOptions,
+    contacts: ContactSet,
+    rollers: list[tuple[int, int]],
+    nut: tuple[int, int] | None,
+) -> _ContactParts:
+    """Screw-side and nut-side springs of every contact and the preload loads."""
+    out = _ContactParts()
+    k_s, c_s, k_n, c_n = _contact_coefficients(contacts, options, springs.law)
+    nut_centre = np.array([0.0, 0.0, design.nut_centre_m])
+    roller_ends: list[_End] = []
+    for c in range(contacts.count):
+        p, n, f0 = contacts.screw_points_m[c], contacts.normals[c], float(contacts.preload_n[c])
+        screw, on_node = _screw_end(ctx, float(contacts.z_m[c]), np.array([p[0], p[1], 0.0]))
+        out.off_node += 0 if on_node else 1
+        out.markers["screw_points"].append(screw.marker)
+        if rollers:
+            r = int(contacts.roller_index[c])
+            arc_centre = 0.5 * (p + contacts.nut_points_m[c])  # one roller point for both sides
+            roller = _body_end(ctx, rollers[r][0], rollers[r][1], contacts.roller_centres_m[r], arc_centre)
+            roller_ends.append(roller)
+            out.markers["roller_points"].append(roller.marker)
+            out.screw_side.append(out.add(springs, screw, roller, n, k_s[c], c_s[c]))
+        else:
+            out.screw_side.append(out.add(springs, screw, _ground_end(ctx, p), n, k_s[c], c_s[c]))
+        out.loads.append(out.load(springs, screw, f0 * n))
+    for c, roller in enumerate(roller_ends):
+        q, n, f0 = contacts.nut_points_m[c], contacts.normals[c], float(contacts.preload_n[c])
+        if nut is None:
+            far = _ground_end(ctx, q)
+        else:
+            far = _body_end(ctx, nut[0], nut[1], nut_centre, q)
+            out.loads.append(out.load(springs, far, -f0 * n))  # preload between screw and nut
+        out.markers["nut_points"].append(far.marker)
+        out.nut_side.append(out.add(springs, roller, far, n, k_n[c], c_n[c]))
+    return out
+
+
+def build_exudyn_model(
+    design: PRSADesign,
+    options: ModelOptions,
+    *,
+    contact_law: ContactLaw = "hertz",
+    actuation: Actuation | Callable[[float], float] | None = None,
+    response_z_m: float | None = None,
+    user_function: UserFunctionKind = "symbolic",
+) -> ExudynModel:
+    """Build and assemble the Exudyn model of ``design`` modelled with ``options``.
+
+    Parameters
+    ----------
+    design : PRSADesign
+    options : ModelOptions
+        Both forms are supported (``study``: series springs from the screw flank
+        points to ground; ``roller``: the reference topology, see the module
+        docstring); ``bare`` gives the free screw alone.
+    contact_law : {"hertz", "linear"}
+        Unilateral Hertz law through a user function, or built-in linear springs
+        of the contacts' tangent stiffness (one ``ObjectGenericODE2``).
+    actuation : Actuation or callable, optional
+        External force on the screw axis; a callable ``force_n(t)`` acts axially
+        at the response point.
+    response_z_m : float, optional
+        Axial position of the default response point of :func:`simulate`
+        (default: the last engaged thread, the nut-side end of the engaged zone).
+    user_function : {"symbolic", "python", "vectorized"}
+        Implementation of the Hertz law: one ``ObjectConnectorCartesianSpringDamper``
+        per contact with a symbolic or a Python user function (symbolic is the
+        faster of the two), or ``"vectorized"``: all contacts in one
+        ``ObjectGenericODE2`` with a numpy force function on the linearised
+        contact kinematics (module docstring; 6x faster per step on the full
+        model, docs/performance.md).
+
+    Returns
+    -------
+    ExudynModel
+        Assembled, not yet preloaded (see :func:`solve_preload`).
+    """
+    _validate_build(design, options, contact_law, user_function)
+    if options.bare:
+        options = options.as_bare()
+    mesh = screw_mesh(design, options.mesh)
+    response_z_m = float(mesh.thread_z_m[-1]) if response_z_m is None else float(response_z_m)
+    if not 0.0 <= response_z_m <= design.screw_length_m:
+        raise ValueError(f"response_z_m = {response_z_m!r} is out of range; allowed [0, {design.screw_length_m:g}] m")
+    if callable(actuation) and not isinstance(actuation, Actuation):
+        actuation = Actuation(force_n=actuation)
+    z_act = None if actuation is None else (response_z_m if actuation.z_m is None else actuation.z_m)
+    if z_act is not None and mesh.node_at(z_act) is None:
+        raise ValueError(f"Actuation.z_m = {z_act!r} m is not on a mesh node; allowed: the mesh node positions")
+
+    exu, eii = _exu(), _eii()
+    sc, ctx = _new_system(mesh)
+    mbs = ctx.mbs
+    state = _ModelState()
+    _add_screw(ctx, design, options)
+
+    contacts = build_contacts(design, options)
+    rollers: list[tuple[int, int]] = []
+    nut: tuple[int, int] | None = None
+    hertz_law = None if options.bare else contact_law_set(contacts, options)
+    springs = _Springs(mbs, contact_law, user_function, hertz_law)
+    parts = _ContactParts()
+    if not options.bare:
+        if options.form == "roller":
+            rollers = _add_rollers(ctx, design, options, contacts)
+            if options.nut == "rigid":
+                nut = _add_nut(ctx, design, options)
+        parts = _add_thread_contacts(ctx, springs, design, options, contacts, rollers, nut)
+    generic = springs.finish()
+    keep: list[Any] = [] if springs.user_function is None else [springs.user_function]
+
+    actuation_load = None
+    if actuation is not None and z_act is not None:
+        marker = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=ctx.screw_nodes[mesh.node_at(z_act)]))
+        actuation_load, load_function = _actuation_load(mbs, marker, actuation, state)
+        keep.append(load_function)
+    response_nodes, response_weights = _axis_reader(mesh, response_z_m)
+    sensor = mbs.AddSensor(
+        eii.SensorNode(
+            nodeNumber=ctx.screw_nodes[int(response_nodes[np.argmax(response_weights)])],
+            outputVariableType=exu.OutputVariableType.Displacement,
+            storeInternal=True,
+            writeToFile=False,
+        )
+    )
+    mbs.Assemble()
+    springs.bind(mbs)
+
+    if generic is not None:  # linear law, vectorized Hertz law: all springs are one object
+        parts.screw_side = [generic] * len(parts.screw_side)
+        parts.nut_side = [generic] * len(parts.nut_side)
+        parts.loads = [generic] if parts.loads else []
+    if options.bare:
+        approach, expected_disp = np.zeros(0), math.nan
+    else:
+        approach, expected_disp = _expected_static(contacts, design, options, contact_law)
+    forces = _ContactForces(
+        law=contact_law,
+        point_a=np.array(parts.point_a, dtype=int),
+        point_b=np.array(parts.point_b, dtype=int),
+        normals=np.array(parts.normals, dtype=float).reshape(-1, 3),
+        coefficient=np.array(parts.coefficient, dtype=float),
+        damping_n_s_per_m=np.array(parts.damping, dtype=float),
+        hertz=hertz_law if contact_law == "hertz" else None,
+    )
+    starts = np.array([mbs.GetNodeODE2Index(ctx.screw_nodes[int(j)]) for j in response_nodes], dtype=int)
+    state.interference_m = np.zeros(len(parts.point_a))
+    return ExudynModel(
+        system_container=sc,
+        mbs=mbs,
+        design=design,
+        options=options,
+        contact_law=contact_law,
+        mesh=mesh,
+        contacts=None if options.bare else contacts,
+        screw_nodes=tuple(ctx.screw_nodes),
+        screw_elements=tuple(ctx.elements),
+        roller_nodes=tuple(node for node, _ in rollers),
+        roller_bodies=tuple(body for _, body in rollers),
+        nut_node=None if nut is None else nut[0],
+        nut_body=None if nut is None else nut[1],
+        screw_side_contacts=tuple(parts.screw_side),
+        nut_side_contacts=tuple(parts.nut_side),
+        markers={k: tuple(v) for k, v in parts.markers.items()},
+        sensors={"response": sensor},
+        preload_loads=tuple(parts.loads),
+        actuation_load=actuation_load,
+        actuation=actuation,
+        locked_coordinates=ctx.parts.locked_coordinates(mbs),
+        off_node_contacts=parts.off_node,
+        keep_alive=tuple(keep),
+        _kinematics=ctx.parts.kinematics(mbs),
+        _forces=forces,
+        _expected_approach_m=approach,
+        _expected_preload_n=np.zeros(0) if options.bare else contacts.preload_n,
+        _load_points=np.array(parts.load_points, dtype=int),
+        _load_vectors=np.array(parts.load_vectors, dtype=float).reshape(-1, 3),
+        _expected_displacement_m=expected_disp,
+        _default_response=(starts, response_weights, response_z_m),
+        _state=state,
+        _vectorized=springs.vectorized,
+    )
+
+
+def _axis_reader(mesh: ScrewMesh, z_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights of the linear interpolation of the axis displacement at z."""
+    node = mesh.node_at(z_m)
+    if node is not None:
+        return np.array([node]), np.array([1.0])
+    element, xi = mesh.locate(z_m)
+    e, x = int(element[0]), float(xi[0])
+    return np.array([e, e + 1]), np.array([1.0 - x, x])
+
+
+def _actuation_load(mbs: Any, marker: int, actuation: Actuation, state: _ModelState) -> tuple[int, Callable[..., Any]]:
+    """``LoadForceVector`` with a Python user function ``force_n(t) direction``,
+    zero unless ``state.actuation_on``."""
+    eii = _eii()
+    direction = [float(x) for x in actuation.direction]
+    force = actuation.force_n
+
+    def load(mbs: Any, t: float, load_vector: Any) -> list[float]:
+        if not state.actuation_on:
+            return [0.0, 0.0, 0.0]
+        f = float(force(t))
+        return [f * direction[0], f * direction[1], f * direction[2]]
+
+    number = mbs.AddLoad(
+        eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=load)
+    )
+    return number, load

@@ -1,0 +1,274 @@
+"""Time integration of an Exudyn model with recording, progress and early stop (:func:`simulate`)."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Callable, Literal
+
+import numpy as np
+
+from .builder import _axis_reader
+from .preload import solve_preload
+from .system import _check_int, _check_positive, _dynamic_settings, _exu
+from .types import ExudynModel, StepSample, TimeResult, _state_vectors
+
+StopRule = Literal["contact-loss"]
+
+
+def simulate(
+    model: ExudynModel,
+    duration_s: float,
+    time_step_s: float,
+    *,
+    output_every: int = 1,
+    progress: bool = True,
+    stop_on: StopRule | Callable[[StepSample], bool] | None = None,
+    response_z_m: float | None = None,
+    spectral_radius: float = 0.9,
+    relative_tolerance: float = 1e-6,
+    absolute_tolerance: float = 1e-4,
+    adaptive_step: bool = False,
+    check_contacts_every_step: bool = False,
+    on_step: Callable[[int], None] | None = None,
+) -> TimeResult:
+    """Time integration from the preloaded static state (generalized-alpha).
+
+    Modified Newton with Jacobian reuse, EigenSparse, solution file off, no
+    adaptive step.  A Python post-step function records, every ``output_every``
+    steps, the time, the actuation force, the displacement and velocity of the
+    response point and the smallest contact force (from the exact kinematics of
+    the contact markers, see ``check_contacts_every_step``), updates a tqdm
+    progress bar and applies ``stop_on``.  The actuation acts only inside this
+    function.  On a solver failure or an exception (also in a user function,
+    or Ctrl-C) the data computed so far is returned, with ``completed=False``,
+    ``stopped_at_s`` (the last completed step) and ``message``.  Every run starts
+    from the preloaded state (solved first if needed); the initial velocities
+    of the model's initial state are used (zero after :func:`solve_preload`).
+
+    Parameters
+    ----------
+    duration_s, time_step_s : float
+        End time and constant step [s]; ``duration_s / time_step_s`` is rounded to
+        an integer number of steps.
+    output_every : int
+        Record every n-th step (the initial state is always recorded).
+    progress : bool
+        Show a tqdm bar (rate and remaining time).
+    stop_on : "contact-loss" or callable, optional
+        Stop after the step at which any contact force is 0, or when
+        ``stop_on(StepSample)`` returns True.
+    response_z_m : float, optional
+        Axial position of the response point on the screw axis (linear
+        interpolation between nodes); default: the model's response point.
+    spectral_radius : float
+        Generalized-alpha spectral radius at infinity in [0, 1]; 1 = no numerical
+        damping (energy-conserving for linear systems).
+    relative_tolerance, absolute_tolerance : float
+        Newton tolerances (absolute: the residual norm in N as Exudyn defines
+        it).  Exudyn's defaults 1e-8 / 1e-10 stall at the round-off floor of the
+        steel beam; 1e-6 / 1e-4 take 1-2 iterations per step.
+    adaptive_step : bool
+        Let Exudyn reduce the step on Newton failure (output times then
+        non-uniform); default: stop and report.
+    check_contacts_every_step : bool
+        Evaluate the contact forces after every step (always with ``stop_on``),
+        so that ``min_contact_force_n`` is the minimum since the previous
+        output; otherwise only at the output steps (1650 contacts: about 0.7 ms
+        per evaluation with the connectors' exact marker kinematics, 40 us with
+        the linear map of the vectorized Hertz law and of the linear law).
+    on_step : callable, optional
+        ``on_step(steps_done)`` after every step; cheap (no state is read), for
+        progress reporting from worker processes.
+    """
+    duration = _check_positive("duration_s", duration_s, unit="s")
+    step = _check_positive("time_step_s", time_step_s, high=duration, unit="s")
+    output_every = _check_int("output_every", output_every, 1)
+    steps = _check_int("duration_s / time_step_s", int(round(duration / step)), 1, 1e9)
+    if not 0.0 <= spectral_radius <= 1.0:
+        raise ValueError(f"spectral_radius = {spectral_radius!r} is out of range; allowed [0, 1]")
+    _check_positive("relative_tolerance", relative_tolerance)
+    _check_positive("absolute_tolerance", absolute_tolerance)
+    if stop_on is not None and stop_on != "contact-loss" and not callable(stop_on):
+        raise ValueError(f"stop_on must be None, 'contact-loss' or a callable, got {stop_on!r}")
+    reader = _response_reader(model, response_z_m)
+    if not model.is_preloaded:
+        solve_preload(model, check_eigenvalues=False)
+
+    exu = _exu()
+    mbs = model.mbs
+    ss = _dynamic_settings(
+        duration, steps, output_every, spectral_radius, relative_tolerance, absolute_tolerance, adaptive_step
+    )
+    recorder = _Recorder(model, reader, steps // output_every + 2, output_every, stop_on, check_contacts_every_step)
+    recorder.on_step = on_step
+    q0, v0 = _state_vectors(model, "initial")
+    recorder.record(0.0, q0, v0, force_min=recorder.min_force(q0, v0))
+    bar = _progress_bar(steps, progress)
+    recorder.bar = bar
+    mbs.SetPostStepUserFunction(recorder.post_step)
+    message, completed = "completed", True
+    started = time.perf_counter()
+    model._state.actuation_on = True
+    try:
+        ok = mbs.SolveDynamic(ss)
+        solver = mbs.sys["dynamicSolver"]
+        if recorder.stop_reason is not None:
+            message, completed = recorder.stop_reason, False
+        elif ok is False or not solver.output.finishedSuccessfully:
+            message, completed = "the dynamic solver did not finish (Newton failure?)", False
+    except KeyboardInterrupt:
+        message, completed = "interrupted by the user", False
+    except Exception as error:  # exudyn.SolverError and user-function errors
+        message, completed = f"{type(error).__name__}: {error}", False
+    finally:
+        wall = time.perf_counter() - started
+        model._state.actuation_on = False
+        mbs.SetPostStepUserFunction(0)
+        if bar is not None:
+            bar.close()
+    del exu
+    return recorder.result(completed, message, wall, reader[2])
+
+
+def _response_reader(model: ExudynModel, z_m: float | None) -> tuple[np.ndarray, np.ndarray, float | None]:
+    if z_m is None:
+        return model._default_response
+    if model.mesh is None:
+        raise ValueError("response_z_m applies to the screw model only")
+    if not 0.0 <= z_m <= model.mesh.node_z_m[-1]:
+        raise ValueError(f"response_z_m = {z_m!r} is out of range; allowed [0, {model.mesh.node_z_m[-1]:g}] m")
+    nodes, weights = _axis_reader(model.mesh, float(z_m))
+    starts = np.array([model.mbs.GetNodeODE2Index(model.screw_nodes[int(j)]) for j in nodes], dtype=int)
+    return starts, weights, float(z_m)
+
+
+def _progress_bar(steps: int, progress: bool) -> Any:
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=steps, unit="step", mininterval=0.5, smoothing=0.1, desc="exudyn")
+
+
+class _Recorder:
+    """Post-step user function: records outputs, progress, early stop."""
+
+    def __init__(
+        self,
+        model: ExudynModel,
+        reader: tuple[np.ndarray, np.ndarray, float | None],
+        capacity: int,
+        output_every: int,
+        stop_on: StopRule | Callable[[StepSample], bool] | None,
+        every_step: bool,
+    ) -> None:
+        self.model = model
+        self.starts, self.weights = reader[0], reader[1]
+        self.time = np.empty(capacity)
+        self.force = np.empty(capacity)
+        self.disp = np.empty((capacity, 3))
+        self.vel = np.empty((capacity, 3))
+        self.fmin = np.empty(capacity)
+        self.count = 0
+        self.steps = 0
+        self.output_every = output_every
+        self.stop_on = stop_on
+        self.every_step = stop_on is not None or every_step
+        self.stop_reason: str | None = None
+        self.running_min = math.inf
+        self.last_time = 0.0
+        self.bar: Any = None
+        self.on_step: Callable[[int], None] | None = None
+        self.error: BaseException | None = None
+        exu = _exu()
+        self.current = exu.ConfigurationType.Current
+        self.data = model.mbs.systemData
+        self.has_contacts = model._forces.point_a.size > 0
+        self.origin = np.zeros(3)
+        q0 = np.asarray(self.data.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial))
+        self.origin = self.displacement(q0)
+
+    def min_force(self, q: np.ndarray, v: np.ndarray) -> float:
+        if not self.has_contacts:
+            return math.inf
+        return float(np.min(self.model._contact_forces(q, v)))
+
+    def displacement(self, q: np.ndarray) -> np.ndarray:
+        """Displacement of the response point from the preloaded state."""
+        out = -self.origin
+        for s, w in zip(self.starts, self.weights):
+            out = out + w * q[s : s + 3]
+        return out
+
+    def actuation(self, t: float) -> float:
+        act = self.model.actuation
+        return 0.0 if act is None else float(act.force_n(t))
+
+    def record(self, t: float, q: np.ndarray, v: np.ndarray, force_min: float) -> None:
+        if self.count >= self.time.size:
+            return
+        i = self.count
+        self.time[i] = t
+        self.force[i] = self.actuation(t)
+        self.disp[i] = self.displacement(q)
+        self.vel[i] = sum(w * v[s : s + 3] for s, w in zip(self.starts, self.weights))
+        self.fmin[i] = force_min
+        self.count += 1
+
+    def post_step(self, mbs: Any, t: float) -> bool:
+        try:
+            if t <= self.last_time:  # Exudyn also calls it for the initial state
+                return True
+            self.steps += 1
+            self.last_time = t
+            if self.bar is not None:
+                self.bar.update(1)
+            if self.on_step is not None:
+                self.on_step(self.steps)
+            output = self.steps % self.output_every == 0
+            if not (output or self.every_step):
+                return True  # nothing to read: skip fetching the state
+            q = np.asarray(self.data.GetODE2Coordinates(configuration=self.current))
+            v = np.asarray(self.data.GetODE2Coordinates_t(configuration=self.current))
+            f = self.min_force(q, v)
+            self.running_min = min(self.running_min, f)
+            if output:
+                self.record(t, q, v, self.running_min)
+                self.running_min = math.inf
+            return self._continue(t, q, f)
+        except Exception as error:  # never let an exception escape into the C++ solver
+            self.error = error
+            self.stop_reason = f"post-step function failed at t = {t:.6g} s: {type(error).__name__}: {error}"
+            return False
+
+    def _continue(self, t: float, q: np.ndarray, f: float) -> bool:
+        rule = self.stop_on
+        if rule is None:
+            return True
+        if rule == "contact-loss":
+            if f <= 0.0:
+                self.stop_reason = f"contact lost at t = {t:.6g} s (stop_on='contact-loss')"
+                return False
+            return True
+        sample = StepSample(t, self.displacement(q), f, self.actuation(t))
+        if rule(sample):
+            self.stop_reason = f"stopped by stop_on at t = {t:.6g} s"
+            return False
+        return True
+
+    def result(self, completed: bool, message: str, wall: float, z: float | None) -> TimeResult:
+        k = self.count
+        return TimeResult(
+            time_s=self.time[:k].copy(),
+            actuation_n=self.force[:k].copy(),
+            displacement_m=self.disp[:k].copy(),
+            velocity_m_per_s=self.vel[:k].copy(),
+            min_contact_force_n=self.fmin[:k].copy(),
+            response_z_m=z,
+            completed=completed,
+            stopped_at_s=self.last_time,
+            message=message,
+            wall_time_s=wall,
+            steps=self.steps,
+        )

@@ -1,0 +1,95 @@
+"""Mode labels: one labeller for the linear FE model and the Exudyn model.
+
+A mode is named from the split of its kinetic energy into groups and, for
+lateral modes, from the shape of the screw's lateral deflection:
+
+* ``rigid-body`` below :data:`RIGID_BODY_LIMIT_HZ`;
+* otherwise the group with the largest kinetic-energy share: ``axial`` (screw
+  axial displacement), ``roller`` (the roller bodies), ``nut`` (a rigid nut), or
+  lateral (screw lateral displacement and bending rotations);
+* a lateral mode is named from its deflection ``w(z)`` along the principal
+  lateral direction of the mode: with ``k >= 2`` sign changes
+  ``bending (k nodes)``; with at most one, the mass-weighted rigid fit
+  ``w = a + b (z - z_nut)`` splits the screw's lateral kinetic energy into
+  translation ``sum m a^2`` and rotation about the nut ``sum m b^2 (z - z_nut)^2``:
+  ``swing`` (the screw swinging about the nut, the study's first mode) when the
+  rotation is larger, else ``lateral`` (lateral translation).
+
+The names are the project's vocabulary in every file and table (``MODE_NAMES``).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+#: Modes below this frequency are reported as rigid-body modes (frequency 0) [Hz].
+#: The study mesh mixes 0.4 mm and 10 mm elements; the resulting condition number
+#: puts the numerical rigid-body eigenvalues of a free screw at up to ~8 Hz
+#: (round-off of order eps * |K|).  Supported models have no mode this low.
+RIGID_BODY_LIMIT_HZ = 10.0
+
+#: Every label a mode can get (``bending (k nodes)`` for any k >= 2).
+MODE_NAMES = ("rigid-body", "swing", "lateral", "axial", "roller", "nut", "bending (k nodes)")
+
+
+def lateral_shape_label(deflection_xy: np.ndarray, node_mass_kg: np.ndarray, node_z_m: np.ndarray, pivot_z_m: float) -> str:
+    """``swing``, ``lateral`` or ``bending (k nodes)`` from the screw's lateral deflection.
+
+    Parameters
+    ----------
+    deflection_xy : ndarray, shape (nodes, 2)
+        Lateral displacements (x, y) of the screw nodes in the mode.
+    node_mass_kg : ndarray, shape (nodes,)
+        Translational mass of each node (lumped row sums of the mass matrix).
+    node_z_m : ndarray, shape (nodes,)
+    pivot_z_m : float
+        Axial position of the nut (the centre of the engaged zone).
+    """
+    w = np.asarray(deflection_xy, dtype=float)
+    _, vecs = np.linalg.eigh(w.T @ w)
+    deflection = w @ vecs[:, -1]
+    significant = deflection[np.abs(deflection) > 1e-3 * np.max(np.abs(deflection))]
+    crossings = int(np.count_nonzero(np.diff(np.sign(significant)) != 0))
+    if crossings >= 2:
+        return f"bending ({crossings} nodes)"
+    mass = np.maximum(np.asarray(node_mass_kg, dtype=float), 0.0)
+    arm = np.asarray(node_z_m, dtype=float) - pivot_z_m
+    basis = np.stack([np.ones(arm.size), arm], axis=1)
+    weights = np.sqrt(mass)
+    (a, b), *_ = np.linalg.lstsq(basis * weights[:, None], deflection * weights, rcond=None)
+    translation = float(np.sum(mass) * a**2)
+    rotation = float(np.sum(mass * arm**2) * b**2)
+    return "swing" if rotation > translation else "lateral"
+
+
+def mode_label(
+    frequency_hz: float,
+    energy: Mapping[str, float],
+    deflection_xy: np.ndarray,
+    node_mass_kg: np.ndarray,
+    node_z_m: np.ndarray,
+    pivot_z_m: float,
+) -> str:
+    """Label of one mode (module docstring).
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Negative for an unstable (negative-eigenvalue) mode: ``unstable``.
+    energy : mapping
+        Kinetic-energy shares ``axial``, ``lateral`` (screw lateral translations and
+        bending rotations), ``roller`` and ``nut`` (any scale).
+    deflection_xy, node_mass_kg, node_z_m, pivot_z_m
+        See :func:`lateral_shape_label`.
+    """
+    if frequency_hz <= -RIGID_BODY_LIMIT_HZ:
+        return "unstable"
+    if frequency_hz < RIGID_BODY_LIMIT_HZ:
+        return "rigid-body"
+    groups = {name: float(energy.get(name, 0.0)) for name in ("axial", "roller", "nut", "lateral")}
+    dominant = max(groups, key=groups.__getitem__)
+    if dominant != "lateral":
+        return dominant
+    return lateral_shape_label(deflection_xy, node_mass_kg, node_z_m, pivot_z_m)
