@@ -32,7 +32,7 @@ from typing import Callable, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .validation import check_integer, check_number
+from mbs_models.checks import check_integer, check_number
 
 SweepLaw = Literal["linear", "log"]
 SWEEP_LAWS: tuple[str, ...] = ("linear", "log")

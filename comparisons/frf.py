@@ -42,7 +42,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .validation import check_integer, check_number
+from mbs_models.checks import check_integer, check_number
 
 Estimator = Literal["ratio", "h1", "h2"]
 ESTIMATORS: tuple[str, ...] = ("ratio", "h1", "h2")

@@ -7,6 +7,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..checks import check_integer, check_number
+
 ContactLaw = Literal["hertz", "linear"]
 UserFunctionKind = Literal["symbolic", "python", "vectorized"]
 USER_FUNCTION_KINDS: tuple[str, ...] = ("symbolic", "python", "vectorized")
@@ -57,19 +59,13 @@ def _angular_velocity_rxyz(angles: np.ndarray, rates: np.ndarray) -> np.ndarray:
 
 # -- validation ----------------------------------------------------------------------------
 def _check_positive(name: str, value: float, high: float = math.inf, unit: str = "") -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not (math.isfinite(number) and 0.0 < number <= high):
-        raise ValueError(f"{name} = {value!r} is out of range; allowed (0, {high:g}]{' ' + unit if unit else ''}")
-    return number
+    """A number in (0, high] (:func:`mbs_models.checks.check_number`)."""
+    return check_number(name, value, 0.0, high, high_open=False, unit=unit)
 
 
 def _check_int(name: str, value: int, low: int, high: float = math.inf) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
-        raise ValueError(f"{name} = {value!r} is out of range; allowed integers [{low}, {high:g}]")
-    return int(value)
+    """An integer in [low, high] (:func:`mbs_models.checks.check_integer`)."""
+    return check_integer(name, value, low, high)
 
 
 # -- settings ------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Argument checks shared by the signal-processing modules (ValueError naming the argument and its range)."""
+"""Argument checks shared by every layer (ValueError naming the argument and its allowed range)."""
 
 from __future__ import annotations
 
