@@ -218,7 +218,7 @@ def _cmd_frf(args: argparse.Namespace) -> None:
         raise UsageError(str(exc)) from None
     if args.resume and not args.out:
         raise UsageError("--resume needs --out DIR (the directory of the run to resume)")
-    result = run_frf(design, spec, args.out, resume=args.resume, progress=True, workers=args.workers)
+    result = run_frf(design, spec, args.out, resume=args.resume, progress=not args.json, workers=args.workers)
     if args.out:
         from pathlib import Path
 
@@ -237,7 +237,7 @@ def _cmd_report(args: argparse.Namespace) -> None:
     from .report import write_report
 
     design = _design(args)
-    path = write_report(design, args.out, quick=args.quick, workers=args.workers)
+    path = write_report(design, args.out, quick=args.quick, workers=args.workers, progress=True)
     print(f"report written to {path}")
 
 

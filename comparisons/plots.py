@@ -32,13 +32,18 @@ def distinct_elastic_modes(result: ModalResult, count: int, rel_tol: float = 1e-
     return out
 
 
-def plot_mode_shapes(result: ModalResult, path: str | Path, count: int = 4, title: str = "") -> Path:
+def plot_mode_shapes(
+    result: ModalResult, path: str | Path, count: int = 4, title: str = "", include: Sequence[int] = ()
+) -> Path:
     """Lateral and axial displacement of the screw axis along z for the lowest modes.
 
-    Doubled lateral modes (11-fold symmetry) are shown once.  The shaded band is
-    the engaged thread zone; each mode is scaled to unit maximum displacement.
+    Doubled lateral modes (11-fold symmetry) are shown once.  ``include``: mode
+    indices that must be shown as well (e.g. f1 and f2 of a table, which may lie
+    above the lowest ``count``).  The shaded band is the engaged thread zone; each
+    mode is scaled to unit maximum displacement.
     """
     modes = distinct_elastic_modes(result, count)
+    modes = sorted(set(modes) | {int(i) for i in include})
     fig, axes = plt.subplots(len(modes), 1, figsize=(7.5, 1.9 * len(modes) + 0.6), sharex=True, squeeze=False)
     z_threads = result.model.mesh.thread_z_m
     for ax, i in zip(axes[:, 0], modes):
@@ -60,34 +65,46 @@ def plot_mode_shapes(result: ModalResult, path: str | Path, count: int = 4, titl
 
 
 def plot_study(tables: Sequence[StudyTable] | StudyTable, path: str | Path) -> Path:
-    """f1, f2 and the stiffnesses against the studied parameter (one curve per preset)."""
+    """f1, f2 and the stiffnesses against the studied parameter (one curve per preset).
+
+    Three panels with linear axes (each trend spans far less than a decade): f1,
+    f2, and the stiffness per thread with the assembly axial stiffness on a second
+    axis.  Curves that coincide are drawn once and the legend says so.
+    """
     tables = [tables] if isinstance(tables, StudyTable) else list(tables)
-    fig, (ax_f, ax_k) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (ax_1, ax_2, ax_k) = plt.subplots(1, 3, figsize=(13, 4))
+    markers = ("o-", "s--", "^-.", "D:")
     for n, table in enumerate(tables):
         cols = study_arrays(table)
         x = cols["value"]
-        ax_f.plot(x, cols["f1_hz"], "o-", color=f"C{n}", label=f"f1 ({table.preset})")
-        ax_f.plot(x, cols["f2_hz"], "s--", color=f"C{n}", label=f"f2 ({table.preset})")
+        ax_1.plot(x, cols["f1_hz"], markers[n % 4], color=f"C{n}", label=table.preset)
+        ax_2.plot(x, cols["f2_hz"], markers[n % 4], color=f"C{n}", label=table.preset)
     first = tables[0]
     cols = study_arrays(first)
     x = cols["value"]
-    ax_k.plot(x, cols["series_stiffness_n_per_m"] * 1e-6, "o-", label="per thread at the axial preload")
-    ax_k.plot(x, cols["series_stiffness_fixed_load_n_per_m"] * 1e-6, "^-", label=f"per thread at Q = {first.reference_thread_load_n:.3g} N")
-    ax_k.set_ylabel("series tangent stiffness per thread [N/um]")
+    at_preload = cols["series_stiffness_n_per_m"] * 1e-6
+    at_fixed = cols["series_stiffness_fixed_load_n_per_m"] * 1e-6
+    if np.allclose(at_preload, at_fixed, rtol=1e-9):
+        ax_k.plot(x, at_preload, "o-", color="C0",
+                  label=f"per thread (at the axial preload = at Q = {first.reference_thread_load_n:.3g} N: coincide)")
+    else:
+        ax_k.plot(x, at_preload, "o-", color="C0", label="per thread at the axial preload")
+        ax_k.plot(x, at_fixed, "^--", color="C2", label=f"per thread at Q = {first.reference_thread_load_n:.3g} N")
+    ax_k.set_ylabel("series tangent stiffness per thread [N/µm]")
     ax2 = ax_k.twinx()
-    ax2.plot(x, cols["axial_stiffness_n_per_m"] * 1e-6, "s--", color="C3", label="assembly axial (Hertz)")
-    ax2.set_ylabel("assembly axial stiffness [N/um]", color="C3")
-    label = "contact angle beta [deg]" if first.parameter == "contact-angle" else "roller radius r_r [mm]"
-    for ax in (ax_f, ax_k):
+    ax2.plot(x, cols["axial_stiffness_n_per_m"] * 1e-6, "s:", color="C3", label="assembly axial (Hertz, right axis)")
+    ax2.set_ylabel("assembly axial stiffness [N/µm]", color="C3")
+    label = "contact angle β [°]" if first.parameter == "contact-angle" else "roller radius r_r [mm]"
+    for ax, what in ((ax_1, "f1, lowest elastic mode [Hz]"), (ax_2, "f2, lowest axial mode [Hz]")):
+        ax.set_ylabel(what)
+        ax.legend(fontsize=7)
+    for ax in (ax_1, ax_2, ax_k):
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)
-    ax_f.set_ylabel("natural frequency [Hz]")
-    ax_f.set_yscale("log")
-    ax_f.legend(fontsize=7)
     lines = ax_k.get_legend_handles_labels()
     lines2 = ax2.get_legend_handles_labels()
     ax_k.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=7, loc="upper left")
-    fig.suptitle(f"Parameter study: {first.parameter}", fontsize=10)
+    fig.suptitle(f"Parameter study: {first.parameter} (linear FE model)", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -116,15 +133,14 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
     fig, axes = plt.subplots(2, len(plans), figsize=(5.6 * len(plans), 6.2), sharex="col", squeeze=False)
     for col, plan in enumerate(plans):
         ax_m, ax_p = axes[0, col], axes[1, col]
-        jobs = sorted((j for j in run.jobs if j["mode"] == plan.mode), key=lambda j: j["amplitude_n"])
-        for k, amp in enumerate(jobs):
-            for sweep in amp["sweeps"]:
-                if "frf" not in sweep:
+        jobs = sorted((j for j in run.jobs if j.mode == plan.mode), key=lambda j: j.amplitude_n)
+        for k, job in enumerate(jobs):
+            for sweep in job.sweeps:
+                if sweep.frf is None:
                     continue
-                f = np.asarray(sweep["frf"]["frequency_hz"])
-                h = np.asarray(sweep["frf"]["real"]) + 1j * np.asarray(sweep["frf"]["imag"])
-                style = "-" if sweep["direction"] == "up" else "--"
-                label = f"{amp['amplitude_n']:g} N {sweep['direction']}" + (" (contact loss)" if sweep["contact_loss"] else "")
+                f, h = sweep.frf.frequency_hz, sweep.frf.response_per_force
+                style = "-" if sweep.direction == "up" else "--"
+                label = f"{job.amplitude_n:g} N {sweep.direction}" + (" (contact loss)" if sweep.contact_loss else "")
                 ax_m.semilogy(f, np.abs(h) * 1e6, style, color=f"C{k}", lw=1.1, label=label)
                 ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), style, color=f"C{k}", lw=1.1)
         if linear and plan.mode in linear:
@@ -132,7 +148,7 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
             ax_m.semilogy(f, np.abs(h) * 1e6, ":", color="k", lw=1.4, label="linear model")
             ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), ":", color="k", lw=1.4)
         ax_m.set_title(f"mode {plan.mode}: {plan.label}, {plan.channel} response (linear {plan.linear_hz:.1f} Hz)", fontsize=9)
-        ax_m.set_ylabel("|H| [um/N]")
+        ax_m.set_ylabel("|H| [µm/N]")
         ax_p.set_ylabel("phase [deg]")
         ax_p.set_xlabel("frequency [Hz]")
         for ax in (ax_m, ax_p):
@@ -153,28 +169,27 @@ def plot_backbones(run: "Any", path: str | Path) -> Path:
     """
     plans = list(run.plans)
     fig, axes = plt.subplots(1, len(plans), figsize=(5.4 * len(plans), 4.0), squeeze=False)
-    peaks = [p for p in run.peaks() if p["peak_frequency_hz"] is not None]
     for col, plan in enumerate(plans):
         ax = axes[0, col]
-        mine = [p for p in peaks if p["mode"] == plan.mode]
+        mine = [s for s in run.sweeps(plan.mode) if s.peak_frequency_hz is not None]
         for direction, marker, color in (("up", "^", "C0"), ("down", "v", "C1")):
-            pts = sorted((p for p in mine if p["direction"] == direction), key=lambda p: p["amplitude_n"])
+            pts = sorted((s for s in mine if s.direction == direction), key=lambda s: s.amplitude_n)
             if pts:
-                ax.plot([p["response_amplitude_um"] for p in pts], [p["peak_frequency_hz"] for p in pts],
+                ax.plot([s.response_amplitude_um for s in pts], [s.peak_frequency_hz for s in pts],
                         marker, color=color, alpha=0.7, label=f"{direction}-sweep peak")
         means = []
-        for amplitude in sorted({p["amplitude_n"] for p in mine}):
-            both = [p for p in mine if p["amplitude_n"] == amplitude]
+        for amplitude in sorted({s.amplitude_n for s in mine}):
+            both = [s for s in mine if s.amplitude_n == amplitude]
             if len(both) == 2:
-                means.append((np.mean([p["response_amplitude_um"] for p in both]), np.mean([p["peak_frequency_hz"] for p in both])))
+                means.append((np.mean([s.response_amplitude_um for s in both]), np.mean([s.peak_frequency_hz for s in both])))
         if means:
             ax.plot(*zip(*means), "D-", color="k", label="backbone (mean of up and down)")
-        for p in mine:
-            if p["contact_loss"]:
-                ax.plot(p["response_amplitude_um"], p["peak_frequency_hz"], "x", color="C3", ms=10, mew=2)
+        for s in mine:
+            if s.contact_loss:
+                ax.plot(s.response_amplitude_um, s.peak_frequency_hz, "x", color="C3", ms=10, mew=2)
         ax.axhline(plan.linear_hz, color="0.4", ls=":", label=f"linear {plan.linear_hz:.1f} Hz")
         ax.plot([], [], "x", color="C3", ms=8, mew=2, label="contact loss")
-        ax.set_xlabel(f"response amplitude at the peak ({plan.channel}) [um]")
+        ax.set_xlabel(f"response amplitude at the peak ({plan.channel}) [µm]")
         ax.set_ylabel("peak frequency [Hz]")
         ax.set_title(f"mode {plan.mode}: {plan.label}", fontsize=9)
         ax.set_xlim(left=0.0)

@@ -37,11 +37,14 @@ drive the other far into impacts.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import hashlib
 import json
+import logging
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import threading
 import time
@@ -56,9 +59,13 @@ from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOption
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
 from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
+from .checkpoints import atomic_write_text, directory_lock, read_checkpoint, write_checkpoint
 from .excitation import SteppedSchedule, SweptSine, sweep_rate_limit_hz_per_s
 from .frf import ModeIdentificationError, frf_from_records, identify_modes
 from .nonlinear import detect_jump, sweep_envelope
+from .results import FRFCurve, JobResult, PreloadCheck, SweepResult, sweeps_of
+
+logger = logging.getLogger(__name__)
 
 Method = Literal["sweep", "stepped"]
 Direction = Literal["up", "down"]
@@ -216,7 +223,7 @@ def _round2(x: float) -> float:
     return float(f"{x:.2g}")
 
 
-def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], dict[str, Any]]:
+def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "LinearFacts"]:
     """Bands, sweeps, time steps, force directions and amplitudes from the linear model.
 
     Also returns linear facts (all elastic frequencies, labels, damping ratios).
@@ -264,12 +271,12 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], dict
                 direction, loss, amplitudes,  # type: ignore[arg-type]
             )
         )
-    facts = {
-        "linear_modes_hz": [float(result.frequencies_hz[i]) for i in elastic],
-        "linear_labels": [result.labels[i] for i in elastic],
-        "linear_damping_ratios": [float(zeta[i]) for i in elastic],
-        "dof": model.dof_count,
-    }
+    facts = LinearFacts(
+        modes_hz=tuple(float(result.frequencies_hz[i]) for i in elastic),
+        labels=tuple(result.labels[i] for i in elastic),
+        damping_ratios=tuple(float(zeta[i]) for i in elastic),
+        dof=model.dof_count,
+    )
     return plans, facts
 
 
@@ -284,16 +291,16 @@ def _stepped_schedule(plan: BandPlan, amplitude_n: float, direction: Direction, 
 
 def _process_stepped(
     plan: BandPlan, schedule: SteppedSchedule, direction: Direction, amplitude: float, record: Any
-) -> dict[str, Any]:
+) -> SweepResult:
     """First-harmonic FRF points, steady-state flags, identification and peak of a stepped run."""
     from .frf import FRF, stepped_sine_point
 
     t, force, response = _uniform_record(plan, record)
     starts = schedule.starts_s
-    out = _common_summary(plan, direction, amplitude, record)
-    if out["contact_loss"]:
-        k = int(np.searchsorted(starts, out["contact_loss_onset_s"], side="right")) - 1
-        out["contact_loss_onset_hz"] = schedule.frequencies_hz[min(k, len(schedule.frequencies_hz) - 1)]
+    common = _common_summary(plan, direction, amplitude, record)
+    if common["contact_loss"]:
+        k = int(np.searchsorted(starts, common["contact_loss_onset_s"], side="right")) - 1
+        common["contact_loss_onset_hz"] = schedule.frequencies_hz[min(k, len(schedule.frequencies_hz) - 1)]
     freqs, values, converged = [], [], []
     for k, f in enumerate(schedule.frequencies_hz):
         mask = (t >= starts[k] + schedule.settle_s) & (t < starts[k + 1])
@@ -304,32 +311,34 @@ def _process_stepped(
         freqs.append(f)
         values.append(point.response_per_force)
         converged.append(point.converged)
-    out["steady_state_points"] = int(sum(converged))
-    out["points"] = len(freqs)
+    common.update(steady_state_points=int(sum(converged)), points=len(freqs))
     if len(freqs) < 5:
-        out.update(frequency_hz=None, damping_ratio=None, peak_frequency_hz=None, response_amplitude_um=None)
-        return out
+        return SweepResult(**common)
     order = np.argsort(freqs)
     f_sorted = np.asarray(freqs)[order]
     h_sorted = np.asarray(values)[order]
-    frf = FRF(f_sorted, h_sorted, None, "stepped")
-    _identify_into(out, frf, plan)
+    identified = _identify(FRF(f_sorted, h_sorted, None, "stepped"), plan)
     i = int(np.argmax(np.abs(h_sorted)))
-    out["peak_frequency_hz"] = float(f_sorted[i])
-    out["response_amplitude_um"] = float(np.abs(h_sorted[i]) * amplitude * 1e6)
-    out["frf"] = {"frequency_hz": f_sorted.tolist(), "real": h_sorted.real.tolist(), "imag": h_sorted.imag.tolist()}
-    return out
+    return SweepResult(
+        **common,
+        **identified,
+        peak_frequency_hz=float(f_sorted[i]),
+        response_amplitude_m=float(np.abs(h_sorted[i]) * amplitude),
+        frf=FRFCurve(f_sorted, h_sorted, "first-harmonic"),
+    )
 
 
 def _common_summary(plan: BandPlan, direction: Direction, amplitude: float, record: Any) -> dict[str, Any]:
+    """The fields of a :class:`SweepResult` that every run has (time, completion, contact loss)."""
     t = record.time_s
     lost = np.flatnonzero(record.min_contact_force_n <= 0.0)
     return {
         "mode": plan.mode,
+        "label": plan.label,
         "direction": direction,
-        "amplitude_n": amplitude,
+        "amplitude_n": float(amplitude),
         "channel": plan.channel,
-        "band_hz": [plan.low_hz, plan.high_hz],
+        "band_hz": (plan.low_hz, plan.high_hz),
         "completed": bool(record.completed),
         "message": record.message,
         "stopped_at_s": float(record.stopped_at_s),
@@ -342,17 +351,14 @@ def _common_summary(plan: BandPlan, direction: Direction, amplitude: float, reco
     }
 
 
-def _identify_into(out: dict[str, Any], frf: Any, plan: BandPlan) -> None:
+def _identify(frf: Any, plan: BandPlan) -> dict[str, Any]:
     """Natural frequency and damping by the single-mode fit (narrow band, isolated mode)."""
     try:
         (estimate,) = identify_modes(frf, [plan.linear_hz], band_hz=(plan.low_hz, plan.high_hz), method="sdof-fit")
-        out["frequency_hz"] = estimate.frequency_hz
-        out["damping_ratio"] = estimate.damping_ratio
-        out["identification"] = estimate.method
+        return {"natural_frequency_hz": estimate.frequency_hz, "damping_ratio": estimate.damping_ratio,
+                "identification": estimate.method}
     except ModeIdentificationError as error:
-        out["frequency_hz"] = None
-        out["damping_ratio"] = None
-        out["identification"] = f"failed: {error}"
+        return {"natural_frequency_hz": None, "damping_ratio": None, "identification": f"failed: {error}"}
 
 
 class _SignalHolder:
@@ -386,29 +392,27 @@ def _uniform_record(plan: BandPlan, record: Any) -> tuple[np.ndarray, np.ndarray
 
 def _process_sweep(
     plan: BandPlan, sweep: SweptSine, direction: Direction, amplitude: float, record: Any
-) -> dict[str, Any]:
+) -> SweepResult:
     """Identification, envelope and contact loss of one simulated sweep."""
     t, force, response = _uniform_record(plan, record)
     force = sweep.force_n(t)
-    out = _common_summary(plan, direction, amplitude, record)
-    if out["contact_loss"]:
-        out["contact_loss_onset_hz"] = float(sweep.instantaneous_frequency_hz(np.array([out["contact_loss_onset_s"]]))[0])
+    common = _common_summary(plan, direction, amplitude, record)
+    if common["contact_loss"]:
+        common["contact_loss_onset_hz"] = float(sweep.instantaneous_frequency_hz(np.array([common["contact_loss_onset_s"]]))[0])
     if not record.completed or t.size < 64:
-        out.update(frequency_hz=None, damping_ratio=None, peak_frequency_hz=None, response_amplitude_um=None)
-        return out
+        return SweepResult(**common)
     frf = frf_from_records(t, force, response, band_hz=(plan.low_hz, plan.high_hz))
-    _identify_into(out, frf, plan)
+    identified = _identify(frf, plan)
     envelope = sweep_envelope(t, force, response, sweep)
     peak_f, peak_a = envelope.peak()
-    out["peak_frequency_hz"] = peak_f
-    out["response_amplitude_um"] = peak_a * 1e6
-    out["frf"] = {
-        "frequency_hz": frf.frequency_hz.tolist(),
-        "real": frf.response_per_force.real.tolist(),
-        "imag": frf.response_per_force.imag.tolist(),
-    }
-    out["envelope"] = envelope.to_dict()
-    return out
+    return SweepResult(
+        **common,
+        **identified,
+        peak_frequency_hz=peak_f,
+        response_amplitude_m=peak_a,
+        frf=FRFCurve(frf.frequency_hz, frf.response_per_force, "fft-ratio"),
+        envelope=envelope,
+    )
 
 
 def run_job(
@@ -418,11 +422,13 @@ def run_job(
     amplitude_n: float,
     out_dir: str | None,
     progress: Any = None,
-) -> dict[str, Any]:
+) -> JobResult:
     """Simulate and process one mode at one force amplitude, up and/or down.
 
-    Runs in a worker process.  ``progress`` is a queue that receives the number of
-    completed time steps; the result is written to ``out_dir`` when it is given.
+    Runs in a worker process (or in-process with one worker).  ``progress`` is a
+    queue that receives the number of completed time steps; the result and its
+    time records are written to ``out_dir`` as a checkpoint
+    (:mod:`comparisons.checkpoints`) when it is given.
     """
     import tomllib
 
@@ -442,7 +448,7 @@ def run_job(
     preload = solve_preload(model)
     modes = linearized_modes(model, 12, method="exudyn")
     setup_s = time.perf_counter() - started
-    sweeps: list[dict[str, Any]] = []
+    sweeps: list[SweepResult] = []
     records: dict[str, np.ndarray] = {}
 
     def report(steps_done: int) -> None:
@@ -475,22 +481,20 @@ def run_job(
         records[f"{direction}_force_n"] = record.actuation_n
         records[f"{direction}_displacement_m"] = record.displacement_m
         records[f"{direction}_min_contact_force_n"] = record.min_contact_force_n
-    result = {
-        "mode": plan.mode,
-        "amplitude_n": amplitude_n,
-        "spec_key": spec.key(design),
-        "complete": all(s["completed"] for s in sweeps),
-        "setup_s": setup_s,
-        "wall_s": time.perf_counter() - started,
-        "exudyn_linear_hz": [float(f) for f in modes.frequencies_hz],
-        "exudyn_labels": list(modes.labels),
-        "preload": preload.to_dict(),
-        "sweeps": sweeps,
-    }
+    result = JobResult(
+        mode=plan.mode,
+        amplitude_n=float(amplitude_n),
+        spec_key=spec.key(design),
+        setup_s=setup_s,
+        wall_s=time.perf_counter() - started,
+        exudyn_linear_hz=tuple(float(f) for f in modes.frequencies_hz),
+        exudyn_labels=tuple(modes.labels),
+        preload=PreloadCheck.from_dict(preload.to_dict()),
+        sweeps=tuple(sweeps),
+    )
     if out_dir is not None:
-        path = Path(out_dir)
-        np.savez_compressed(path / f"{_job_tag(plan.mode, amplitude_n)}.npz", **records)
-        _write_json(path / f"{_job_tag(plan.mode, amplitude_n)}.json", result)
+        write_checkpoint(out_dir, job_tag(plan.mode, amplitude_n), job_key(result.spec_key, plan.mode, amplitude_n),
+                         result.to_dict(), records)
     return result
 
 
@@ -502,44 +506,77 @@ def _steps(plan: BandPlan, spec: FRFRunSpec) -> int:
     return int(round(schedule.total_duration_s / plan.time_step_s))
 
 
-def _job_tag(mode: int, amplitude_n: float) -> str:
-    return f"mode{mode}_{amplitude_n:g}N".replace(".", "p")
+def job_tag(mode: int, amplitude_n: float) -> str:
+    """File name stem of a job's checkpoint: the exact amplitude (shortest round-trip
+    repr, so amplitudes that differ in any digit never share a file)."""
+    return f"mode{mode}_{float(amplitude_n)!r}N".replace(".", "p").replace("+", "")
 
 
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, allow_nan=False))
-    os.replace(tmp, path)
+def job_key(spec_key: str, mode: int, amplitude_n: float) -> dict[str, Any]:
+    """What a job's result depends on: spec and design (``FRFRunSpec.key``), mode, exact amplitude."""
+    return {"spec_key": spec_key, "mode": int(mode), "amplitude_n": float(amplitude_n)}
 
 
 # -- run ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LinearFacts:
+    """What the run's linear FE model says (roller form at the run's fidelity)."""
+
+    modes_hz: tuple[float, ...]
+    labels: tuple[str, ...]
+    damping_ratios: tuple[float, ...]
+    dof: int
+
+
+@dataclass(frozen=True, eq=False)
+class JobFailure:
+    """A job that raised (in its worker) instead of returning a result."""
+
+    mode: int
+    amplitude_n: float
+    message: str
+
+
 @dataclass(frozen=True, eq=False)
 class FRFRunResult:
-    """All jobs (mode x amplitude) of one run."""
+    """All jobs (mode x amplitude) of one run.
+
+    Attributes
+    ----------
+    jobs : tuple of JobResult
+        Finished jobs (complete or stopped early; see ``missing``), in plan order.
+    missing : tuple of (mode, amplitude)
+        Jobs without a complete result (failed, stopped early, or not run because
+        the run was interrupted); ``--resume`` reruns them.
+    failures : tuple of JobFailure
+    interrupted : bool
+        The run was stopped by the user (SIGINT/SIGTERM); finished jobs are kept.
+    reused : int
+        Jobs taken from verified checkpoints (``resume``).
+    """
 
     spec: FRFRunSpec
     plans: tuple[BandPlan, ...]
-    facts: dict[str, Any]
-    jobs: tuple[dict[str, Any], ...]
+    facts: LinearFacts
+    jobs: tuple[JobResult, ...]
     missing: tuple[tuple[int, float], ...]
     wall_s: float
     workers: int
+    failures: tuple[JobFailure, ...] = ()
+    interrupted: bool = False
+    reused: int = 0
+    rejected_checkpoints: tuple[str, ...] = ()
 
     @property
     def linear_hz(self) -> list[float]:
         """Linear FE frequencies of the analysed modes (mode 1, mode 2)."""
         return [p.linear_hz for p in self.plans]
 
-    def sweeps(self) -> list[dict[str, Any]]:
-        return [s for job in self.jobs for s in job["sweeps"]]
+    def sweeps(self, mode: int | None = None) -> list[SweepResult]:
+        return sweeps_of(self.jobs, mode)
 
     def peaks(self) -> list[dict[str, Any]]:
-        keys = (
-            "amplitude_n", "direction", "mode", "frequency_hz", "damping_ratio", "response_amplitude_um",
-            "contact_loss", "peak_frequency_hz", "identification", "contact_loss_onset_hz",
-            "min_contact_force_n", "completed", "message",
-        )
-        return [{k: s.get(k) for k in keys} for s in self.sweeps()]
+        return [s.peak_row() for s in self.sweeps()]
 
     def jumps(self) -> list[dict[str, Any]]:
         """Up/down comparison per mode and amplitude (sweeps only).
@@ -551,11 +588,11 @@ class FRFRunResult:
         out = []
         for plan in self.plans:
             pairs = []
-            for job in sorted((j for j in self.jobs if j["mode"] == plan.mode), key=lambda j: j["amplitude_n"]):
-                by_dir = {s["direction"]: s for s in job["sweeps"]}
+            for job in sorted((j for j in self.jobs if j.mode == plan.mode), key=lambda j: j.amplitude_n):
+                by_dir = {s.direction: s for s in job.sweeps}
                 up, down = by_dir.get("up"), by_dir.get("down")
-                if up and down and "envelope" in up and "envelope" in down:
-                    pairs.append((job["amplitude_n"], _envelope(up), _envelope(down)))
+                if up and down and up.envelope is not None and down.envelope is not None:
+                    pairs.append((job.amplitude_n, up.envelope, down.envelope))
             if not pairs:
                 continue
             baseline = detect_jump(pairs[0][1], pairs[0][2]).peak_shift
@@ -570,7 +607,7 @@ class FRFRunResult:
         """Smallest amplitude with contact loss, per mode."""
         out: dict[str, float | None] = {}
         for plan in self.plans:
-            lost = [s["amplitude_n"] for s in self.sweeps() if s["mode"] == plan.mode and s["contact_loss"]]
+            lost = [s.amplitude_n for s in self.sweeps(plan.mode) if s.contact_loss]
             out[str(plan.mode)] = min(lost) if lost else None
         return out
 
@@ -582,14 +619,19 @@ class FRFRunResult:
             "jumps": self.jumps(),
             "contact_loss_onset_n": self.contact_loss_onset_n(),
             "contact_loss_estimate_n": {str(p.mode): p.contact_loss_force_n for p in self.plans},
-            "exudyn_linear_hz": self.jobs[0]["exudyn_linear_hz"] if self.jobs else None,
-            "linear_modes_hz": self.facts["linear_modes_hz"],
+            "exudyn_linear_hz": list(self.jobs[0].exudyn_linear_hz) if self.jobs else None,
+            "linear_modes_hz": list(self.facts.modes_hz),
+            "linear_labels": list(self.facts.labels),
             "linear_damping_ratios": [p.damping_ratio for p in self.plans],
             "bands": [asdict(p) for p in self.plans],
             "study_model_hz": list(STUDY_MODEL_HZ),
             "study_experiment_hz": list(STUDY_EXPERIMENT_HZ),
             "spec": self.spec.to_dict(),
             "missing": [{"mode": m, "amplitude_n": a} for m, a in self.missing],
+            "failures": [{"mode": f.mode, "amplitude_n": f.amplitude_n, "message": f.message} for f in self.failures],
+            "interrupted": self.interrupted,
+            "reused_checkpoints": self.reused,
+            "rejected_checkpoints": list(self.rejected_checkpoints),
             "wall_s": self.wall_s,
             "workers": self.workers,
         }
@@ -607,7 +649,7 @@ class FRFRunResult:
             )
         lines += [
             "",
-            f"  {'mode':>4} {'F [N]':>8} {'dir':>4} {'f_id [Hz]':>10} {'zeta':>7} {'f_peak [Hz]':>11} {'A [um]':>9}  contact loss",
+            f"  {'mode':>4} {'F [N]':>8} {'dir':>4} {'f_id [Hz]':>10} {'zeta':>7} {'f_peak [Hz]':>11} {'A [µm]':>9}  contact loss",
         ]
 
         def num(x: Any, fmt: str) -> str:
@@ -635,6 +677,12 @@ class FRFRunResult:
             "  contact loss from: "
             + ", ".join(f"mode {m}: {'none in this run' if v is None else f'{v:g} N'}" for m, v in onset.items())
         )
+        for failure in self.failures:
+            lines.append(f"  failed: mode {failure.mode} at {failure.amplitude_n:g} N: {failure.message}")
+        for note in self.rejected_checkpoints:
+            lines.append(f"  checkpoint not reused: {note}")
+        if self.interrupted:
+            lines.append("  interrupted: the finished jobs are kept")
         if self.missing:
             lines.append(
                 "  incomplete: " + ", ".join(f"mode {m} at {a:g} N" for m, a in self.missing) + " (see messages; --resume reruns them)"
@@ -642,25 +690,12 @@ class FRFRunResult:
         return "\n".join(lines)
 
 
-def _envelope(sweep: dict[str, Any]) -> Any:
-    from .nonlinear import Envelope
-
-    env = sweep["envelope"]
-    return Envelope(
-        np.asarray(env["frequency_hz"]),
-        np.asarray(env["amplitude"]),
-        np.radians(np.asarray(env["phase_deg"])),
-        np.zeros(len(env["frequency_hz"])),
-        env["direction"],
-    )
-
-
 def run_frf(
     design: PRSADesign,
     spec: FRFRunSpec = FRFRunSpec(),
     out_dir: str | Path | None = None,
     resume: bool = False,
-    progress: bool = True,
+    progress: bool = False,
     workers: int | None = None,
 ) -> FRFRunResult:
     """Run (or resume) an FRF run; independent (mode, amplitude) jobs run in parallel processes.
@@ -670,73 +705,192 @@ def run_frf(
     design : PRSADesign
     spec : FRFRunSpec
     out_dir : path, optional
-        Checkpoint directory; every finished job is written there at once.
+        Checkpoint directory; every finished job is written there at once
+        (:mod:`comparisons.checkpoints`).  The directory is locked while the run
+        writes into it: a second run into the same directory raises
+        :class:`DirectoryLockedError`.
     resume : bool
-        Reuse finished jobs in ``out_dir`` whose spec fingerprint matches.
+        Reuse the jobs in ``out_dir`` whose checkpoints verify for exactly this
+        spec, design, mode and amplitude; anything else is recomputed and listed
+        in ``rejected_checkpoints``.
     progress : bool
-        Show a progress bar over all time steps (rate, remaining time).
+        Show a progress bar over all time steps (rate, remaining time); off by default.
     workers : int, optional
-        Processes (default: ``min(jobs, cpu_count)``).
+        Processes (default: ``min(jobs, cpu_count)``); with one worker the jobs
+        run in this process.
+
+    An interrupt (Ctrl-C, or SIGTERM turned into KeyboardInterrupt by the CLI)
+    stops the worker processes within seconds; the finished jobs are returned
+    with ``interrupted=True`` (and are on disk).  Worker processes end with their
+    parent (Linux: ``PR_SET_PDEATHSIG``), so a killed run leaves none behind.
     """
     started = time.perf_counter()
     plans, facts = plan_run(design, spec)
     key = spec.key(design)
     path = Path(out_dir) if out_dir is not None else None
     jobs = [(plan, amplitude) for plan in plans for amplitude in plan.amplitudes_n]
-    done: dict[tuple[int, float], dict[str, Any]] = {}
-    if path is not None:
-        path.mkdir(parents=True, exist_ok=True)
-        _write_json(path / "run.json", {"spec": spec.to_dict(), "spec_key": key, "plans": [asdict(p) for p in plans]})
-        if resume:
-            for plan, amplitude in jobs:
-                file = path / f"{_job_tag(plan.mode, amplitude)}.json"
-                if file.exists():
-                    data = json.loads(file.read_text())
-                    if data.get("spec_key") == key and data.get("complete"):
-                        done[(plan.mode, amplitude)] = data
-    todo = [(plan, a) for plan, a in jobs if (plan.mode, a) not in done]
-    n_workers = max(1, min(len(todo), workers or os.cpu_count() or 1)) if todo else 0
-    design_toml = design_to_toml(design)
-    total_steps = sum(_steps(plan, spec) for plan, _ in todo) * len(spec.directions)
-    results: dict[tuple[int, float], dict[str, Any]] = dict(done)
-    if todo:
-        context = multiprocessing.get_context("spawn")
-        with context.Manager() as manager:
-            queue = manager.Queue()
-            bar_thread, stop = _progress_thread(queue, total_steps, progress)
-            try:
-                with concurrent.futures.ProcessPoolExecutor(max_workers=n_workers, mp_context=context) as pool:
-                    futures = {
-                        pool.submit(run_job, design_toml, spec, plan, a, None if path is None else str(path), queue): (plan.mode, a)
-                        for plan, a in todo
-                    }
-                    for future in concurrent.futures.as_completed(futures):
-                        job = futures[future]
-                        try:
-                            results[job] = future.result()
-                        except Exception as error:  # keep the others; report this one
-                            print(
-                                f"prsa: mode {job[0]} at {job[1]:g} N failed: {type(error).__name__}: {error}",
-                                file=sys.stderr,
-                            )
-            finally:
-                stop.set()
-                bar_thread.join()
+    lock = directory_lock(path) if path is not None else contextlib.nullcontext()
+    with lock:
+        done: dict[tuple[int, float], JobResult] = {}
+        rejected: list[str] = []
+        if path is not None:
+            atomic_write_text(path / "run.json", json.dumps({"spec": spec.to_dict(), "spec_key": key,
+                                                             "plans": [asdict(p) for p in plans]}))
+            if resume:
+                for plan, amplitude in jobs:
+                    payload, problem = read_checkpoint(path, job_tag(plan.mode, amplitude), job_key(key, plan.mode, amplitude))
+                    if payload is not None:
+                        job = JobResult.from_dict(payload)
+                        if job.complete:
+                            done[(plan.mode, amplitude)] = job
+                            continue
+                        problem = "stopped early"
+                    if problem != "missing":
+                        rejected.append(f"mode {plan.mode} at {amplitude:g} N: {problem}; recomputed")
+                        logger.warning("checkpoint of mode %d at %g N not reused: %s", plan.mode, amplitude, problem)
+        todo = [(plan, a) for plan, a in jobs if (plan.mode, a) not in done]
+        n_workers = max(1, min(len(todo), workers or os.cpu_count() or 1)) if todo else 0
+        total_steps = sum(_steps(plan, spec) for plan, _ in todo) * len(spec.directions)
+        results: dict[tuple[int, float], JobResult] = dict(done)
+        failures: list[JobFailure] = []
+        interrupted = False
+        if todo:
+            out = None if path is None else str(path)
+            runner = _run_in_process if n_workers == 1 else _run_in_pool
+            interrupted = runner(design_to_toml(design), spec, todo, out, n_workers, total_steps, progress, results, failures)
     ordered = tuple(results[(p.mode, a)] for p, a in jobs if (p.mode, a) in results)
-    missing = tuple((p.mode, a) for p, a in jobs if (p.mode, a) not in results or not results[(p.mode, a)].get("complete"))
-    return FRFRunResult(spec, tuple(plans), facts, ordered, missing, time.perf_counter() - started, n_workers)
+    missing = tuple((p.mode, a) for p, a in jobs if (p.mode, a) not in results or not results[(p.mode, a)].complete)
+    return FRFRunResult(spec, tuple(plans), facts, ordered, missing, time.perf_counter() - started, n_workers,
+                        tuple(failures), interrupted, len(done), tuple(rejected))
+
+
+JobList = list[tuple[BandPlan, float]]
+
+
+def _run_in_process(
+    design_toml: str, spec: FRFRunSpec, todo: JobList, out: str | None, n_workers: int, total_steps: int,
+    progress: bool, results: dict[tuple[int, float], JobResult], failures: list[JobFailure],
+) -> bool:
+    """One worker: the jobs one after another in this process (no child processes,
+    so it also runs inside a daemonic worker, e.g. of a Dask cluster).  Returns
+    whether it was interrupted."""
+    bar = _progress_bar(total_steps, progress)
+    queue = _BarQueue(bar)
+    try:
+        for plan, amplitude in todo:
+            try:
+                results[(plan.mode, amplitude)] = run_job(design_toml, spec, plan, amplitude, out, queue)
+            except Exception as error:  # keep the others; report this one
+                failures.append(JobFailure(plan.mode, amplitude, f"{type(error).__name__}: {error}"))
+                logger.error("mode %d at %g N failed: %s: %s", plan.mode, amplitude, type(error).__name__, error)
+    except KeyboardInterrupt:
+        return True
+    finally:
+        if bar is not None:
+            bar.close()
+    return False
+
+
+def _run_in_pool(
+    design_toml: str, spec: FRFRunSpec, todo: JobList, out: str | None, n_workers: int, total_steps: int,
+    progress: bool, results: dict[tuple[int, float], JobResult], failures: list[JobFailure],
+) -> bool:
+    """Jobs in a pool of spawned processes that ignore SIGINT and die with their
+    parent; an interrupt terminates them.  Returns whether it was interrupted."""
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    bar_thread, stop = _progress_thread(queue, total_steps, progress)
+    pool = concurrent.futures.ProcessPoolExecutor(
+        max_workers=n_workers, mp_context=context, initializer=_init_worker, initargs=(queue,)
+    )
+    interrupted = False
+    try:
+        futures = {pool.submit(_pool_job, design_toml, spec, plan, a, out): (plan.mode, a) for plan, a in todo}
+        for future in concurrent.futures.as_completed(futures):
+            job = futures[future]
+            try:
+                results[job] = future.result()
+            except Exception as error:  # keep the others; report this one
+                failures.append(JobFailure(job[0], job[1], f"{type(error).__name__}: {error}"))
+                logger.error("mode %d at %g N failed: %s: %s", job[0], job[1], type(error).__name__, error)
+    except KeyboardInterrupt:
+        interrupted = True
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+        stop.set()
+        bar_thread.join()
+        queue.close()
+        queue.join_thread()
+    return interrupted
+
+
+_WORKER_QUEUE: Any = None
+
+
+def _init_worker(queue: Any) -> None:
+    """Worker set-up: progress queue, SIGINT ignored (the parent stops the workers),
+    die with the parent (Linux prctl PR_SET_PDEATHSIG), one BLAS thread."""
+    global _WORKER_QUEUE
+    _WORKER_QUEUE = queue
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    try:
+        import threadpoolctl
+
+        threadpoolctl.threadpool_limits(1)
+    except Exception:  # pragma: no cover - optional speed-up only
+        pass
+
+
+def _pool_job(design_toml: str, spec: FRFRunSpec, plan: BandPlan, amplitude_n: float, out_dir: str | None) -> JobResult:
+    """:func:`run_job` in a pool worker, reporting progress to the worker's queue."""
+    return run_job(design_toml, spec, plan, amplitude_n, out_dir, _WORKER_QUEUE)
+
+
+def _die_with_parent() -> None:
+    """Ask the kernel to SIGKILL this process when its parent dies (Linux only)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
+    except OSError:  # pragma: no cover
+        pass
+
+
+class _BarQueue:
+    """A queue-like sink that advances a progress bar directly (in-process runs)."""
+
+    def __init__(self, bar: Any) -> None:
+        self.bar = bar
+
+    def put(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+
+def _progress_bar(total: int, enabled: bool) -> Any:
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="step", desc="time steps", smoothing=0.05, file=sys.stderr)
 
 
 def _progress_thread(queue: Any, total: int, enabled: bool) -> tuple[threading.Thread, threading.Event]:
     stop = threading.Event()
 
     def consume() -> None:
-        bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, unit="step", desc="time steps", smoothing=0.05)
-        while not stop.is_set() or not queue.empty():
+        bar = _progress_bar(total, enabled)
+        while not stop.is_set():
             try:
                 n = queue.get(timeout=0.2)
             except Exception:

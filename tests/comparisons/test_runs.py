@@ -51,16 +51,14 @@ def test_small_amplitude_regression(small_amplitude):
     plans, facts, jobs = small_amplitude
     reference = linear_reference(REDUCED, SPEC, plans, points=120)
     for plan, job in zip(plans, jobs):
-        (sweep,) = job["sweeps"]
-        assert sweep["completed"] and not sweep["contact_loss"]
-        exudyn = job["exudyn_linear_hz"]
-        f_exudyn = exudyn[0] if plan.mode == 1 else [f for f, l in zip(exudyn, job["exudyn_labels"]) if l == "axial"][0]
-        assert sweep["frequency_hz"] == pytest.approx(f_exudyn, rel=5e-3)
-        assert sweep["frequency_hz"] == pytest.approx(plan.linear_hz, rel=1e-2)
-        assert sweep["damping_ratio"] == pytest.approx(plan.damping_ratio, rel=0.15)
+        (sweep,) = job.sweeps
+        assert sweep.completed and not sweep.contact_loss
+        f_exudyn = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial")
+        assert sweep.natural_frequency_hz == pytest.approx(f_exudyn, rel=5e-3)
+        assert sweep.natural_frequency_hz == pytest.approx(plan.linear_hz, rel=1e-2)
+        assert sweep.damping_ratio == pytest.approx(plan.damping_ratio, rel=0.15)
         f_ref, h_ref = reference[plan.mode]
-        f = np.asarray(sweep["frf"]["frequency_hz"])
-        h = np.asarray(sweep["frf"]["real"]) + 1j * np.asarray(sweep["frf"]["imag"])
+        f, h = sweep.frf.frequency_hz, sweep.frf.response_per_force
         near = np.abs(f - plan.linear_hz) < 2 * plan.damping_ratio * plan.linear_hz
         ratio = np.abs(h[near]) / np.interp(f[near], f_ref, np.abs(h_ref))
         assert np.all(np.abs(ratio - 1) < 0.05), ratio
@@ -73,7 +71,7 @@ def test_checkpoint_and_resume(tmp_path):
     files = sorted(p.name for p in tmp_path.glob("mode*"))
     assert files == ["mode1_0p05N.json", "mode1_0p05N.npz"]
     saved = json.loads((tmp_path / "mode1_0p05N.json").read_text())
-    assert saved["complete"] and saved["spec_key"] == spec.key(REDUCED)
+    assert saved["payload"]["complete"] and saved["key"]["spec_key"] == spec.key(REDUCED)
     again = run_frf(REDUCED, spec, tmp_path, resume=True, progress=False, workers=1)
     assert again.workers == 0  # nothing left to simulate
     assert again.peaks()[0]["frequency_hz"] == first.peaks()[0]["frequency_hz"]
@@ -97,8 +95,9 @@ def test_stepped_sine_matches_sweep():
     plans, _ = plan_run(REDUCED, spec)
     plan = plans[1]
     job = run_job(design_to_toml(REDUCED), spec, plan, plan.amplitudes_n[0], None)
-    (sweep,) = job["sweeps"]
-    assert sweep["completed"] and sweep["points"] == 13
-    assert sweep["steady_state_points"] >= 11
-    assert sweep["frequency_hz"] == pytest.approx(plan.linear_hz, rel=1e-2)
-    assert sweep["damping_ratio"] == pytest.approx(plan.damping_ratio, rel=0.2)
+    (sweep,) = job.sweeps
+    assert sweep.completed and sweep.points == 13
+    assert sweep.steady_state_points >= 11
+    assert sweep.frf.kind == "first-harmonic"
+    assert sweep.natural_frequency_hz == pytest.approx(plan.linear_hz, rel=1e-2)
+    assert sweep.damping_ratio == pytest.approx(plan.damping_ratio, rel=0.2)
