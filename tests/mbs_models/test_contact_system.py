@@ -1,0 +1,67 @@
+"""The PRSA contact system (full and reduced) against the linear model it comes from."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mbs_models.contact_system import contact_system, reduce_contact_system
+from mbs_models.linear import build_linear_model, direct_receptance, solve_modes
+from mbs_models.presets import get_preset
+from tests.reduced import REDUCED
+
+
+@pytest.fixture(scope="module")
+def setup():
+    options = get_preset("study-calibrated").options_for("roller")
+    model = build_linear_model(REDUCED, options)
+    b = np.array([0.0, 0.0, 1.0]) @ model.point_map(0.0)
+    c = np.array([0.0, 0.0, 1.0]) @ model.point_map(float(model.mesh.thread_z_m[-1]))
+    return model, b, c, contact_system(model, b, c)
+
+
+def test_linearisation_is_the_linear_model(setup):
+    model, b, c, system = setup
+    m, k = model.reduced()
+    assert np.allclose(system.tangent_stiffness(), k, rtol=0, atol=1e-9 * np.abs(k).max())
+    assert np.allclose(system.tangent_damping(), model.reduced_damping(), rtol=0, atol=1e-9 * np.abs(model.reduced_damping()).max())
+    f = np.linspace(100.0, 400.0, 7)
+    assert np.allclose(system.receptance(f), direct_receptance(model, f, b, c), rtol=1e-9)
+
+
+def test_preload_is_in_balance(setup):
+    _, _, _, system = setup
+    force = system.law.force_n(system.preload_approach_m)
+    assert np.allclose(force, system.law.preload_n, rtol=1e-12)
+    residual = system.gap_map.T @ force - system.static_force
+    assert np.max(np.abs(residual)) <= 1e-12 * np.max(np.abs(system.static_force))
+    assert system.contact_count == 2 * model_contacts(setup)
+
+
+def model_contacts(setup) -> int:
+    return setup[0].contacts.count
+
+
+def test_reduction_converges_to_the_full_receptance(setup):
+    model, b, c, system = setup
+    full = solve_modes(model, 30)
+    f1 = float(full.frequencies_hz[full.elastic[0]])
+    axial = float(full.frequencies_hz[full.first_of("axial")])
+    f = np.array([0.9 * axial, axial, 1.1 * axial])
+    exact = system.receptance(f)
+    errors = []
+    for modes in (4, 10, 20):
+        reduced = reduce_contact_system(system, modes)
+        errors.append(float(np.max(np.abs(reduced.receptance(f) / exact - 1.0))))
+    assert errors[-1] < 1e-3 and errors[-1] < errors[0]
+    reduced = reduce_contact_system(system, 12)
+    assert np.any(np.isclose(reduced.reduction.frequencies_hz, f1, rtol=1e-6))
+
+
+def test_static_correction_makes_the_static_response_exact(setup):
+    _, _, _, system = setup
+    exact = system.receptance(np.array([0.0]))[0]
+    plain = reduce_contact_system(system, 3, static_corrections=False).receptance(np.array([0.0]))[0]
+    corrected = reduce_contact_system(system, 3).receptance(np.array([0.0]))[0]
+    assert abs(plain / exact - 1) > 1e-6
+    assert corrected == pytest.approx(exact, rel=1e-8)
