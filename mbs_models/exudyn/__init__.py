@@ -149,7 +149,7 @@ from .energy import mechanical_energy_j
 from .linearize import LinearizationMethod, linearized_modes
 from .oscillator import build_hertz_oscillator, integrator_frequency_error
 from .preload import solve_preload
-from .simulate import StopRule, simulate
+from .simulate import StopRule, ode2_offset_from_linear, simulate
 from .system import CONTACT_LAWS, USER_FUNCTION_KINDS, ContactLaw, UserFunctionKind, quiet_console, rotation_matrices_rxyz
 from .types import (
     Actuation,
@@ -180,6 +180,7 @@ __all__ = [
     "integrator_frequency_error",
     "linearized_modes",
     "mechanical_energy_j",
+    "ode2_offset_from_linear",
     "quiet_console",
     "rotation_matrices_rxyz",
     "simulate",

@@ -31,6 +31,7 @@ def simulate(
     adaptive_step: bool = False,
     check_contacts_every_step: bool = False,
     on_step: Callable[[int], None] | None = None,
+    initial_offset: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TimeResult:
     """Time integration from the preloaded static state (generalized-alpha).
 
@@ -80,6 +81,12 @@ def simulate(
     on_step : callable, optional
         ``on_step(steps_done)`` after every step; cheap (no state is read), for
         progress reporting from worker processes.
+    initial_offset : (ndarray, ndarray), optional
+        ODE2 displacements and velocities added to the preloaded state at t = 0
+        (e.g. a periodic solution of the harmonic balance mapped to Exudyn's
+        coordinates, :func:`ode2_offset_from_linear`); the recorded displacement
+        is still measured from the preloaded state, and the model's initial state
+        is restored afterwards.
     """
     duration = _check_positive("duration_s", duration_s, unit="s")
     step = _check_positive("time_step_s", time_step_s, high=duration, unit="s")
@@ -102,6 +109,7 @@ def simulate(
     )
     recorder = _Recorder(model, reader, steps // output_every + 2, output_every, stop_on, check_contacts_every_step)
     recorder.on_step = on_step
+    restore = _apply_initial_offset(model, initial_offset)
     q0, v0 = _state_vectors(model, "initial")
     recorder.record(0.0, q0, v0, force_min=recorder.min_force(q0, v0))
     bar = _progress_bar(steps, progress)
@@ -125,6 +133,8 @@ def simulate(
         wall = time.perf_counter() - started
         model._state.actuation_on = False
         mbs.SetPostStepUserFunction(0)
+        if restore is not None:
+            restore()
         if bar is not None:
             bar.close()
     del exu
@@ -272,3 +282,40 @@ class _Recorder:
             wall_time_s=wall,
             steps=self.steps,
         )
+
+
+def _apply_initial_offset(model: ExudynModel, offset: tuple[np.ndarray, np.ndarray] | None) -> Callable[[], None] | None:
+    """Add ``offset`` to the model's initial state; returns the function that restores it."""
+    if offset is None:
+        return None
+    exu = _exu()
+    data = model.mbs.systemData
+    initial = exu.ConfigurationType.Initial
+    q0 = np.asarray(data.GetODE2Coordinates(configuration=initial), dtype=float)
+    v0 = np.asarray(data.GetODE2Coordinates_t(configuration=initial), dtype=float)
+    dq, dv = (np.asarray(x, dtype=float) for x in offset)
+    if dq.shape != q0.shape or dv.shape != v0.shape:
+        raise ValueError(f"initial_offset must be two ODE2 vectors of length {q0.size}, got {dq.shape} and {dv.shape}")
+    data.SetODE2Coordinates(q0 + dq, configuration=initial)
+    data.SetODE2Coordinates_t(v0 + dv, configuration=initial)
+
+    def restore() -> None:
+        data.SetODE2Coordinates(q0, configuration=initial)
+        data.SetODE2Coordinates_t(v0, configuration=initial)
+
+    return restore
+
+
+def ode2_offset_from_linear(model: ExudynModel, displacement: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exudyn ODE2 offsets of a state given on the linear model's full DOF vector.
+
+    Uses :meth:`ExudynModel.linear_dof_map` (screw ``ux, uy, uz, rx, ry`` = Exudyn
+    ``q0, q1, q2, q3, -q5`` at small rotations; rollers and nut one to one); the
+    locked torsion coordinates stay 0.
+    """
+    ex, lin, sign = model.linear_dof_map()
+    dq = np.zeros(model.ode2_size)
+    dv = np.zeros(model.ode2_size)
+    dq[ex] = sign * np.asarray(displacement, dtype=float)[lin]
+    dv[ex] = sign * np.asarray(velocity, dtype=float)[lin]
+    return dq, dv

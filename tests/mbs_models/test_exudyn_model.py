@@ -405,3 +405,37 @@ def test_hunt_crossley_needs_the_vectorized_contacts() -> None:
     model = em.build_exudyn_model(REDUCED, options, user_function="vectorized")
     preload = em.solve_preload(model)
     assert preload.force_error < 1e-6
+
+
+def test_initial_offset_from_a_linear_mode_is_a_free_vibration_of_that_mode() -> None:
+    """A linear mode shape mapped to Exudyn's coordinates (ode2_offset_from_linear) and
+    released without damping vibrates at the mode's frequency with the mode's amplitude
+    at the sensor: the mapping of DOF and signs is right."""
+    from mbs_models.linear import build_linear_model, solve_modes
+
+    options = ModelOptions(form="roller", beam_theory="exudyn-linear")
+    linear = solve_modes(build_linear_model(REDUCED, options), 20)
+    axial = linear.first_of("axial")
+    f = float(linear.frequencies_hz[axial])
+    shape = linear.shapes[:, axial]
+    z_sensor = float(linear.model.mesh.thread_z_m[-1])
+    sensor = np.array([0.0, 0.0, 1.0]) @ linear.model.point_map(z_sensor)
+    scale = 1e-7 / abs(sensor @ shape)  # 0.1 um at the sensor
+    model = em.build_exudyn_model(REDUCED, options, user_function="vectorized")
+    em.solve_preload(model)
+    offset = em.ode2_offset_from_linear(model, scale * shape, np.zeros_like(shape))
+    periods = 6
+    record = em.simulate(model, periods / f, 1.0 / (f * 200), progress=False, spectral_radius=1.0, initial_offset=offset)
+    z = record.displacement_m[:, 2]
+    assert record.completed
+    assert z[0] == pytest.approx(scale * (sensor @ shape), rel=1e-6)
+    assert np.max(np.abs(z)) == pytest.approx(abs(z[0]), rel=0.01)
+    # period from the zero crossings
+    t = record.time_s
+    i = np.flatnonzero((z[:-1] < 0) & (z[1:] >= 0))
+    crossings = t[i] - z[i] * (t[i + 1] - t[i]) / (z[i + 1] - z[i])
+    assert 1.0 / np.mean(np.diff(crossings)) == pytest.approx(f, rel=2e-3)
+    # the model's preloaded initial state is restored afterwards
+    q, _ = em.types._state_vectors(model, "initial")
+    again = em.simulate(model, 1.0 / f, 1.0 / (f * 50), progress=False)
+    assert np.max(np.abs(again.displacement_m)) < 1e-15
