@@ -39,7 +39,7 @@ from benchmarks.common import (
     peak_rss_mb,
 )
 
-#: The scouting step of the issue, for the per-step costs [s].
+#: Time step of the per-step cost benchmark [s] (fixed, so that runs of different versions compare).
 STEP_COST_TIME_STEP_S = 2.0e-5
 
 

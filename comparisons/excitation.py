@@ -42,8 +42,8 @@ def recommended_tail_s(frequency_hz: float, damping_ratio: float, time_constants
     """Zero-force time after a sweep that records the free decay of a mode.
 
     ``T_tail = n tau = n / (2 pi f zeta)`` with the envelope time constant
-    ``tau = 1 / (zeta omega)`` and ``n = 10`` by default.  Scouting (NOTES.md
-    sec. 2): a record that stops 3.4 tau after the resonance is passed biases the
+    ``tau = 1 / (zeta omega)`` and ``n = 10`` by default.  Measured on an SDOF
+    oscillator during development: a record that stops 3.4 tau after the resonance is passed biases the
     identified damping by -10 %, 6.8 tau by -2 %, 13.6 tau by -0.2 %.
 
     Parameters
@@ -306,7 +306,7 @@ class SteppedSine:
     into blocks of ``periods_per_block`` whole periods and the first-harmonic ratio
     H_k of block k is accepted when ``|H_k - H_(k-1)| < tolerance |H_k|`` after at
     least ``min_blocks`` blocks (:func:`comparisons.frf.stepped_sine_point`).
-    Scouting (NOTES.md sec. 3): the residual transient error is about
+    Measured on an SDOF oscillator during development: the residual transient error is about
     ``tolerance / (1 - exp(-T_block / tau))``, so use blocks ``T_block >~ tau`` or a
     proportionally tighter tolerance; 20 periods and 1e-3 gave <= 2e-3 on a 1 % SDOF.
 

@@ -381,7 +381,7 @@ def stepped_sine_point(time_s: ArrayLike, force_n: ArrayLike, response_m: ArrayL
     :func:`first_harmonic` of response and force over that block (the phase
     reference cancels).  The dwell is accepted at the first k >= ``min_blocks``
     with ``|H_k - H_(k-1)| < tolerance |H_k|``; the residual transient error is
-    then about ``tolerance / (1 - exp(-T_block / tau))`` (NOTES.md sec. 3).
+    then about ``tolerance / (1 - exp(-T_block / tau))`` (measured on an SDOF oscillator).
 
     Parameters
     ----------
@@ -534,8 +534,8 @@ def _peak_near(frf: FRF, frequency_hz: float, damping_ratio: float) -> float:
 def _quiet_sdypy() -> Iterator[Any]:
     """Import sdypy.EMA lazily and silence it for the duration of the block.
 
-    ``select_closest_poles`` always wraps its loop in ``tqdm`` (no switch, NOTES.md
-    sec. 1), so ``sdypy.EMA.stabilization.tqdm`` is replaced by an identity for the
+    ``select_closest_poles`` always wraps its loop in ``tqdm`` (no switch in
+    sdypy-EMA 0.31.0), so ``sdypy.EMA.stabilization.tqdm`` is replaced by an identity for the
     block and restored afterwards; its warnings (band clamping, deprecations) are
     suppressed.  Not thread-safe with concurrent sdypy users.
     """
@@ -562,7 +562,7 @@ def _lscf_modes(frf: FRF, guesses_hz: Sequence[float], order: int) -> list[tuple
     f_window=2 SEARCH_FRACTION g)``.  Accepted only if ``f > 0``,
     ``|f - g| <= SEARCH_FRACTION g``, ``0 < zeta < MAX_DAMPING_RATIO`` and f inside
     the band; sdypy otherwise returns -0.0 or the nearest other pole silently
-    (NOTES.md sec. 1, gotcha 1).  Needs a uniform grid that is a multiple of its
+    (sdypy-EMA 0.31.0; tests/comparisons/test_frf.py checks the guard).  Needs a uniform grid that is a multiple of its
     step (sdypy zero-pads down to 0 Hz; a misaligned grid biases f by ~0.03 %).
     """
     frequency = frf.frequency_hz
@@ -696,8 +696,8 @@ def identify_modes(frf: FRF, guesses_hz: Sequence[float], band_hz: tuple[float, 
         guess, ``0 < zeta < 0.3``, not the pole of another guess.  A mode that
         fails falls back to ``"sdof-fit"`` (and says so in ``method``); so does
         every mode on a non-uniform grid.  Give a band of about +-40 % or more
-        around an isolated mode (narrower bands cost LSCF accuracy, NOTES.md
-        sec. 1).
+        around an isolated mode (narrower bands cost LSCF accuracy: ±0.05 %
+        scatter measured in narrow bands).
     ``"sdof-fit"``
         Complex least-squares fit of one mode plus a constant and a linear residual,
         ``A / (f_r^2 - f^2 + 2 i zeta f_r f) + R0 + R1 (f - f_p)``, in a window

@@ -65,7 +65,7 @@ class EndSupport:
 
 @dataclass(frozen=True)
 class DampingSpec:
-    """Damping of the dynamic models (all exposed; defaults in ``docs/damping.md``).
+    """Damping of the dynamic models (all exposed; the presets' defaults and their reasoning in ``docs/frf.md``).
 
     Attributes
     ----------

@@ -54,7 +54,7 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
 * **Contacts, Hertz law** (``ObjectConnectorCartesianSpringDamper``, one shared
   symbolic user function; data ``stiffness = [k, c, g0]``, ``damping = n``): the
   force acts along the FIXED global normal n (a force following the line between
-  the points adds spurious geometric stiffness, see the scouting notes),
+  the points adds spurious geometric stiffness, measured during development),
   unilateral ``F = <k <g0 + delta>_+^1.5 + c d(delta)/dt>_+``, viscous damping
   only in contact, ``delta = n . (u_a - u_b)``.  Screw side: from the screw flank
   point p (on the cross-section of a node, offset r_s) to the roller; nut side:
@@ -114,7 +114,7 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
 * **Contact positions inside elements** (lumped contacts at group means between
   nodes, or ``MeshSpec.zone_elements``) are attached inside the element.  Exudyn
   interpolates their position on SE(3) but applies their forces with linear
-  shape functions (0.25 % inconsistency in scouting); the linear model with
+  shape functions (0.25 % inconsistency measured in exudyn 1.13.6); the linear model with
   ``"exudyn-linear"`` interpolates linearly.  On the reduced test model the
   frequencies still agreed to 3e-6; :attr:`ExudynModel.off_node_contacts` counts
   such contacts.  With the default per-thread mesh and ``lumped_contacts = N``
@@ -131,7 +131,7 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
   its one-sided differences with one relative step for all coordinates split
   mode pairs by ~1e-5 (``method="exudyn"`` adds the loads' Jacobian to it).
 
-Solver settings (scouting, exudyn 1.13.6): numerical differentiation with
+Solver settings (measured with exudyn 1.13.6): numerical differentiation with
 ``minimumCoordinateSize = 1e-4`` (the default 1e-2 biases Hertz tangents by
 -2e-5), ``adaptInitialResidual = False`` in the static solver (otherwise false
 convergence after the first Hertz overshoot), EigenSparse, solution file off,

@@ -52,7 +52,7 @@ def _hertz_user_function(kind: UserFunctionKind) -> Callable[..., Any]:
     marker 1), ``offset`` = reference ``p1 - p0``.  Exudyn passes
     ``u = p1 - p0 - offset`` and ``v = v1 - v0``; the approach is
     ``delta = g0 - n . u``; the returned vector acts on marker 0, its negative on
-    marker 1 (checked in the scouting).
+    marker 1 (checked by tests/mbs_models/test_exudyn_vectorized.py against the vectorized law).
     """
     if kind == "python":
 

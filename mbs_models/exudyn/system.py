@@ -18,7 +18,7 @@ CONTACT_LAWS: tuple[str, ...] = ("hertz", "linear")
 SCREW_REFERENCE_ROTATION = (math.pi / 2.0, 0.0, math.pi / 2.0)
 #: Interference of the first static solve, as a fraction of the expected approach.
 INTERFERENCE_FRACTION = 0.5
-#: ``numericalDifferentiation.minimumCoordinateSize`` (scouting: 1e-4 is best).
+#: ``numericalDifferentiation.minimumCoordinateSize`` (1e-4 measured best: the default 1e-2 biases Hertz tangents by -2e-5).
 MINIMUM_COORDINATE_SIZE = 1.0e-4
 
 

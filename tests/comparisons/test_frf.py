@@ -129,7 +129,7 @@ def test_sdof_fit_fallback_on_a_non_uniform_grid():
 def test_wrong_guesses_are_rejected_not_silently_moved():
     f = np.arange(0.0, 500.0, 0.25)
     frf = FRF(f, modal_receptance(f, F0_HZ, 0.01, 1.0), None, "analytic")
-    # sdypy alone returns the 182 Hz pole for a 400 Hz guess (NOTES.md gotcha 1)
+    # sdypy alone returns the 182 Hz pole for a 400 Hz guess (sdypy-EMA 0.31.0 without our guard)
     with pytest.raises(ModeIdentificationError, match=r"guesses_hz\[1\] = 400 Hz"):
         identify_modes(frf, [182.0, 400.0], band_hz=(50, 499))
     with pytest.raises(ModeIdentificationError, match="same mode"):
