@@ -17,6 +17,9 @@ from dataclasses import replace
 from typing import Any, Callable, NoReturn, Sequence
 
 from mbs_models.parameters import ParameterError, PRSADesign, geometry_inconsistencies, load_design
+from mbs_models.presets import DEFAULT_PRESET, PRESETS
+
+_PRESET_HELP = f"modelling preset, one of {', '.join(PRESETS)} (default {DEFAULT_PRESET}; docs/model.md)"
 
 
 class UsageError(Exception):
@@ -257,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_stiffness)
 
     p = sub.add_parser("modes", help="linear FE eigen-modes of the screw on its thread springs")
-    p.add_argument("--preset", type=_preset_name, default="study", help="modelling preset (default study)")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
     p.add_argument("--form", choices=("study", "roller"), default=None, help="model form (default: the preset's, study)")
     p.add_argument(
         "--thread-stiffness",
@@ -273,13 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("study", help="parameter study of contact angle or roller radius")
     p.add_argument("parameter", choices=("contact-angle", "roller-radius"))
-    p.add_argument("--preset", type=_preset_name, default="study", help="modelling preset (default study)")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
     p.add_argument("--plot", metavar="FILE", help="write the study curves (PNG)")
     _add_common(p)
     p.set_defaults(handler=_cmd_study)
 
     p = sub.add_parser("crosscheck", help="Exudyn linearisation against the linear FE model")
-    p.add_argument("--preset", type=_preset_name, default="study-calibrated", help="modelling preset (default study-calibrated)")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N", help="contact fidelity (default per-thread)")
     p.add_argument("--n", type=_count("--n", 1, 100), default=8, help="number of elastic modes (default 8)")
     _add_common(p)
@@ -291,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_cmd_verify, params=None)
 
     p = sub.add_parser("frf", help="nonlinear time-domain FRFs at several force amplitudes (Exudyn)")
-    p.add_argument("--preset", type=_preset_name, default="study-calibrated", help="modelling preset (default study-calibrated)")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
     p.add_argument("--amplitudes", type=_amplitudes, default=None, metavar="N,N,..",
                    help="force amplitudes [N] for every mode (default: per mode 0.05, 0.4, 1.0 x its contact-loss force estimate)")
     p.add_argument("--band", type=_band, default=None, metavar="LOW:HIGH", help="one band for all modes [Hz] (default: +-12 %% around each mode)")

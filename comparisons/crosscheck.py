@@ -24,7 +24,7 @@ import numpy as np
 from mbs_models.linear import build_linear_model, solve_modes
 from mbs_models.options import ModelOptions
 from mbs_models.parameters import PRSADesign
-from mbs_models.presets import get_preset
+from mbs_models.presets import DEFAULT_PRESET, get_preset
 
 
 def parse_contacts(text: str) -> int | None:
@@ -129,7 +129,7 @@ class CrossCheck:
 
 def cross_check(
     design: PRSADesign,
-    preset: str = "study-calibrated",
+    preset: str = DEFAULT_PRESET,
     lumped_contacts: int | None = None,
     count: int = 8,
     user_function: str = "symbolic",

@@ -10,7 +10,7 @@ import numpy as np
 from mbs_models.linear import ModalResult, build_linear_model, solve_modes
 from mbs_models.options import Form
 from mbs_models.parameters import PRSADesign
-from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
+from mbs_models.presets import DEFAULT_PRESET, STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,7 +86,7 @@ class ModesReport:
 
 def modes_report(
     design: PRSADesign,
-    preset: str = "study",
+    preset: str = DEFAULT_PRESET,
     form: Form | None = None,
     thread_stiffness_n_per_m: float | None = None,
     bare: bool = False,

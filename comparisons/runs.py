@@ -57,7 +57,7 @@ import numpy as np
 from mbs_models.linear import build_linear_model, modal_damping_ratios, solve_modes
 from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOptions
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
-from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
+from mbs_models.presets import DEFAULT_PRESET, STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
 from .checkpoints import atomic_write_text, directory_lock, read_checkpoint, write_checkpoint
 from .excitation import SteppedSchedule, SweptSine, sweep_rate_limit_hz_per_s
@@ -113,7 +113,7 @@ class FRFRunSpec:
         Damping of the models; ``None`` = the preset's (docs/frf.md).
     """
 
-    preset: str = "study-calibrated"
+    preset: str = DEFAULT_PRESET
     amplitudes_n: tuple[float, ...] | None = None
     band_hz: tuple[float, float] | None = None
     method: Method = "sweep"

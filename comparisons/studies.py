@@ -20,7 +20,7 @@ import numpy as np
 from contact_laws import assembly_stiffness
 from mbs_models.linear import build_linear_model, solve_modes
 from mbs_models.parameters import PRSADesign, geometry_inconsistencies
-from mbs_models.presets import get_preset
+from mbs_models.presets import DEFAULT_PRESET, get_preset
 
 StudyParameter = Literal["contact-angle", "roller-radius"]
 
@@ -113,7 +113,7 @@ def _design_for(base: PRSADesign, parameter: StudyParameter, value: float) -> PR
 
 def parameter_study(
     parameter: StudyParameter,
-    preset: str = "study",
+    preset: str = DEFAULT_PRESET,
     design: PRSADesign | None = None,
     values: tuple[float, ...] | None = None,
     mode_count: int = 12,

@@ -46,6 +46,10 @@ import scipy.optimize
 from .options import DampingSpec, EndSupport, Form, ModelOptions
 from .parameters import PRSADesign
 
+#: The preset every command uses unless ``--preset`` says otherwise: the reading that
+#: reproduces the study's model frequencies (each command prints the preset it used).
+DEFAULT_PRESET = "study-calibrated"
+
 #: The study's model frequencies (f1 swing, f2 axial) and its experiment [Hz].
 STUDY_MODEL_HZ = (182.0, 781.0)
 STUDY_EXPERIMENT_HZ = (195.0, 747.0)

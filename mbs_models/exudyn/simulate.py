@@ -22,7 +22,7 @@ def simulate(
     time_step_s: float,
     *,
     output_every: int = 1,
-    progress: bool = True,
+    progress: bool = False,
     stop_on: StopRule | Callable[[StepSample], bool] | None = None,
     response_z_m: float | None = None,
     spectral_radius: float = 0.9,

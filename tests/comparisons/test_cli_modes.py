@@ -19,7 +19,7 @@ def test_modes_json(capsys, tmp_path):
     assert code == 0
     data = json.loads(out)
     assert {"preset", "form", "dof", "elements", "frequencies_hz", "labels"} <= set(data)
-    assert data["preset"] == "study" and data["form"] == "study"
+    assert data["preset"] == "study-calibrated" and data["form"] == "study"  # the one default preset
     assert data["dof"] == 490 and data["elements"] == 97
     assert len(data["frequencies_hz"]) == 8 == len(data["labels"])
     assert plot.stat().st_size > 10_000
