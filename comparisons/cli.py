@@ -227,13 +227,39 @@ def _cmd_frf(args: argparse.Namespace) -> None:
 
         from .plots import plot_backbones, plot_frf_run
 
+        from .compare import model_frfs
+        from .measured import write_frf_csv, write_uff58
+
         out = Path(args.out)
         (out / "frf.json").write_text(json.dumps(result.to_dict(), allow_nan=False, indent=1))
         if result.jobs:
             reference = linear_reference(design, spec, result.plans)
             plot_frf_run(result, out / "frf.png", reference)
             plot_backbones(result, out / "backbones.png")
+            curves = model_frfs(result)
+            if curves:
+                write_frf_csv(out / "frf_curves.csv", curves)
+                write_uff58(out / "frf.uff", curves)
     _emit(args, result)
+
+
+def _cmd_compare(args: argparse.Namespace) -> None:
+    from .compare import compare_measured, plot_comparison
+    from .measured import MeasuredFileError
+
+    design = _design(args)
+    try:
+        comparison = compare_measured(design, args.measured, args.preset)
+    except MeasuredFileError as exc:
+        raise UsageError(str(exc)) from None
+    if args.out:
+        from pathlib import Path
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        plot_comparison(comparison, out / "compare.png")
+        (out / "compare.json").write_text(json.dumps(comparison.to_dict(), allow_nan=False, indent=1))
+    _emit(args, comparison)
 
 
 def _cmd_report(args: argparse.Namespace) -> None:
@@ -309,6 +335,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(p)
     p.set_defaults(handler=_cmd_frf)
 
+    p = sub.add_parser("compare", help="a measured FRF (UFF 58 or CSV) against the model's linear FRF")
+    p.add_argument("--measured", metavar="FILE", required=True, help="measured FRF: .uff/.unv (dataset 58) or .csv (docs/frf.md)")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
+    p.add_argument("--out", metavar="DIR", help="write compare.png and compare.json here")
+    _add_common(p)
+    p.set_defaults(handler=_cmd_compare)
+
     p = sub.add_parser("report", help="the main job: a Markdown report with figures and data")
     p.add_argument("--out", metavar="DIR", default="report", help="output directory (default ./report)")
     p.add_argument("--quick", action="store_true", help="shorter nonlinear runs (smaller model, fewer amplitudes)")
@@ -321,6 +354,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``prsa`` console script; returns the exit status."""
     parser = build_parser()
+    # the models' dense matrices are small (<= ~1000): one BLAS thread is faster, and
+    # several threads spin-wait badly on a loaded machine (measured 20x slower)
+    import threadpoolctl
+
+    with threadpoolctl.threadpool_limits(1):
+        return _run(parser, argv)
+
+
+def _run(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
     try:
         raw = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(raw)

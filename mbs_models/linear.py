@@ -454,9 +454,10 @@ def direct_receptance(
     b = input_map[model.free]
     c = output_map[model.free]
     out = np.empty(np.size(frequency_hz), dtype=complex)
-    for i, f in enumerate(np.atleast_1d(frequency_hz)):
-        w = 2.0 * math.pi * float(f)
-        out[i] = c @ np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, b)
+    with threadpoolctl.threadpool_limits(1):  # small dense solves: threads only cost (20x under load)
+        for i, f in enumerate(np.atleast_1d(frequency_hz)):
+            w = 2.0 * math.pi * float(f)
+            out[i] = c @ np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, b)
     return out
 
 
