@@ -233,6 +233,40 @@ def _cmd_frf(args: argparse.Namespace) -> None:
     _emit(args, result)
 
 
+def _cmd_sweep(args: argparse.Namespace) -> None:
+    import logging
+
+    from .sweep_engines import EngineError
+    from .sweeps import SweepInterrupted, default_out_dir, load_sweep_spec, run_sweep, sigterm_as_interrupt
+
+    spec = load_sweep_spec(args.spec, args.params)  # validates every point before anything runs
+    out = args.out or str(default_out_dir(spec))
+    messages = logging.getLogger("comparisons")  # engine choice, resume, invalid point files
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("prsa: %(message)s"))
+    level = messages.level
+    messages.addHandler(handler)
+    messages.setLevel(logging.INFO)
+    try:
+        with sigterm_as_interrupt():
+            result = run_sweep(spec, out, resume=args.resume, scheduler=args.scheduler, workers=args.workers, progress=True)
+    except EngineError as exc:
+        raise UsageError(str(exc)) from None
+    except SweepInterrupted as exc:
+        r = exc.result
+        params = f" --params {args.params}" if args.params else ""
+        print(
+            f"prsa: sweep interrupted: {r.done} done and {r.failed} failed of {r.points} points are saved in {out}; "
+            f"continue with: prsa sweep {args.spec}{params} --out {out} --resume",
+            file=sys.stderr,
+        )
+        raise KeyboardInterrupt from None
+    finally:
+        messages.removeHandler(handler)
+        messages.setLevel(level)
+    _emit(args, result)
+
+
 def _cmd_report(args: argparse.Namespace) -> None:
     from .report import write_report
 
@@ -305,6 +339,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")
     _add_common(p)
     p.set_defaults(handler=_cmd_frf)
+
+    p = sub.add_parser("sweep", help="design-space sweep on Dask or a process pool: resumable, a table and maps (docs/sweeps.md)")
+    p.add_argument("spec", metavar="SPEC.toml", help="sweep spec: job, preset, swept parameters (docs/sweeps.md)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, tcp://HOST:PORT (default: a LocalCluster)")
+    p.add_argument("--workers", type=_count("--workers", 1, 1024), default=None,
+                   help="local worker processes (default: all cores); with --scheduler, the workers to wait for")
+    p.add_argument("--out", metavar="DIR", help="sweep directory: manifest, point files, results.csv, sweep.png (default sweeps/NAME)")
+    p.add_argument("--resume", action="store_true", help="run only the missing points of the sweep in --out DIR")
+    _add_common(p)
+    p.set_defaults(handler=_cmd_sweep)
 
     p = sub.add_parser("report", help="the main job: a Markdown report with figures and data")
     p.add_argument("--out", metavar="DIR", default="report", help="output directory (default ./report)")
