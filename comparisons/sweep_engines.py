@@ -225,7 +225,7 @@ class DaskEngine:
 
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None, timeout_s: float = 60.0) -> None:
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, timeout_s: float = 20.0) -> None:
         self.scheduler = scheduler
         self.requested = workers
         self.timeout_s = timeout_s
@@ -244,7 +244,7 @@ class DaskEngine:
                 n_workers=count,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",  # a free port: never clashes with another cluster
                 silence_logs=logging.ERROR,
                 env=dict(THREAD_ENV),
             )
@@ -255,11 +255,14 @@ class DaskEngine:
                 self._client = Client(self.scheduler, timeout=f"{self.timeout_s:g}s", set_as_default=False)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise EngineError(f"cannot connect to the Dask scheduler at {self.scheduler}: {exc}") from None
+            wanted = self.requested or 1
+            if len(self._client.nthreads()) < wanted:
+                log.info("waiting for %d worker(s) at %s", wanted, self.scheduler)
             try:
-                self._client.wait_for_workers(self.requested or 1, timeout=self.timeout_s)
-            except (TimeoutError, OSError) as exc:
+                self._client.wait_for_workers(wanted)  # batch-queued workers may take long: no timeout
+            except BaseException:
                 self.close()
-                raise EngineError(f"the Dask scheduler at {self.scheduler} has no worker ({exc})") from None
+                raise
             self.description = f"on the Dask cluster at {self.scheduler}"
         self.workers = int(sum(self._client.nthreads().values()))
         if self.scheduler is not None:

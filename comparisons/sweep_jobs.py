@@ -350,7 +350,7 @@ def _run_frf(design: PRSADesign, preset: str | None, spec: Any) -> dict[str, Any
     result = FRFRunResult(spec, tuple(plans), facts, jobs, missing, time.perf_counter() - started, 1)
     row: dict[str, Any] = {
         "f1_hz": plans[0].linear_hz,
-        "f2_hz": plans[1].linear_hz if len(plans) > 1 else None,
+        "f2_hz": plans[1].linear_hz if len(plans) > 1 else _first_axial_hz(facts),
         "axial_stiffness_n_per_um": stiffness_summary(design).axial_stiffness_n_per_m * 1e-6,
     }
     peaks = result.peaks()
@@ -378,6 +378,14 @@ def _run_frf(design: PRSADesign, preset: str | None, spec: Any) -> dict[str, Any
             row[f"mode{m}_jump_n"] = min(detected) if detected else None
     row["complete"] = not missing
     return row
+
+
+def _first_axial_hz(facts: Mapping[str, Any]) -> float | None:
+    """Lowest axial linear frequency of a run's model (f2 when only mode 1 is analysed)."""
+    for f, label in zip(facts["linear_modes_hz"], facts["linear_labels"]):
+        if label == "axial":
+            return float(f)
+    return None
 
 
 #: The job kinds of ``prsa sweep`` by name.

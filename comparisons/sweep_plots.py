@@ -38,7 +38,7 @@ def quantity_label(column: str) -> str:
         return _LABELS[column]
     if column.endswith("_peak_shift_pct"):
         mode = column.split("_", 1)[0].replace("mode", "mode ")
-        return f"{mode}: peak shift, highest vs smallest amplitude [%]"
+        return f"{mode} peak shift [%]\n(highest vs smallest force)"
     return column
 
 

@@ -98,7 +98,9 @@ class SweepStore:
         return self.root / POINTS / f"{index:0{self.width}d}.json"
 
     def open(self, manifest: Mapping[str, Any], keys: Sequence[str], resume: bool) -> StoreState:
-        """Check the directory against ``manifest``, write it, and read the finished points.
+        """Check the directory against ``manifest`` and read the finished points (writes nothing).
+
+        :meth:`write_manifest` writes the manifest once the engine has started.
 
         Parameters
         ----------
@@ -130,10 +132,6 @@ class SweepStore:
                 "run it with another --out DIR, or remove the directory to start again",
                 "the spec of the sweep in --out DIR",
             )
-        (self.root / POINTS).mkdir(parents=True, exist_ok=True)
-        for stale in (self.root / POINTS).glob(".*.tmp"):
-            stale.unlink(missing_ok=True)
-        atomic_write_text(self.manifest_path, json.dumps(manifest, indent=1, allow_nan=False) + "\n")
         if old is None:
             return StoreState()
         reused: dict[int, dict[str, Any]] = {}
@@ -152,6 +150,13 @@ class SweepStore:
             else:
                 retried.append(index)
         return StoreState(reused, tuple(invalid), tuple(retried), True)
+
+    def write_manifest(self, manifest: Mapping[str, Any]) -> None:
+        """Create the directory, drop temporary files of an interrupted write, write the manifest."""
+        (self.root / POINTS).mkdir(parents=True, exist_ok=True)
+        for stale in (self.root / POINTS).glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
+        atomic_write_text(self.manifest_path, json.dumps(manifest, indent=1, allow_nan=False) + "\n")
 
     def _read_manifest(self) -> dict[str, Any] | None:
         if not self.manifest_path.exists():

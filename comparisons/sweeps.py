@@ -471,9 +471,10 @@ class SweepResult:
         rows = self.rows()
         if rows and len(rows) <= 40:
             shown = [c for c in s.columns() if c not in ("warnings", "error")]
-            lines += ["", "  " + "  ".join(f"{c:>12}" for c in shown)]
+            width = {c: max(len(c), *(len(_cell(row.get(c))) for row in rows)) for c in shown}
+            lines += ["", "  " + "  ".join(f"{c:>{width[c]}}" for c in shown)]
             for row in rows:
-                lines.append("  " + "  ".join(f"{_cell(row.get(c)):>12}" for c in shown))
+                lines.append("  " + "  ".join(f"{_cell(row.get(c)):>{width[c]}}" for c in shown))
         errors = [(i, o["error"]) for i, o in sorted(self.outcomes.items()) if o["status"] == "failed"]
         for i, message in errors[:10]:
             lines.append(f"  point {i} failed: {message}")
@@ -608,7 +609,8 @@ def run_sweep(
     points = spec.points
     chosen = make_engine(engine, scheduler, workers)
     store = SweepStore(out, len(points))
-    state = store.open(manifest_of(spec), [p.key for p in points], resume)
+    manifest = manifest_of(spec)
+    state = store.open(manifest, [p.key for p in points], resume)
     if state.resumed:
         log.info(
             "resuming %s: %d of %d points done%s%s", out, len(state.reused), len(points),
@@ -618,12 +620,13 @@ def run_sweep(
     outcomes: dict[int, dict[str, Any]] = dict(state.reused)
     todo = [p for p in points if p.index not in state.reused]
     interrupted = False
-    computed = 0
+    computed = failed = 0
     if todo:
         tasks = [PointTask(p.index, p.key, spec.job, spec.preset, spec.options, p.design) for p in todo]
         bar = None
         try:
             chosen.start()
+            store.write_manifest(manifest)  # only now: a refused spec or an engine that fails to start leaves nothing
             log.info("running %d point(s) %s", len(todo), chosen.description)
             bar = _progress_bar(progress, len(points), len(state.reused), spec.name)
             for outcome in chosen.run(run_point, tasks):
@@ -631,8 +634,8 @@ def run_sweep(
                 store.write_point(point.index, point.key, point.values_dict, outcome)
                 outcomes[point.index] = outcome
                 computed += 1
+                failed += outcome["status"] == "failed"
                 if bar is not None:
-                    failed = sum(o["status"] == "failed" for o in outcomes.values())
                     bar.set_postfix(done=len(outcomes) - failed, failed=failed, refresh=False)
                     bar.update(1)
         except KeyboardInterrupt:
@@ -649,6 +652,8 @@ def run_sweep(
     )
     if interrupted:
         raise SweepInterrupted(result)
+    if not todo:
+        store.write_manifest(manifest)
     columns = spec.columns()
     rows = result.rows()
     table = out / TABLE

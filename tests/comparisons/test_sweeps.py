@@ -37,9 +37,15 @@ def write(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
     return path
 
 
+_SERIAL: dict[str, str] = {}
+
+
 def serial_table(spec, tmp_path: Path) -> str:
-    result = run_sweep(spec, tmp_path / "serial", engine="serial", figures=False)
-    return result.table.read_text()
+    """results.csv of a serial run of ``spec`` (computed once per spec in this session)."""
+    if spec.fingerprint() not in _SERIAL:
+        result = run_sweep(spec, tmp_path / "serial", engine="serial", figures=False)
+        _SERIAL[spec.fingerprint()] = result.table.read_text()
+    return _SERIAL[spec.fingerprint()]
 
 
 # -- spec -------------------------------------------------------------------------------
@@ -146,6 +152,13 @@ def test_process_pool_without_dask(monkeypatch, caplog, tmp_path):
         sweep_engines.make_engine("auto", scheduler="tcp://127.0.0.1:1")
 
 
+def test_unreachable_scheduler_is_an_engine_error():
+    pytest.importorskip("distributed")
+    engine = sweep_engines.DaskEngine("tcp://127.0.0.1:9", timeout_s=1.0)
+    with pytest.raises(sweep_engines.EngineError, match="cannot connect to the Dask scheduler at tcp://127.0.0.1:9"):
+        engine.start()
+
+
 def test_engine_from_environment(monkeypatch, capsys, tmp_path):
     monkeypatch.setenv(sweep_engines.ENGINE_ENV, "processes")
     code, stdout, err = run(capsys, "sweep", write(tmp_path, 'job = "stiffness"\n[sweep]\ncontact_angle_deg = [40, 50]'),
@@ -164,7 +177,7 @@ def test_killed_worker_task_is_rerun(tmp_path):
     spec = parse_sweep_spec({"job": "modes", "sweep": {"contact_angle_deg": {"start": 30, "stop": 60, "num": 30}}}, tmp_path)
     out = tmp_path / "killed"
     killed: list[int] = []
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.CRITICAL) as cluster, Client(cluster, set_as_default=False) as client:
         address, victim = sorted(client.run(os.getpid).items())[0]
         running: list[str] = []
