@@ -14,7 +14,10 @@ resident set of the benchmark process and of any process it waited for):
   >= 10 x faster);
 * ``frf_default``: wall time of the default ``prsa frf --out DIR --json``
   (target: < 5 min on 2 cores);
-* ``linear``: the linear FE model (``benchmarks/linear.py``).
+* ``linear``: the linear FE model (``benchmarks/linear.py``);
+* ``sweep``: 40 ``modes`` points serially and on a 2-worker Dask ``LocalCluster``
+  (``benchmarks/sweep.py``; target: parallel efficiency >= 0.8), and the
+  scheduler's per-task overhead.
 
 ``--quick`` shortens every benchmark (fewer steps; ``prsa frf`` with one
 amplitude of 1 N, up sweeps only) and is marked in the output.  The full set
@@ -38,7 +41,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 RESULTS = HERE / "results.json"
-BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "linear")
+BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "linear", "sweep")
 
 
 def _child(name: str, quick: bool) -> dict[str, Any]:
@@ -49,6 +52,10 @@ def _child(name: str, quick: bool) -> dict[str, Any]:
         from benchmarks.linear import measure
 
         return {**measure(5 if quick else 20), "quick": quick, "peak_rss_mb": peak_rss_mb()}
+    if name == "sweep":
+        from benchmarks.sweep import measure as measure_sweep
+
+        return measure_sweep(quick)
     from benchmarks import nonlinear
 
     if name == "step_cost":
@@ -110,6 +117,16 @@ def _print(name: str, r: dict[str, Any]) -> None:
     elif name == "linear":
         print(f"linear{q}: {r['dof']} DOF, eigen-solve median {r['eigen_solve_ms_median']:.1f} ms, "
               f"both parameter studies {r['both_studies_s']:.2f} s")
+    elif name == "sweep":
+        ok = "met" if r["efficiency"] >= r["target_efficiency"] else "MISSED"
+        print(f"sweep{q}: {r['points']} {r['job']} points, serial {r['serial_wall_s']:.2f} s, {r['workers']}-worker LocalCluster "
+              f"{r['parallel_wall_s']:.2f} s: efficiency {r['efficiency']:.2f} (target >= {r['target_efficiency']}: {ok}; "
+              f"{r['efficiency_with_start']:.2f} counting the cluster start of {r['cluster_start_s']:.1f} s; scheduling efficiency "
+              f"{r['scheduling_efficiency']:.2f}); tables equal: {r['tables_equal']}")
+        print(f"  scheduler overhead {r['per_task_overhead_ms']:.2f} ms per task ({r['trivial_tasks']} empty tasks), "
+              f"round trip {r['round_trip_ms']:.1f} ms; mean point {1e3 * r['mean_point_s_serial']:.0f} ms serial, "
+              f"{1e3 * r['mean_point_s_parallel']:.0f} ms on a worker; load average {r['load_average_1min_before']:.2f} before, "
+              f"{r['load_average_1min_after']:.2f} after (shared machine)")
     print(f"  peak RSS {r['peak_rss_mb']:.0f} MB; benchmark took {r['benchmark_wall_s']:.0f} s")
 
 

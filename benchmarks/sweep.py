@@ -1,0 +1,128 @@
+"""Benchmark of ``prsa sweep``: serial against a 2-worker Dask ``LocalCluster``, same run.
+
+* ``serial_wall_s``: :func:`comparisons.sweeps.run_sweep` with the serial engine
+  (this process, warmed up by one point first);
+* ``parallel_wall_s``: the same sweep on a 2-worker ``LocalCluster`` that is
+  already running and warmed up (every worker has imported the model and
+  computed one point); ``cluster_start_s`` is its start and warm-up, reported
+  apart, and ``efficiency_with_start`` counts it in;
+* ``efficiency = serial_wall_s / (2 parallel_wall_s)`` (target >= 0.8);
+* ``scheduling_efficiency``: the points' own wall time on the workers over
+  ``2 parallel_wall_s``: what the scheduler and the sweep's I/O leave of the two
+  workers, apart from the points running slower when the cores are shared;
+* ``per_task_overhead_ms``: the scheduler's cost per task, from ``trivial_tasks``
+  empty tasks on the same cluster, ``wall x workers / tasks``; ``round_trip_ms``:
+  the median time of one empty task submitted and waited for alone.
+
+Both runs write their point files and table, so the figures include the sweep's
+own I/O; neither draws the maps.  Both tables must be equal.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+TARGET_EFFICIENCY = 0.8
+WORKERS = 2
+
+
+def _noop(x: int) -> int:
+    return x
+
+
+def _warm(task: Any) -> float:
+    from comparisons.sweep_jobs import run_point
+
+    return run_point(task)["wall_s"]
+
+
+def measure(quick: bool = False) -> dict[str, Any]:
+    from distributed import Client, LocalCluster
+
+    from benchmarks.common import peak_rss_mb
+    from comparisons.sweep_engines import THREAD_ENV
+    from comparisons.sweep_jobs import PointTask
+    from comparisons.sweeps import parse_sweep_spec, run_sweep
+
+    points = 20 if quick else 40
+    spec = parse_sweep_spec({"job": "modes", "sweep": {"contact_angle_deg": {"start": 30, "stop": 60, "num": points}}})
+    first = spec.points[0]
+    warm_task = PointTask(first.index, first.key, spec.job, spec.preset, spec.options, first.design)
+    out = Path(tempfile.mkdtemp(prefix="prsa-sweep-bench-"))
+    load_before = os.getloadavg()[0]
+    _warm(warm_task)
+
+    started = time.perf_counter()
+    serial = run_sweep(spec, out / "serial", engine="serial", figures=False)
+    serial_wall = time.perf_counter() - started
+
+    started = time.perf_counter()
+    cluster = LocalCluster(n_workers=WORKERS, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.ERROR, env=dict(THREAD_ENV))
+    client = Client(cluster, set_as_default=False)
+    try:
+        client.wait_for_workers(WORKERS)
+        workers = list(client.nthreads())
+        client.gather([client.submit(_warm, warm_task, workers=[w], pure=False) for w in workers])
+        cluster_start = time.perf_counter() - started
+
+        started = time.perf_counter()
+        parallel = run_sweep(spec, out / "parallel", scheduler=cluster.scheduler_address, engine="dask", figures=False)
+        parallel_wall = time.perf_counter() - started
+
+        trivial = 200 if quick else 1000
+        started = time.perf_counter()
+        client.gather(client.map(_noop, range(trivial), pure=False))
+        trivial_wall = time.perf_counter() - started
+        trips = []
+        for k in range(20):
+            t0 = time.perf_counter()
+            client.submit(_noop, k, pure=False).result()
+            trips.append(time.perf_counter() - t0)
+    finally:
+        client.close()
+        cluster.close()
+
+    point_walls = [o["wall_s"] for o in parallel.outcomes.values() if o.get("wall_s")]
+    serial_walls = [o["wall_s"] for o in serial.outcomes.values() if o.get("wall_s")]
+    return {
+        "points": points,
+        "job": "modes",
+        "workers": WORKERS,
+        "serial_wall_s": serial_wall,
+        "parallel_wall_s": parallel_wall,
+        "efficiency": serial_wall / (WORKERS * parallel_wall),
+        "target_efficiency": TARGET_EFFICIENCY,
+        "cluster_start_s": cluster_start,
+        "efficiency_with_start": serial_wall / (WORKERS * (parallel_wall + cluster_start)),
+        "scheduling_efficiency": sum(point_walls) / (WORKERS * parallel_wall),
+        "mean_point_s_serial": statistics.mean(serial_walls),
+        "mean_point_s_parallel": statistics.mean(point_walls),
+        "trivial_tasks": trivial,
+        "per_task_overhead_ms": 1e3 * trivial_wall * WORKERS / trivial,
+        "round_trip_ms": 1e3 * statistics.median(trips),
+        "tables_equal": serial.table.read_text() == parallel.table.read_text(),
+        "all_done": serial.done == parallel.done == points,
+        "cpu_count": os.cpu_count(),
+        "load_average_1min_before": load_before,
+        "load_average_1min_after": os.getloadavg()[0],
+        "quick": quick,
+        "peak_rss_mb": peak_rss_mb(),
+    }
+
+
+if __name__ == "__main__":
+    import json
+
+    print(json.dumps(measure("--quick" in sys.argv), indent=1))
