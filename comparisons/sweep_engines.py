@@ -247,6 +247,7 @@ class DaskEngine:
                 dashboard_address=":0",  # a free port: never clashes with another cluster
                 silence_logs=logging.ERROR,
                 env=dict(THREAD_ENV),
+                preload=["comparisons.sweep_worker"],  # ignore Ctrl-C, one BLAS thread
             )
             self._client = Client(self._cluster, set_as_default=False)
             self.description = f"on a Dask LocalCluster of {count} worker process(es), one thread each"
