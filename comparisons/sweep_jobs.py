@@ -423,7 +423,7 @@ JOBS: dict[str, JobKind] = {
 
 def get_job(name: Any) -> JobKind:
     """Job kind by name; :class:`SweepSpecError` naming ``job`` and the known kinds otherwise."""
-    if name not in JOBS:
+    if not isinstance(name, str) or name not in JOBS:
         allowed = ", ".join(JOBS)
         raise SweepSpecError("job", f"job = {name!r} is not a known job; allowed: {allowed}", allowed)
     return JOBS[name]

@@ -246,7 +246,7 @@ def parse_sweep_spec(
     preset = data.get("preset", kind.default_preset)
     if kind.default_preset is None and "preset" in data:
         raise SweepSpecError("preset", f"preset has no meaning for job = {kind.name!r}; allowed: no preset", "no preset")
-    if preset is not None and preset not in PRESETS:
+    if preset is not None and (not isinstance(preset, str) or preset not in PRESETS):
         raise SweepSpecError("preset", f"preset = {preset!r} is not known; allowed: {', '.join(PRESETS)}", ", ".join(PRESETS))
     combine = data.get("combine", "grid")
     if combine not in ("grid", "zip"):
