@@ -280,7 +280,8 @@ def test_interrupt_then_resume(capsys, monkeypatch, tmp_path, signum, engine):
     assert (out / "results.csv").read_text() == serial_table(spec, tmp_path)
 
 
-def test_resume_refuses_a_changed_spec_and_a_used_directory(capsys, tmp_path):
+def test_resume_refuses_a_changed_spec_and_a_used_directory(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv(sweep_engines.ENGINE_ENV, "serial")  # the refusals are the point here
     spec_path = write(tmp_path, 'job = "stiffness"\n[sweep]\ncontact_angle_deg = [40, 50]\n')
     out = tmp_path / "out"
     assert run(capsys, "sweep", spec_path, "--out", out, "--json")[0] == 0
