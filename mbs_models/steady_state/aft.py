@@ -1,0 +1,201 @@
+"""Alternating frequency-time (AFT) evaluation of the contact forces and their derivatives.
+
+For coefficients ``Qmat`` (2H + 1, R) the time samples of approach and rate are
+
+    delta = delta0 + (E Qmat) G^T,     rate = Omega (E D Qmat) G^T      (N_t, n_c),
+
+the law gives ``F, k = dF/ddelta, c = dF/drate`` on all samples at once, and the
+Fourier coefficients of the generalised contact force are ``F_nl = P (F G)``
+(:mod:`.fourier`).  The derivatives are sums over time samples,
+
+    dF_nl/dQ[j r, l s]       = sum_n P[j, n] (G^T diag(k_n) G)[r, s] E[n, l]
+    (rate part, per unit velocity coefficient)
+    B[j r, l s]              = sum_n P[j, n] (G^T diag(c_n) G)[r, s] E[n, l],
+
+so that ``dF_nl/dQ = K_nl + Omega B (D x I)`` and ``dF_nl/dOmega = B vec(D Qmat)``
+(Krack & Gross 2019, sec. 3.3).  ``G^T diag(w) G`` for all samples is one matrix
+product ``w @ gap_outer`` (no loop over contacts).
+
+**Crossing correction.**  A unilateral law with viscous damping jumps from 0 to
+``c rate`` when a contact closes.  Sampled on N_t points, the Fourier coefficients
+then jump whenever a sample crosses ``delta = 0``, so the AFT residual is
+discontinuous in Q and Newton can stall in the contact-loss region (the previous
+independent check did).  With ``crossing_correction=True`` the solver locates each
+sign change of delta between neighbouring samples n, n + 1 by linear
+interpolation, ``theta = delta_n / (delta_n - delta_{n+1})``, takes the jump of the
+law there, ``J = F(0+, r*) - F(0-, r*)`` with the interpolated rate ``r*``, and
+integrates the step exactly against the piecewise-linear (hat) quadrature of the two
+samples.  Relative to plain sampling this adds
+
+    closing (delta_n <= 0 < delta_{n+1}):  +J (1 - theta)^2 / 2 at n,   -J theta^2 / 2 at n + 1
+    opening (delta_n > 0 >= delta_{n+1}):  -J (1 - theta)^2 / 2 at n,   +J theta^2 / 2 at n + 1
+
+which makes the residual continuous in Q (the correction at a crossing that reaches
+a sample equals the change of that sample's force).  Its derivatives couple
+neighbouring samples, so the Jacobian gains the terms with ``E`` shifted by one
+sample.  The only place a law is assumed to jump is ``delta = 0``; for laws that are
+continuous there (Hunt-Crossley, cubic spring) ``J = 0`` and the correction vanishes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .fourier import FourierBasis
+from .system import ContactSystem
+
+FloatArray = NDArray[np.float64]
+
+_TINY = float(np.finfo(float).tiny)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactSamples:
+    """Time samples of one AFT evaluation.
+
+    Attributes
+    ----------
+    approach_m : ndarray, shape (N_t, n_c)
+        delta at the samples.
+    rate_m_per_s : ndarray, shape (N_t, n_c)
+    force_n : ndarray, shape (N_t, n_c)
+        Law force plus the crossing correction.
+    """
+
+    approach_m: FloatArray
+    rate_m_per_s: FloatArray
+    force_n: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class AFTResult:
+    """Fourier coefficients of the contact forces and their derivatives.
+
+    Attributes
+    ----------
+    force : ndarray, shape (2H + 1, R)
+        ``F_nl = P (F G)``.
+    stiffness : ndarray, shape (N, N) or None
+        ``K_nl``: derivative through delta (N = R (2H + 1)).
+    rate_matrix : ndarray, shape (N, N) or None
+        ``B``: derivative through the rate per unit velocity coefficient.
+    samples : ContactSamples
+    """
+
+    force: FloatArray
+    stiffness: FloatArray | None
+    rate_matrix: FloatArray | None
+    samples: ContactSamples
+
+
+def fourier_matrix(analysis: FloatArray, weights: FloatArray, gap_outer: FloatArray,
+                   synthesis: FloatArray, coordinates: int) -> FloatArray:
+    """``sum_n P[j, n] (G^T diag(w_n) G)[r, s] E[n, l]`` as an (N, N) matrix, rows ``j R + r``.
+
+    Only samples with a non-zero weight are summed.
+    """
+    size = analysis.shape[0]
+    rows = np.flatnonzero(np.any(weights != 0.0, axis=1))
+    if rows.size == 0:
+        return np.zeros((size * coordinates, size * coordinates))
+    sample_matrices = weights[rows] @ gap_outer  # (n, R*R): G^T diag(w_n) G
+    # T[n, l, rs] = E[n, l] K_n[rs]; contract n with P
+    stacked = synthesis[rows][:, :, None] * sample_matrices[:, None, :]
+    full = analysis[:, rows] @ stacked.reshape(rows.size, -1)  # (j, l * R * R)
+    full = full.reshape(size, size, coordinates, coordinates)  # (j, l, r, s)
+    return full.transpose(0, 2, 1, 3).reshape(size * coordinates, size * coordinates)
+
+
+def _crossing_correction(law, delta: FloatArray, rate: FloatArray) -> tuple[FloatArray, ...] | None:
+    """Force correction and its derivatives for sign changes of delta between samples.
+
+    Returns ``(dF, kd_self, kd_next, kd_prev, kr_self, kr_next, kr_prev)`` (each
+    (N_t, n_c)): ``d(dF_n)/d(delta_n)``, ``/d(delta_{n+1})``, ``/d(delta_{n-1})`` and the
+    same for the rate; None when nothing crosses.
+    """
+    closed = delta > 0.0
+    closed_next = np.roll(closed, -1, axis=0)
+    cross = closed != closed_next
+    if not np.any(cross):
+        return None
+    d0, d1 = delta, np.roll(delta, -1, axis=0)
+    r0, r1 = rate, np.roll(rate, -1, axis=0)
+    denominator = np.where(cross, d0 - d1, 1.0)
+    theta = np.where(cross, d0 / denominator, 0.0)
+    dtheta_d0 = np.where(cross, -d1 / denominator**2, 0.0)
+    dtheta_d1 = np.where(cross, d0 / denominator**2, 0.0)
+    r_star = np.where(cross, r0 + theta * (r1 - r0), 0.0)
+    f_plus, _, c_plus = law.evaluate(np.full_like(delta, _TINY), r_star)
+    f_minus, _, c_minus = law.evaluate(np.full_like(delta, -_TINY), r_star)
+    jump = np.where(cross, f_plus - f_minus, 0.0)
+    djump = np.where(cross, c_plus - c_minus, 0.0)  # dJ/dr*
+    if not (np.any(jump) or np.any(djump)):
+        return None
+    sigma = np.where(closed_next, 1.0, -1.0)  # +1 closing, -1 opening
+    a = 0.5 * (1.0 - theta) ** 2
+    b = 0.5 * theta**2
+    da, db = -(1.0 - theta), theta
+    # correction at n ("self") and at n + 1 ("next"), as functions of the cell's samples
+    corr_self = sigma * jump * a
+    corr_next = -sigma * jump * b
+    djump_dtheta = djump * (r1 - r0)
+    cs_theta = sigma * (a * djump_dtheta + jump * da)
+    cn_theta = -sigma * (b * djump_dtheta + jump * db)
+    cs_d0, cs_d1 = cs_theta * dtheta_d0, cs_theta * dtheta_d1
+    cn_d0, cn_d1 = cn_theta * dtheta_d0, cn_theta * dtheta_d1
+    cs_r0, cs_r1 = sigma * a * djump * (1.0 - theta), sigma * a * djump * theta
+    cn_r0, cn_r1 = -sigma * b * djump * (1.0 - theta), -sigma * b * djump * theta
+    shift = lambda x: np.roll(x, 1, axis=0)  # value of cell n-1 -> sample n
+    correction = corr_self + shift(corr_next)
+    return (
+        correction,
+        cs_d0 + shift(cn_d1), cs_d1, shift(cn_d0),
+        cs_r0 + shift(cn_r1), cs_r1, shift(cn_r0),
+    )
+
+
+def contact_force_coefficients(system: ContactSystem, basis: FourierBasis, coefficients: FloatArray,
+                               omega_rad_s: float, *, jacobian: bool = True, include_rate: bool = True,
+                               crossing_correction: bool = True) -> AFTResult:
+    """AFT of the contact forces at ``Qmat = coefficients`` (2H + 1, R) and frequency Omega.
+
+    ``include_rate=False`` evaluates the law at zero rate (its conservative part) and
+    returns ``rate_matrix = 0``.
+    """
+    e, p, g = basis.synthesis, basis.analysis, system.gap_map
+    r = system.coordinate_count
+    delta = system.approach0_m + (e @ coefficients) @ g.T
+    if include_rate:
+        rate = omega_rad_s * ((e @ (basis.derivative @ coefficients)) @ g.T)
+    else:
+        rate = np.zeros_like(delta)
+    force, k_d, k_r = system.law.evaluate(delta, rate)
+    k_d = np.array(k_d, dtype=float)
+    k_r = np.array(k_r, dtype=float) if include_rate else np.zeros_like(delta)
+    kd_next = kd_prev = kr_next = kr_prev = None
+    if crossing_correction:
+        corrected = _crossing_correction(system.law, delta, rate)
+        if corrected is not None:
+            correction, kd_self, kd_next, kd_prev, kr_self, kr_next, kr_prev = corrected
+            force = force + correction
+            k_d = k_d + kd_self
+            if include_rate:
+                k_r = k_r + kr_self
+            else:
+                kr_next = kr_prev = None
+    nonlinear_force = p @ (force @ g)
+    samples = ContactSamples(delta, rate, force)
+    if not jacobian:
+        return AFTResult(nonlinear_force, None, None, samples)
+    e_next, e_prev = np.roll(e, -1, axis=0), np.roll(e, 1, axis=0)
+    outer = system.gap_outer
+    stiffness = fourier_matrix(p, k_d, outer, e, r)
+    if kd_next is not None:
+        stiffness += fourier_matrix(p, kd_next, outer, e_next, r) + fourier_matrix(p, kd_prev, outer, e_prev, r)
+    rate_matrix = fourier_matrix(p, k_r, outer, e, r)
+    if kr_next is not None:
+        rate_matrix += fourier_matrix(p, kr_next, outer, e_next, r) + fourier_matrix(p, kr_prev, outer, e_prev, r)
+    return AFTResult(nonlinear_force, stiffness, rate_matrix, samples)
