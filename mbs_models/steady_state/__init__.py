@@ -1,5 +1,67 @@
-"""Steady-state nonlinear dynamics by harmonic balance (pure numpy/scipy, no Exudyn)."""
+"""Steady-state nonlinear dynamics by harmonic balance (pure numpy/scipy, no Exudyn).
 
-from .fourier import FourierBasis, default_time_samples
+The system (:class:`ContactSystem`)
+
+    M q'' + C q' + K q + G^T F(delta, delta') = f_static + b A cos(Omega t),   delta = delta0 + G q,
+
+with a vectorised contact law F (:class:`ContactLaw`).  Modules, one job each:
+
+fourier             real Fourier basis, time sampling (AFT matrices)
+laws                contact-law protocol; cubic spring, viscous Hertz (as in Exudyn), Hunt-Crossley Hertz
+system              the system dataclass, static equilibrium, linearisation, linear modes
+aft                 contact forces on time samples -> Fourier coefficients, analytic derivatives,
+                    exact treatment of force jumps between samples
+residual            HB residual R(Q, Omega, A) with dR/dQ, dR/dOmega
+newton              damped Newton with a backtracking line search
+continuation        pseudo-arclength continuation, step control, corners, turning points
+stability           Hill's method, Floquet exponents
+branch              Branch result type, located events (folds, stability changes, peak, onset)
+frequency_response  solve_periodic, frequency_response
+backbone            nonlinear normal modes by the extended periodic motion concept
+examples            Duffing and Hertz oscillators, a synthetic reduced contact model
+
+See ``docs/harmonic_balance.md``.
+"""
+
+from .backbone import Backbone, backbone
+from .branch import Branch, BranchEvent
+from .continuation import ContinuationOptions
+from .fourier import FourierBasis, default_time_samples, first_harmonic_amplitude
+from .frequency_response import PeriodicSolution, frequency_response, solve_periodic
 from .laws import ContactLaw, CubicSpring, HuntCrossleyHertz, ViscousHertz, hunt_crossley_alpha_s_per_m
-from .system import ContactSystem, linear_modes, linearise, static_equilibrium
+from .newton import NewtonOptions, NewtonResult, newton_solve
+from .residual import HBEvaluation, hb_residual
+from .stability import FloquetResult, floquet_exponents, hill_matrices
+from .system import ContactSystem, Linearisation, linear_modes, linearise, static_equilibrium
+
+__all__ = [
+    "Backbone",
+    "Branch",
+    "BranchEvent",
+    "ContactLaw",
+    "ContactSystem",
+    "ContinuationOptions",
+    "CubicSpring",
+    "FloquetResult",
+    "FourierBasis",
+    "HBEvaluation",
+    "HuntCrossleyHertz",
+    "Linearisation",
+    "NewtonOptions",
+    "NewtonResult",
+    "PeriodicSolution",
+    "ViscousHertz",
+    "backbone",
+    "default_time_samples",
+    "first_harmonic_amplitude",
+    "floquet_exponents",
+    "frequency_response",
+    "hb_residual",
+    "hill_matrices",
+    "hunt_crossley_alpha_s_per_m",
+    "linear_modes",
+    "linearise",
+    "newton_solve",
+    "solve_periodic",
+    "static_equilibrium",
+]

@@ -1,0 +1,352 @@
+"""Pseudo-arclength continuation of ``r(z) = 0``, ``z = (y, lambda)``, n equations in n + 1 unknowns.
+
+The caller passes the residual in scaled form (unknowns and parameter of order one
+over the path, residual relative to a force scale) as ``fun(z, need_jacobian) ->
+(r (n,), J_z (n, n + 1))``; the continuation parameter is the last entry of z.
+
+* **Tangent** at a converged point: the unit solution of ``[J_z; t_prev^T] t = [0; 1]``
+  (Seydel 2010, eq. 4.8), which keeps the orientation (``t . t_prev > 0``).
+* **Predictor** ``z_p = z_k + ds t_k``.
+* **Corrector**: damped Newton (:mod:`.newton`) on ``[r(z); t_k . (z - z_p)] = 0``
+  (Keller's pseudo-arclength condition: the new point lies on the hyperplane
+  through z_p normal to t_k), so folds in lambda are passed without special care.
+* **Step control**: ``ds <- ds * clip(target_iterations / iterations, 0.5, 2)``
+  within ``[min_step, max_step]``; a failed corrector, a backward step or a turn of
+  the tangent by more than ``max_turn_deg`` halves ds and retries; the run stops
+  (``completed=False``, with the reason) when ds would fall below ``min_step``.
+  A turn that does not shrink by a quarter when ds is halved is a kink of the path
+  (the residual of unilateral contacts is piecewise smooth), not a too-long step:
+  the step is then accepted.  A corner that turns the path by more than 90 deg
+  leaves no point on the hyperplane ahead; when the corrector keeps failing at
+  ``ds <= corner_step`` the run steps past it on a sphere (:func:`corner_step`).
+* **End**: when a point passes ``lambda_end``, the last point is solved at
+  ``lambda = lambda_end`` exactly.  The run also stops when lambda falls below the
+  start by more than ``reversal_tolerance`` of the range, when ``stop(z)`` returns a
+  message, or after ``max_points`` points.
+* **Turning points** (folds in lambda, the sign change of ``t[-1]`` between two
+  points) are located by :func:`refine_turning_point`: regula falsi (Illinois) on
+  ``t[-1]`` along the arclength between the two points, each trial corrected onto
+  the branch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
+from .validation import check_integer, check_number
+
+FloatArray = NDArray[np.float64]
+ExtendedFunction = Callable[[FloatArray, bool], tuple[FloatArray, FloatArray | None]]
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Step control of :func:`continue_path` (arclength in scaled unknowns).
+
+    Attributes
+    ----------
+    initial_step, min_step, max_step : float
+        Arclength steps; with the default scaling (:mod:`.frequency_response`) the
+        band and the linear peak response both have length about one.
+    max_points : int
+    target_iterations : int
+        Newton iterations per corrector that the step control aims at.
+    max_turn_deg : float
+        Largest angle between consecutive tangents before the step is halved.
+    reversal_tolerance : float
+        How far (fraction of the parameter range) the path may go back past its start.
+    corner_step : float
+        When the corrector fails at steps this short, try :func:`corner_step` with
+        radii 1, 10 and 100 times this.
+    refine_folds : bool
+        Locate turning points by :func:`refine_turning_point`.
+    newton : NewtonOptions
+        Corrector tolerances (scaled residual and unknowns).
+    """
+
+    initial_step: float = 0.02
+    min_step: float = 1e-6
+    max_step: float = 0.1
+    max_points: int = 1000
+    target_iterations: int = 4
+    max_turn_deg: float = 20.0
+    reversal_tolerance: float = 0.02
+    corner_step: float = 1e-4
+    refine_folds: bool = True
+    newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(max_iterations=15))
+
+    def __post_init__(self) -> None:
+        check_number("max_step", self.max_step, 0.0, math.inf)
+        check_number("min_step", self.min_step, 0.0, self.max_step, high_open=False)
+        check_number("initial_step", self.initial_step, self.min_step, self.max_step, low_open=False, high_open=False)
+        check_integer("max_points", self.max_points, 2, 10**6)
+        check_integer("target_iterations", self.target_iterations, 1, 100)
+        check_number("max_turn_deg", self.max_turn_deg, 0.0, 180.0, high_open=False)
+        check_number("reversal_tolerance", self.reversal_tolerance, 0.0, math.inf, low_open=False)
+        check_number("corner_step", self.corner_step, 0.0, self.max_step, high_open=False)
+
+
+@dataclass(frozen=True, eq=False)
+class PathPoint:
+    """A converged point: scaled unknowns z, unit tangent, arclength, Newton statistics."""
+
+    z: FloatArray
+    tangent: FloatArray
+    arclength: float
+    iterations: int
+    residual_norm: float
+
+
+@dataclass(frozen=True, eq=False)
+class PathResult:
+    """Points of a continuation run and how it ended."""
+
+    points: tuple[PathPoint, ...]
+    completed: bool
+    message: str
+
+
+def tangent_vector(jacobian_z: FloatArray, reference: FloatArray) -> FloatArray | None:
+    """Unit tangent from ``[J_z; reference^T] t = [0; 1]`` (None if singular)."""
+    n = jacobian_z.shape[0]
+    bordered = np.vstack([jacobian_z, reference[None, :]])
+    rhs = np.zeros(n + 1)
+    rhs[-1] = 1.0
+    try:
+        t = np.linalg.solve(bordered, rhs)
+    except np.linalg.LinAlgError:
+        return None
+    norm = float(np.linalg.norm(t))
+    if not np.isfinite(norm) or norm == 0.0:
+        return None
+    return t / norm
+
+
+def constrained_solve(fun: ExtendedFunction, z0: FloatArray, row: FloatArray, value: float,
+                      options: NewtonOptions) -> NewtonResult:
+    """Newton on ``[r(z); row . z - value] = 0`` from z0; ``jacobian`` of the result is J_z (n, n + 1)."""
+
+    def extended(z: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
+        r, jz = fun(z, need_jacobian)
+        residual = np.append(r, float(row @ z) - value)
+        return residual, (np.vstack([jz, row[None, :]]) if need_jacobian else None)
+
+    solved = newton_solve(extended, z0, options)
+    jz = solved.jacobian[:-1] if solved.jacobian is not None else None
+    return NewtonResult(solved.x, solved.converged, solved.criterion, solved.iterations,
+                        solved.residual_norm, jz, solved.evaluations, solved.message)
+
+
+def arclength_corrector(fun: ExtendedFunction, z_start: FloatArray, tangent: FloatArray, step: float,
+                        options: NewtonOptions, guess: FloatArray | None = None) -> NewtonResult:
+    """Point on the branch on the hyperplane ``tangent . (z - z_start) = step``."""
+    z0 = z_start + step * tangent if guess is None else guess
+    return constrained_solve(fun, z0, tangent, float(tangent @ z_start) + step, options)
+
+
+def sphere_solve(fun: ExtendedFunction, centre: FloatArray, radius: float, guess: FloatArray,
+                 options: NewtonOptions) -> NewtonResult:
+    """Newton on ``[r(z); (||z - centre||^2 - radius^2) / (2 radius)] = 0`` (true arclength); J_z in the result."""
+
+    def extended(z: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
+        r, jz = fun(z, need_jacobian)
+        offset = z - centre
+        residual = np.append(r, (float(offset @ offset) - radius**2) / (2.0 * radius))
+        return residual, (np.vstack([jz, offset[None, :] / radius]) if need_jacobian else None)
+
+    solved = newton_solve(extended, guess, options)
+    jz = solved.jacobian[:-1] if solved.jacobian is not None else None
+    return NewtonResult(solved.x, solved.converged, solved.criterion, solved.iterations,
+                        solved.residual_norm, jz, solved.evaluations, solved.message)
+
+
+def corner_step(fun: ExtendedFunction, current: PathPoint, incoming: FloatArray, radius: float,
+                options: NewtonOptions, min_angle_deg: float = 5.0) -> tuple[NewtonResult, FloatArray] | None:
+    """Step past a corner of the path that the pseudo-arclength hyperplane cannot reach.
+
+    A piecewise-smooth residual can make the path turn by more than 90 deg at a kink
+    (e.g. a non-smooth fold); no point then lies on the hyperplane ahead.  The step
+    takes the tangent ``t_B`` of the Jacobian just beyond the corner (at
+    ``z + radius t``), solves on the sphere ``||z' - z|| = radius`` from ``z +- radius
+    t_B`` and keeps the solution farthest from the incoming direction (at least
+    ``min_angle_deg`` away from it).  Returns ``(solution, unit tangent)`` or None.
+    """
+    _, jb = fun(current.z + radius * current.tangent, True)
+    if jb is None:
+        return None
+    tb = tangent_vector(jb, current.tangent)
+    if tb is None:
+        return None
+    cos_limit = math.cos(math.radians(min_angle_deg))
+    best: tuple[float, NewtonResult, FloatArray] | None = None
+    for direction in (tb, -tb, current.tangent):
+        solved = sphere_solve(fun, current.z, radius, current.z + radius * direction, options)
+        if not solved.converged or solved.jacobian is None:
+            continue
+        offset = (solved.x - current.z) / radius
+        back = float(offset @ incoming)
+        if back > cos_limit:
+            continue  # the incoming path
+        tangent = tangent_vector(solved.jacobian, offset)
+        if tangent is not None and (best is None or back < best[0]):
+            best = (back, solved, tangent)
+    return None if best is None else (best[1], best[2])
+
+
+def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, direction: float,
+                  parameter_end: float, options: ContinuationOptions = ContinuationOptions(),
+                  stop: Callable[[FloatArray], str | None] | None = None) -> PathResult:
+    """Pseudo-arclength continuation from the converged point z0 (module docstring).
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(z, need_jacobian) -> (r, J_z)``, scaled.
+    z0, jacobian0 : ndarray
+        Converged start point and ``J_z`` there.
+    direction : float
+        +1 to start towards increasing parameter, -1 towards decreasing.
+    parameter_end : float
+        Scaled parameter value that ends the run.
+    stop : callable, optional
+        ``stop(z)`` returns a message to end the run (completed) or None.
+    """
+    n1 = z0.size
+    e_par = np.zeros(n1)
+    e_par[-1] = direction
+    t0 = tangent_vector(jacobian0, e_par)
+    if t0 is None:
+        return PathResult((), False, "singular Jacobian at the start point")
+    start_par = float(z0[-1])
+    span = abs(parameter_end - start_par)
+    points = [PathPoint(np.array(z0), t0, 0.0, 0, 0.0)]
+    ds = options.initial_step
+    cos_turn = math.cos(math.radians(options.max_turn_deg))
+    last_failure = ""
+    rejected_turn = math.inf  # turn angle of the last step rejected for turning, at this point
+    corner_tried = False
+    while True:
+        if len(points) >= options.max_points:
+            return PathResult(tuple(points), False, f"max_points = {options.max_points} reached")
+        current = points[-1]
+        solved = arclength_corrector(fun, current.z, current.tangent, ds, options.newton)
+        reason = ""
+        t_new = None
+        if not solved.converged:
+            reason = f"corrector: {solved.message}"
+        else:
+            assert solved.jacobian is not None
+            t_new = tangent_vector(solved.jacobian, current.tangent)
+            if t_new is None:
+                reason = "singular tangent system"
+            elif float((solved.x - current.z) @ current.tangent) <= 0.0:
+                reason = "step went backwards"
+            else:
+                turn = math.acos(min(max(float(t_new @ current.tangent), -1.0), 1.0))
+                if (math.cos(turn) < cos_turn and ds > options.min_step * 1.0001
+                        and turn < 0.75 * rejected_turn):
+                    rejected_turn = turn
+                    reason = f"tangent turned by more than {options.max_turn_deg:g} deg"
+        if reason:
+            last_failure = reason
+            if ds <= options.corner_step and not corner_tried and not reason.startswith("tangent"):
+                corner_tried = True
+                incoming = (points[-2].z - current.z) if len(points) > 1 else -current.tangent
+                incoming = incoming / max(float(np.linalg.norm(incoming)), 1e-300)
+                for radius in (options.corner_step, 10.0 * options.corner_step, 100.0 * options.corner_step):
+                    jumped = corner_step(fun, current, incoming, min(radius, options.max_step), options.newton)
+                    if jumped is not None:
+                        break
+                if jumped is not None:
+                    solved, t_new = jumped
+                    reason = ""
+            if reason:
+                if ds <= options.min_step * 1.0001:
+                    return PathResult(tuple(points), False,
+                                      f"step size fell below min_step = {options.min_step:g} at parameter "
+                                      f"{current.z[-1]:.6g} (scaled); last failure: {last_failure}")
+                ds = max(0.5 * ds, options.min_step)
+                continue
+        assert t_new is not None
+        rejected_turn = math.inf
+        corner_tried = False
+        z_new = solved.x
+        s_new = current.arclength + float(np.linalg.norm(z_new - current.z))
+        par = float(z_new[-1])
+        if direction * (par - parameter_end) >= 0.0:
+            # passed the end: solve at the end value exactly
+            frac = (parameter_end - current.z[-1]) / (par - current.z[-1])
+            guess = current.z + frac * (z_new - current.z)
+            row = np.zeros(n1)
+            row[-1] = 1.0
+            end = constrained_solve(fun, guess, row, parameter_end, options.newton)
+            if end.converged and end.jacobian is not None:
+                t_end = tangent_vector(end.jacobian, t_new)
+                if t_end is not None:
+                    s_end = current.arclength + float(np.linalg.norm(end.x - current.z))
+                    points.append(PathPoint(end.x, t_end, s_end, end.iterations, end.residual_norm))
+                    return PathResult(tuple(points), True, "reached the end of the range")
+            points.append(PathPoint(z_new, t_new, s_new, solved.iterations, solved.residual_norm))
+            return PathResult(tuple(points), True, "passed the end of the range")
+        points.append(PathPoint(z_new, t_new, s_new, solved.iterations, solved.residual_norm))
+        if direction * (par - start_par) < -options.reversal_tolerance * span:
+            return PathResult(tuple(points), False, "the path turned back past its start")
+        if stop is not None:
+            message = stop(z_new)
+            if message:
+                return PathResult(tuple(points), True, message)
+        factor = options.target_iterations / max(solved.iterations, 1)
+        ds = min(max(ds * min(max(factor, 0.5), 2.0), options.min_step), options.max_step)
+
+
+def refine_turning_point(fun: ExtendedFunction, first: PathPoint, second: PathPoint, options: NewtonOptions,
+                         max_steps: int = 40, tolerance: float = 1e-10) -> tuple[FloatArray, float] | None:
+    """Turning point of the parameter between two points whose tangents' last entries differ in sign.
+
+    Regula falsi (Illinois variant) on ``g(s) = t(s)[-1]``, with t(s) the tangent at the
+    point corrected onto the hyperplane ``first.tangent . (z - first.z) = s``.  Returns
+    ``(z, arclength)`` of the turning point or None if a corrector fails.
+    """
+    t0 = first.tangent
+    s_hi = float((second.z - first.z) @ t0)
+    g_lo, g_hi = float(t0[-1]), float(second.tangent[-1])
+    if not (g_lo * g_hi < 0.0 and s_hi > 0.0):
+        return None
+    s_lo = 0.0
+    z_lo, z_hi = first.z, second.z
+    best: tuple[FloatArray, float] | None = None
+    side = 0
+    for _ in range(max_steps):
+        s = s_lo - g_lo * (s_hi - s_lo) / (g_hi - g_lo)
+        w = (s - s_lo) / (s_hi - s_lo)
+        guess = z_lo + w * (z_hi - z_lo)
+        solved = arclength_corrector(fun, first.z, t0, s, options, guess=guess)
+        if not solved.converged or solved.jacobian is None:
+            return best
+        t = tangent_vector(solved.jacobian, t0)
+        if t is None:
+            return best
+        g = float(t[-1])
+        best = (solved.x, s)
+        if abs(g) <= tolerance or abs(s_hi - s_lo) <= tolerance * max(1.0, abs(s_hi)):
+            break
+        if g * g_lo > 0.0:
+            s_lo, g_lo, z_lo = s, g, solved.x
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+        else:
+            s_hi, g_hi, z_hi = s, g, solved.x
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+    if best is None:
+        return None
+    z, _ = best
+    return z, first.arclength + float(np.linalg.norm(z - first.z))

@@ -1,0 +1,387 @@
+"""Periodic solutions at one frequency and frequency-response branches by continuation in Omega.
+
+**Scaling.**  The solver works on ``z = (Q / q_ref, Omega / Omega_ref)`` and the
+residual ``R / f_ref``:
+
+* ``f_ref = max(||f_static||, ||G^T F(delta0)||, A ||b||)`` [N], so the residual
+  tolerance (``NewtonOptions.residual_tolerance``, default 1e-9) is relative to the
+  largest load on the system;
+* ``Omega_ref = high - low``: the band has length one;
+* ``q_ref`` = the largest norm of the linearised response ``|X(Omega)|`` over the
+  band (200 frequencies and the linear resonances inside), so that the linear
+  resonance peak has height about one (``displacement_scale`` overrides it).
+
+With these, the arclength steps of :class:`.continuation.ContinuationOptions` are
+fractions of the band and of the peak.
+
+**Start.**  The first point is the periodic solution at the band end the run starts
+from, with the linearised response about the static equilibrium as the initial
+guess.  If Newton fails from there, the force amplitude is ramped up in eight steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .branch import Branch, BranchEvent, contact_loss_onset, locate_peak, locate_sign_changes
+from .continuation import (
+    ContinuationOptions,
+    ExtendedFunction,
+    PathPoint,
+    continue_path,
+    refine_turning_point,
+)
+from .fourier import FourierBasis, first_harmonic_amplitude
+from .newton import NewtonOptions, NewtonResult, newton_solve
+from .residual import HBEvaluation, hb_residual
+from .stability import Sorting, floquet_exponents
+from .system import ContactSystem, Linearisation, linear_modes, linear_response, linearise
+from .validation import check_band, check_number
+
+FloatArray = NDArray[np.float64]
+Direction = Literal["up", "down"]
+
+
+@dataclass(frozen=True, eq=False)
+class PeriodicSolution:
+    """A periodic solution at fixed Omega and A.
+
+    Attributes
+    ----------
+    coefficients : ndarray, shape (R (2H + 1),)
+        Q [m].
+    omega_rad_s, force_amplitude_n : float
+    converged : bool
+    message : str
+    iterations : int
+    residual_norm : float
+        ``||R|| / f_ref``.
+    response_amplitude : float
+        First-harmonic amplitude of ``c_out . q``.
+    open_fraction : float
+        Fraction of contacts with ``delta < 0`` at some sample.
+    min_approach_m : float
+    harmonics, time_samples : int
+    """
+
+    coefficients: FloatArray
+    omega_rad_s: float
+    force_amplitude_n: float
+    converged: bool
+    message: str
+    iterations: int
+    residual_norm: float
+    response_amplitude: float
+    open_fraction: float
+    min_approach_m: float
+    harmonics: int
+    time_samples: int
+
+    def coefficient_matrix(self) -> FloatArray:
+        """``Qmat`` (2H + 1, R)."""
+        return self.coefficients.reshape(2 * self.harmonics + 1, -1)
+
+
+@dataclass(frozen=True)
+class _Scales:
+    displacement: float
+    omega: float
+    force: float
+
+
+def force_reference_n(system: ContactSystem, force_amplitude_n: float) -> float:
+    """``f_ref = max(||f_static||, ||G^T F(delta0)||, A ||b||)`` [N]."""
+    return max(system.force_scale_n, force_amplitude_n * float(np.linalg.norm(system.excitation_shape)))
+
+
+def displacement_reference_m(system: ContactSystem, linearisation: Linearisation, band_rad_s: tuple[float, float],
+                             force_amplitude_n: float) -> float:
+    """Largest ``|X(Omega)|`` of the linearised response over the band (module docstring)."""
+    low, high = band_rad_s
+    omegas = list(np.linspace(low, high, 200))
+    try:
+        natural, _ = linear_modes(system, linearisation)
+        omegas += [w for w in natural if low < w < high]
+    except (np.linalg.LinAlgError, ValueError):
+        pass
+    largest = 0.0
+    for w in omegas:
+        try:
+            x = linear_response(system, linearisation, float(w), force_amplitude_n)
+        except np.linalg.LinAlgError:
+            continue
+        value = float(np.linalg.norm(x))
+        if np.isfinite(value):
+            largest = max(largest, value)
+    if largest > 0.0:
+        return largest
+    stiffness = max(float(np.linalg.norm(linearisation.stiffness_matrix, 2)), 1e-300)
+    return max(force_amplitude_n * float(np.linalg.norm(system.excitation_shape)) / stiffness, 1e-300)
+
+
+def _extended_function(system: ContactSystem, basis: FourierBasis, force_amplitude_n: float, scales: _Scales,
+                       crossing_correction: bool) -> ExtendedFunction:
+    def fun(z: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
+        ev = hb_residual(system, basis, z[:-1] * scales.displacement, float(z[-1]) * scales.omega,
+                         force_amplitude_n, jacobian=need_jacobian, crossing_correction=crossing_correction)
+        r = ev.residual / scales.force
+        if not need_jacobian:
+            return r, None
+        assert ev.jacobian is not None and ev.d_omega is not None
+        jz = np.empty((r.size, r.size + 1))
+        jz[:, :-1] = ev.jacobian * (scales.displacement / scales.force)
+        jz[:, -1] = ev.d_omega * (scales.omega / scales.force)
+        return r, jz
+
+    return fun
+
+
+def _fixed_parameter(fun: ExtendedFunction, value: float):
+    def fixed(x: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
+        r, jz = fun(np.append(x, value), need_jacobian)
+        return r, (jz[:, :-1] if jz is not None else None)
+
+    return fixed
+
+
+def _linear_guess(system: ContactSystem, basis: FourierBasis, linearisation: Linearisation, omega_rad_s: float,
+                  force_amplitude_n: float) -> FloatArray:
+    guess = np.zeros((basis.size, system.coordinate_count))
+    guess[0] = linearisation.static_q
+    try:
+        x = linear_response(system, linearisation, omega_rad_s, force_amplitude_n)
+        guess[1], guess[2] = x.real, -x.imag
+    except np.linalg.LinAlgError:
+        pass
+    return guess.ravel()
+
+
+def _solve_start(system: ContactSystem, basis: FourierBasis, linearisation: Linearisation, omega_rad_s: float,
+                 force_amplitude_n: float, scales: _Scales, crossing_correction: bool,
+                 newton: NewtonOptions, guess: FloatArray | None = None) -> NewtonResult:
+    """Newton at fixed Omega from the linear guess; on failure ramp A up in eight steps."""
+    omega_scaled = omega_rad_s / scales.omega
+    fun = _extended_function(system, basis, force_amplitude_n, scales, crossing_correction)
+    x0 = (_linear_guess(system, basis, linearisation, omega_rad_s, force_amplitude_n) if guess is None else guess)
+    solved = newton_solve(_fixed_parameter(fun, omega_scaled), x0 / scales.displacement, newton)
+    if solved.converged:
+        return solved
+    x = _linear_guess(system, basis, linearisation, omega_rad_s, force_amplitude_n / 8.0) / scales.displacement
+    for k in range(1, 9):
+        level = force_amplitude_n * k / 8.0
+        ramp = _extended_function(system, basis, level, scales, crossing_correction)
+        step = newton_solve(_fixed_parameter(ramp, omega_scaled), x, newton)
+        if not step.converged:
+            return NewtonResult(step.x, False, "", step.iterations, step.residual_norm, None, step.evaluations,
+                                f"no periodic solution at Omega = {omega_rad_s:.6g} rad/s (amplitude ramp stopped "
+                                f"at A = {level:.4g} N: {step.message})")
+        x = step.x
+    return step
+
+
+def _check_common(force_amplitude_n: float) -> float:
+    return check_number("force_amplitude_n", force_amplitude_n, 0.0, math.inf, unit="N")
+
+
+def solve_periodic(system: ContactSystem, omega_rad_s: float, force_amplitude_n: float, harmonics: int = 5,
+                   time_samples: int | None = None, *, guess: FloatArray | None = None,
+                   newton: NewtonOptions = NewtonOptions(), crossing_correction: bool = True,
+                   displacement_scale: float | None = None) -> PeriodicSolution:
+    """Periodic solution at fixed Omega [rad/s] and force amplitude A [N] (damped Newton).
+
+    ``guess`` is a Q vector (e.g. from a neighbouring solution); by default the
+    linearised response.  Non-convergence is reported in the result.
+    """
+    omega = check_number("omega_rad_s", omega_rad_s, 0.0, math.inf, unit="rad/s")
+    amplitude = _check_common(force_amplitude_n)
+    basis = FourierBasis.build(harmonics, time_samples)
+    lin = linearise(system)
+    if displacement_scale is None:
+        q_ref = displacement_reference_m(system, lin, (0.5 * omega, 1.5 * omega), amplitude)
+    else:
+        q_ref = check_number("displacement_scale", displacement_scale, 0.0, math.inf)
+    scales = _Scales(q_ref, omega, force_reference_n(system, amplitude))
+    if guess is not None:
+        guess = np.asarray(guess, dtype=float)
+        if guess.shape != (basis.size * system.coordinate_count,):
+            raise ValueError(f"guess has shape {guess.shape}; allowed ({basis.size * system.coordinate_count},)")
+    solved = _solve_start(system, basis, lin, omega, amplitude, scales, crossing_correction, newton, guess)
+    q = solved.x * scales.displacement
+    ev = hb_residual(system, basis, q, omega, amplitude, jacobian=False, crossing_correction=crossing_correction)
+    delta = ev.samples.approach_m
+    return PeriodicSolution(
+        q, omega, amplitude, solved.converged, solved.message, solved.iterations, solved.residual_norm,
+        first_harmonic_amplitude(q.reshape(basis.size, -1), system.output_row),
+        float(np.mean(np.any(delta < 0.0, axis=0))), float(delta.min()), basis.harmonics, basis.time_samples,
+    )
+
+
+def _empty_branch(message: str, omega_stop: float, amplitude: float, band: tuple[float, float], basis: FourierBasis,
+                  direction: str, coordinates: int, stability: bool) -> Branch:
+    e = np.zeros(0)
+    return Branch(e, np.zeros((0, basis.size * coordinates)), e, e, e, e, e, np.zeros(0, dtype=bool),
+                  np.zeros((0, 2 * coordinates), dtype=complex) if stability else None, e, np.zeros(0, dtype=np.int64),
+                  e, (), (), None, None, False, message, omega_stop, amplitude, band, basis.harmonics,
+                  basis.time_samples, direction, stability)
+
+
+def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad_s: tuple[float, float],
+                       harmonics: int = 5, time_samples: int | None = None, *, direction: Direction = "up",
+                       options: ContinuationOptions = ContinuationOptions(), stability: bool = True,
+                       sorting: Sorting = "imaginary", stability_tolerance: float = 1e-6,
+                       crossing_correction: bool = True, displacement_scale: float | None = None) -> Branch:
+    """Frequency-response branch over ``band_rad_s`` by pseudo-arclength continuation in Omega.
+
+    Parameters
+    ----------
+    system : ContactSystem
+    force_amplitude_n : float
+        A [N], > 0.
+    band_rad_s : (float, float)
+        ``(low, high)`` [rad/s], ``0 < low < high``.
+    harmonics : int
+        H in [1, 64].
+    time_samples : int, optional
+        N_t in [2H + 1, 2^14]; default :func:`.fourier.default_time_samples` (a power of
+        two >= 4 (2H + 1)).  Finer sampling resolves contact loss better.
+    direction : {"up", "down"}
+        Start at ``low`` and continue upwards, or at ``high`` downwards.
+    options : ContinuationOptions
+        Steps (scaled arclength), point limit, corrector tolerances.
+    stability : bool
+        Hill stability at every point (:mod:`.stability`).
+    sorting, stability_tolerance
+        Floquet-exponent selection and threshold (:func:`.stability.floquet_exponents`).
+    crossing_correction : bool
+        Exact quadrature of force jumps between samples (:mod:`.aft`).
+    displacement_scale : float, optional
+        q_ref [m] of the scaling (module docstring).
+
+    Returns
+    -------
+    Branch
+        Never raises for non-convergence: ``completed=False``, ``message`` and
+        ``stop_omega_rad_s`` say where and why the run stopped.
+    """
+    amplitude = _check_common(force_amplitude_n)
+    low, high = check_band("band_rad_s", band_rad_s)
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction = {direction!r} is not allowed; allowed 'up' or 'down'")
+    if sorting not in ("imaginary", "symmetry"):
+        raise ValueError(f"sorting = {sorting!r} is not allowed; allowed 'imaginary' or 'symmetry'")
+    check_number("stability_tolerance", stability_tolerance, 0.0, 1.0, low_open=False)
+    basis = FourierBasis.build(harmonics, time_samples)
+    r = system.coordinate_count
+    lin = linearise(system)
+    if displacement_scale is None:
+        q_ref = displacement_reference_m(system, lin, (low, high), amplitude)
+    else:
+        q_ref = check_number("displacement_scale", displacement_scale, 0.0, math.inf, unit="m")
+    scales = _Scales(q_ref, high - low, force_reference_n(system, amplitude))
+    sign = 1.0 if direction == "up" else -1.0
+    omega_start, omega_end = (low, high) if direction == "up" else (high, low)
+    if not lin.converged:
+        return _empty_branch(f"no static equilibrium: {lin.message}", omega_start, amplitude, (low, high), basis,
+                             direction, r, stability)
+    start = _solve_start(system, basis, lin, omega_start, amplitude, scales, crossing_correction, options.newton)
+    if not start.converged:
+        return _empty_branch(f"no start solution: {start.message}", omega_start, amplitude, (low, high), basis,
+                             direction, r, stability)
+    fun = _extended_function(system, basis, amplitude, scales, crossing_correction)
+    z0 = np.append(start.x, omega_start / scales.omega)
+    _, jz0 = fun(z0, True)
+    assert jz0 is not None
+    path = continue_path(fun, z0, jz0, sign, omega_end / scales.omega, options)
+    if not path.points:
+        return _empty_branch(path.message, omega_start, amplitude, (low, high), basis, direction, r, stability)
+    return _branch_from_path(system, basis, path.points, path.completed, path.message, fun, scales, amplitude,
+                             (low, high), direction, options, stability, sorting, stability_tolerance,
+                             crossing_correction)
+
+
+def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[PathPoint, ...], completed: bool,
+                      message: str, fun: ExtendedFunction, scales: _Scales, amplitude: float,
+                      band: tuple[float, float], direction: str, options: ContinuationOptions, stability: bool,
+                      sorting: Sorting, stability_tolerance: float, crossing_correction: bool) -> Branch:
+    r = system.coordinate_count
+    n = len(points)
+    omega = np.array([p.z[-1] * scales.omega for p in points])
+    coefficients = np.array([p.z[:-1] * scales.displacement for p in points])
+    response = np.empty(n)
+    mean = np.empty(n)
+    open_fraction = np.empty(n)
+    min_approach = np.empty(n)
+    max_real = np.full(n, np.nan)
+    stable = np.zeros(n, dtype=bool)
+    exponents = np.zeros((n, 2 * r), dtype=complex) if stability else None
+    for i in range(n):
+        ev: HBEvaluation = hb_residual(system, basis, coefficients[i], float(omega[i]), amplitude,
+                                       jacobian=stability, crossing_correction=crossing_correction)
+        q = coefficients[i].reshape(basis.size, r)
+        response[i] = first_harmonic_amplitude(q, system.output_row)
+        mean[i] = float(system.output_row @ q[0])
+        delta = ev.samples.approach_m
+        open_fraction[i] = float(np.mean(np.any(delta < 0.0, axis=0)))
+        min_approach[i] = float(delta.min())
+        if stability:
+            floquet = floquet_exponents(system, basis, ev, float(omega[i]), sorting=sorting,
+                                        tolerance=stability_tolerance)
+            assert exponents is not None
+            exponents[i] = floquet.exponents
+            max_real[i] = floquet.max_real
+            stable[i] = floquet.stable
+    arclength = np.array([p.arclength for p in points])
+
+    folds = []
+    for i in range(n - 1):
+        g0, g1 = points[i].tangent[-1], points[i + 1].tangent[-1]
+        if g0 * g1 >= 0.0:
+            continue
+        located = refine_turning_point(fun, points[i], points[i + 1], options.newton) if options.refine_folds else None
+        if located is not None:
+            z, s = located
+            q = z[:-1] * scales.displacement
+            folds.append(BranchEvent("fold", float(z[-1] * scales.omega),
+                                     first_harmonic_amplitude(q.reshape(basis.size, r), system.output_row), s, i,
+                                     "located on the branch"))
+        else:
+            w = g0 / (g0 - g1)
+            folds.append(BranchEvent("fold", float(omega[i] + w * (omega[i + 1] - omega[i])),
+                                     float(response[i] + w * (response[i + 1] - response[i])),
+                                     float(arclength[i] + w * (arclength[i + 1] - arclength[i])), i, "interpolated"))
+    changes: tuple[BranchEvent, ...] = ()
+    if stability:
+        changes = locate_sign_changes("stability change", arclength, omega, response,
+                                      max_real - stability_tolerance * omega, ("stable", "unstable"))
+    return Branch(
+        omega_rad_s=omega,
+        coefficients=coefficients,
+        response_amplitude=response,
+        response_mean=mean,
+        open_fraction=open_fraction,
+        min_approach_m=min_approach,
+        max_floquet_real=max_real,
+        stable=stable,
+        floquet_exponents=exponents,
+        arclength=arclength,
+        newton_iterations=np.array([p.iterations for p in points], dtype=np.int64),
+        residual_norm=np.array([p.residual_norm for p in points]),
+        folds=tuple(folds),
+        stability_changes=changes,
+        peak=locate_peak(arclength, omega, response),
+        contact_loss_onset=contact_loss_onset(arclength, omega, response, min_approach),
+        completed=completed,
+        message=message,
+        stop_omega_rad_s=None if completed else float(omega[-1]),
+        force_amplitude_n=amplitude,
+        band_rad_s=band,
+        harmonics=basis.harmonics,
+        time_samples=basis.time_samples,
+        direction=direction,
+        stability_computed=stability,
+    )

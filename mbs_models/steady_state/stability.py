@@ -1,0 +1,158 @@
+"""Stability of periodic solutions by Hill's method.
+
+A perturbation ``y = exp(lambda t) p(tau)`` of a periodic solution, with p periodic,
+satisfies in the Fourier basis the quadratic eigenproblem (Krack & Gross 2019,
+sec. 3.6; von Groll & Ewins 2001)
+
+    (Delta2 lambda^2 + Delta1 lambda + Delta0) v = 0,
+    Delta0 = dR/dQ,
+    Delta1 = kron(2 Omega D, M) + kron(I, C) + B,
+    Delta2 = kron(I, M),
+
+where B is the Fourier matrix of ``G^T diag(dF/drate(t)) G`` (:mod:`.aft`; it includes
+the crossing correction's rate terms).  It is solved as the linear eigenproblem of the
+companion matrix ``[[0, I], [-Delta2^-1 Delta0, -Delta2^-1 Delta1]]`` (size 2N,
+N = R (2H + 1)).
+
+Of its 2N eigenvalues only 2R approximate Floquet exponents; the others are copies
+shifted by ``i k Omega`` (exponents are defined modulo ``i Omega``) or artefacts of the
+truncation.  Two sorting criteria:
+
+* ``"imaginary"`` (default; Lazarus & Thomas 2010, C. R. Mecanique 338:510): the 2R
+  eigenvalues with the smallest ``|Im lambda|``.  Cheap (eigenvalues only).  An
+  exponent with ``|Im| > Omega / 2`` is returned as its representative shifted into
+  ``[-Omega/2, Omega/2]``, which has the same real part.
+* ``"symmetry"`` (Lazarus & Thomas 2010, eigenvector criterion): the 2R eigenvalues
+  whose eigenvectors' complex-exponential spectra ``c_k`` are most centred, i.e. with
+  the smallest ``|sum k |c_k|^2 / sum |c_k|^2|``.  Needs eigenvectors (slower); gives
+  the unshifted exponents.
+
+The solution is asymptotically stable iff all selected exponents have ``Re lambda <
+tolerance``; the default tolerance ``1e-6 Omega`` keeps marginal (undamped, Re = 0)
+exponents and round-off from flagging instability.  Floquet multipliers are
+``exp(lambda 2 pi / Omega)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from .fourier import FourierBasis
+from .residual import HBEvaluation
+from .system import ContactSystem
+from .validation import check_number
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+Sorting = Literal["imaginary", "symmetry"]
+
+
+@dataclass(frozen=True, eq=False)
+class FloquetResult:
+    """Floquet exponents of one periodic solution.
+
+    Attributes
+    ----------
+    exponents : ndarray of complex, shape (2R,)
+        Selected Floquet exponents [1/s], sorted by descending real part.
+    max_real : float
+        ``max Re lambda`` [1/s].
+    stable : bool
+        ``max_real < tolerance``.
+    omega_rad_s : float
+    """
+
+    exponents: ComplexArray
+    max_real: float
+    stable: bool
+    omega_rad_s: float
+
+    @property
+    def multipliers(self) -> ComplexArray:
+        """``exp(lambda T)``, T = 2 pi / Omega."""
+        return np.exp(self.exponents * 2.0 * np.pi / self.omega_rad_s)
+
+
+def hill_matrices(system: ContactSystem, basis: FourierBasis, evaluation: HBEvaluation, omega_rad_s: float,
+                  include_damping: bool = True) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(Delta0, Delta1, Delta2)`` of the quadratic eigenproblem (module docstring)."""
+    if evaluation.jacobian is None or evaluation.rate_matrix is None:
+        raise ValueError("evaluation must carry the Jacobian (hb_residual(..., jacobian=True))")
+    n_h = basis.size
+    delta1 = np.kron(2.0 * omega_rad_s * basis.derivative, system.mass_matrix) + evaluation.rate_matrix
+    if include_damping:
+        delta1 = delta1 + np.kron(np.eye(n_h), system.damping_matrix)
+    delta2 = np.kron(np.eye(n_h), system.mass_matrix)
+    return evaluation.jacobian, delta1, delta2
+
+
+def _companion(delta0: FloatArray, delta1: FloatArray, mass: FloatArray, n_h: int) -> FloatArray:
+    n = delta0.shape[0]
+    r = mass.shape[0]
+    factor = scipy.linalg.cho_factor(0.5 * (mass + mass.T))
+
+    def solve_blocks(matrix: FloatArray) -> FloatArray:  # kron(I, M)^-1 @ matrix
+        blocks = matrix.reshape(n_h, r, -1).transpose(1, 0, 2).reshape(r, -1)
+        solved = scipy.linalg.cho_solve(factor, blocks)
+        return solved.reshape(r, n_h, -1).transpose(1, 0, 2).reshape(n, -1)
+
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    a[n:, :n] = -solve_blocks(delta0)
+    a[n:, n:] = -solve_blocks(delta1)
+    return a
+
+
+def spectrum_centroid(vectors: ComplexArray, basis: FourierBasis, coordinates: int) -> FloatArray:
+    """``sum k |c_k|^2 / sum |c_k|^2`` of each column's complex-exponential spectrum.
+
+    ``vectors`` (N, m) holds real-basis coefficients (complex-valued); ``c_0 = v_0``,
+    ``c_{+h} = (a_h - i b_h) / 2``, ``c_{-h} = (a_h + i b_h) / 2``.
+    """
+    v = vectors.reshape(basis.size, coordinates, -1)
+    a, b = v[1::2], v[2::2]
+    plus = np.sum(np.abs(0.5 * (a - 1j * b)) ** 2, axis=1)
+    minus = np.sum(np.abs(0.5 * (a + 1j * b)) ** 2, axis=1)
+    zero = np.sum(np.abs(v[0]) ** 2, axis=0)
+    orders = np.arange(1, basis.harmonics + 1)[:, None]
+    total = zero + plus.sum(axis=0) + minus.sum(axis=0)
+    return (orders * (plus - minus)).sum(axis=0) / np.where(total > 0.0, total, 1.0)
+
+
+def floquet_exponents(system: ContactSystem, basis: FourierBasis, evaluation: HBEvaluation, omega_rad_s: float,
+                      *, sorting: Sorting = "imaginary", tolerance: float = 1e-6,
+                      include_damping: bool = True) -> FloquetResult:
+    """Floquet exponents by Hill's method (module docstring).
+
+    Parameters
+    ----------
+    evaluation : HBEvaluation
+        ``hb_residual(..., jacobian=True)`` at the periodic solution.
+    sorting : {"imaginary", "symmetry"}
+    tolerance : float
+        Stability threshold relative to Omega: stable iff ``max Re < tolerance Omega``.
+    """
+    if sorting not in ("imaginary", "symmetry"):
+        raise ValueError(f"sorting = {sorting!r} is not allowed; allowed 'imaginary' or 'symmetry'")
+    check_number("tolerance", tolerance, 0.0, 1.0, low_open=False)
+    delta0, delta1, _ = hill_matrices(system, basis, evaluation, omega_rad_s, include_damping)
+    r = system.coordinate_count
+    companion = _companion(delta0, delta1, system.mass_matrix, basis.size)
+    count = 2 * r
+    if sorting == "imaginary":
+        eigenvalues = scipy.linalg.eigvals(companion, check_finite=False)
+        order = np.lexsort((-eigenvalues.real, np.abs(eigenvalues.imag)))
+        selected = eigenvalues[order[:count]]
+    else:
+        eigenvalues, vectors = scipy.linalg.eig(companion, check_finite=False)
+        centroid = spectrum_centroid(vectors[: delta0.shape[0]], basis, r)
+        order = np.lexsort((np.abs(eigenvalues.imag), np.abs(centroid)))
+        selected = eigenvalues[order[:count]]
+    selected = selected[np.argsort(-selected.real, kind="stable")]
+    max_real = float(np.max(selected.real))
+    return FloquetResult(selected, max_real, bool(max_real < tolerance * omega_rad_s), float(omega_rad_s))
