@@ -305,22 +305,24 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
         ds = min(max(ds * min(max(factor, 0.5), 2.0), options.min_step), options.max_step)
 
 
-def refine_turning_point(fun: ExtendedFunction, first: PathPoint, second: PathPoint, options: NewtonOptions,
-                         max_steps: int = 40, tolerance: float = 1e-10) -> tuple[FloatArray, float] | None:
-    """Turning point of the parameter between two points whose tangents' last entries differ in sign.
+def refine_on_path(fun: ExtendedFunction, first: PathPoint, second: PathPoint,
+                   indicator: Callable[[FloatArray, FloatArray], float], options: NewtonOptions,
+                   max_steps: int = 40, tolerance: float = 1e-10) -> tuple[FloatArray, float] | None:
+    """Zero of ``indicator(z, t)`` on the path between two points where it changes sign.
 
-    Regula falsi (Illinois variant) on ``g(s) = t(s)[-1]``, with t(s) the tangent at the
-    point corrected onto the hyperplane ``first.tangent . (z - first.z) = s``.  Returns
-    ``(z, arclength)`` of the turning point or None if a corrector fails.
+    Regula falsi (Illinois variant) on ``g(s) = indicator(z(s), t(s))``, with z(s) the
+    point corrected onto the hyperplane ``first.tangent . (z - first.z) = s`` and t(s)
+    its tangent.  Returns ``(z, arclength)`` or None if the bracket is not valid or a
+    corrector fails before any trial converged.
     """
     t0 = first.tangent
     s_hi = float((second.z - first.z) @ t0)
-    g_lo, g_hi = float(t0[-1]), float(second.tangent[-1])
+    g_lo, g_hi = indicator(first.z, t0), indicator(second.z, second.tangent)
     if not (g_lo * g_hi < 0.0 and s_hi > 0.0):
         return None
     s_lo = 0.0
     z_lo, z_hi = first.z, second.z
-    best: tuple[FloatArray, float] | None = None
+    best: FloatArray | None = None
     side = 0
     for _ in range(max_steps):
         s = s_lo - g_lo * (s_hi - s_lo) / (g_hi - g_lo)
@@ -328,12 +330,12 @@ def refine_turning_point(fun: ExtendedFunction, first: PathPoint, second: PathPo
         guess = z_lo + w * (z_hi - z_lo)
         solved = arclength_corrector(fun, first.z, t0, s, options, guess=guess)
         if not solved.converged or solved.jacobian is None:
-            return best
+            break
         t = tangent_vector(solved.jacobian, t0)
         if t is None:
-            return best
-        g = float(t[-1])
-        best = (solved.x, s)
+            break
+        g = indicator(solved.x, t)
+        best = solved.x
         if abs(g) <= tolerance or abs(s_hi - s_lo) <= tolerance * max(1.0, abs(s_hi)):
             break
         if g * g_lo > 0.0:
@@ -348,5 +350,10 @@ def refine_turning_point(fun: ExtendedFunction, first: PathPoint, second: PathPo
             side = 1
     if best is None:
         return None
-    z, _ = best
-    return z, first.arclength + float(np.linalg.norm(z - first.z))
+    return best, first.arclength + float(np.linalg.norm(best - first.z))
+
+
+def refine_turning_point(fun: ExtendedFunction, first: PathPoint, second: PathPoint, options: NewtonOptions,
+                         max_steps: int = 40, tolerance: float = 1e-10) -> tuple[FloatArray, float] | None:
+    """Turning point of the parameter (``t[-1] = 0``) between two points, by :func:`refine_on_path`."""
+    return refine_on_path(fun, first, second, lambda z, t: float(t[-1]), options, max_steps, tolerance)

@@ -34,6 +34,7 @@ from .continuation import (
     ExtendedFunction,
     PathPoint,
     continue_path,
+    refine_on_path,
     refine_turning_point,
 )
 from .fourier import FourierBasis, first_harmonic_amplitude
@@ -356,8 +357,10 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
                                      float(arclength[i] + w * (arclength[i + 1] - arclength[i])), i, "interpolated"))
     changes: tuple[BranchEvent, ...] = ()
     if stability:
-        changes = locate_sign_changes("stability change", arclength, omega, response,
-                                      max_real - stability_tolerance * omega, ("stable", "unstable"))
+        assert exponents is not None
+        changes = _stability_changes(arclength, omega, response, max_real - stability_tolerance * omega, exponents,
+                                     tuple(folds))
+    peak = _refined_peak(system, basis, points, fun, scales, omega, response, arclength, options)
     return Branch(
         omega_rad_s=omega,
         coefficients=coefficients,
@@ -373,7 +376,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         residual_norm=np.array([p.residual_norm for p in points]),
         folds=tuple(folds),
         stability_changes=changes,
-        peak=locate_peak(arclength, omega, response),
+        peak=peak,
         contact_loss_onset=contact_loss_onset(arclength, omega, response, min_approach),
         completed=completed,
         message=message,
@@ -385,3 +388,62 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         direction=direction,
         stability_computed=stability,
     )
+
+
+def _stability_changes(arclength: FloatArray, omega: FloatArray, response: FloatArray, margin: FloatArray,
+                       exponents: NDArray[np.complex128], folds: tuple[BranchEvent, ...]) -> tuple[BranchEvent, ...]:
+    """Sign changes of ``max Re lambda - tol Omega``; a change by a real exponent next to a fold is the fold.
+
+    At a fold (saddle-node) of a forced response one real Floquet multiplier passes
+    +1, so the stability change is the fold itself, located on the branch; other
+    changes (complex or -1 multipliers) are interpolated linearly in s.
+    """
+    changes = []
+    for event in locate_sign_changes("stability change", arclength, omega, response, margin, ("stable", "unstable")):
+        i = event.segment
+        unstable_end = i if margin[i] >= 0.0 else i + 1
+        leading = exponents[unstable_end][np.argmax(exponents[unstable_end].real)]
+        real = abs(leading.imag) <= 1e-8 * omega[unstable_end]
+        near = [f for f in folds if abs(f.segment - i) <= 1]
+        if real and near:
+            fold = min(near, key=lambda f: abs(f.arclength - event.arclength))
+            changes.append(BranchEvent(event.kind, fold.omega_rad_s, fold.response_amplitude, fold.arclength, i,
+                                       event.detail + " (real multiplier +1: at the fold)"))
+        else:
+            changes.append(event)
+    return tuple(changes)
+
+
+def _refined_peak(system: ContactSystem, basis: FourierBasis, points: tuple[PathPoint, ...], fun: ExtendedFunction,
+                  scales: _Scales, omega: FloatArray, response: FloatArray, arclength: FloatArray,
+                  options: ContinuationOptions) -> BranchEvent | None:
+    """Largest response amplitude, located on the branch where ``dA/ds = 0`` (fallback: parabola in s)."""
+    fallback = locate_peak(arclength, omega, response)
+    if fallback is None or not options.refine_folds:
+        return fallback
+    r = system.coordinate_count
+    c = system.output_row
+
+    def gradient(z: FloatArray) -> FloatArray:
+        q = (z[:-1] * scales.displacement).reshape(basis.size, r)
+        a, b = float(c @ q[1]), float(c @ q[2])
+        amp = math.hypot(a, b)
+        grad = np.zeros((basis.size, r))
+        if amp > 0.0:
+            grad[1], grad[2] = a * c / amp, b * c / amp
+        return np.append(grad.ravel() * scales.displacement, 0.0)
+
+    def slope(z: FloatArray, t: FloatArray) -> float:
+        return float(gradient(z) @ t)
+
+    i = int(np.argmax(response))
+    segments = [j for j in (i - 1, i) if 0 <= j < len(points) - 1]
+    for j in segments:
+        if slope(points[j].z, points[j].tangent) > 0.0 > slope(points[j + 1].z, points[j + 1].tangent):
+            located = refine_on_path(fun, points[j], points[j + 1], slope, options.newton)
+            if located is not None:
+                z, s = located
+                q = (z[:-1] * scales.displacement).reshape(basis.size, r)
+                return BranchEvent("peak", float(z[-1] * scales.omega), first_harmonic_amplitude(q, c), s, j,
+                                   "located on the branch")
+    return fallback
