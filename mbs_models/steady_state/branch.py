@@ -66,6 +66,13 @@ class BranchEvent:
         }
 
 
+def closed_samples_min(approach_m: FloatArray) -> int:
+    """Fewest samples with ``delta > 0`` among contacts open during part of the period (N_t if none)."""
+    closed = np.count_nonzero(approach_m > 0.0, axis=0)
+    partial = (closed > 0) & (closed < approach_m.shape[0])
+    return int(closed[partial].min()) if np.any(partial) else int(approach_m.shape[0])
+
+
 def locate_peak(arclength: FloatArray, omega: FloatArray, amplitude: FloatArray) -> BranchEvent | None:
     """Largest amplitude, refined by a parabola in s through the three points around it."""
     if amplitude.size == 0:
@@ -145,6 +152,10 @@ class Branch:
         Fraction of contacts with ``delta < 0`` at some time sample.
     min_approach_m : ndarray, shape (n,)
         Smallest sampled approach over the period and all contacts [m].
+    closed_samples_min : ndarray of int, shape (n,)
+        Resolution of contact loss: over the contacts that open during part of the
+        period, the fewest samples with ``delta > 0`` (N_t when none opens).  Below
+        about 8 the closed phase is poorly resolved; raise ``time_samples``.
     max_floquet_real : ndarray, shape (n,)
         ``max Re lambda`` [1/s] (NaN where stability was not computed).
     stable : ndarray of bool, shape (n,)
@@ -177,6 +188,7 @@ class Branch:
     response_mean: FloatArray
     open_fraction: FloatArray
     min_approach_m: FloatArray
+    closed_samples_min: NDArray[np.int64]
     max_floquet_real: FloatArray
     stable: NDArray[np.bool_]
     floquet_exponents: NDArray[np.complex128] | None
@@ -228,6 +240,7 @@ class Branch:
             "omega_rad_s": self.omega_rad_s.tolist(),
             "response_amplitude": self.response_amplitude.tolist(),
             "open_fraction": self.open_fraction.tolist(),
+            "closed_samples_min": self.closed_samples_min.tolist(),
             "stable": self.stable.tolist() if self.stability_computed else None,
             "max_floquet_real": self.max_floquet_real.tolist() if self.stability_computed else None,
             "folds": [e.to_dict() for e in self.folds],

@@ -166,16 +166,29 @@ def sphere_solve(fun: ExtendedFunction, centre: FloatArray, radius: float, guess
                         solved.residual_norm, jz, solved.evaluations, solved.message)
 
 
-def corner_step(fun: ExtendedFunction, current: PathPoint, incoming: FloatArray, radius: float,
-                options: NewtonOptions, min_angle_deg: float = 5.0) -> tuple[NewtonResult, FloatArray] | None:
+def _distance_to_polyline(point: FloatArray, vertices: list[FloatArray]) -> float:
+    """Smallest distance from ``point`` to the segments joining consecutive ``vertices``."""
+    best = math.inf
+    for a, b in zip(vertices[:-1], vertices[1:]):
+        ab = b - a
+        length2 = float(ab @ ab)
+        w = 0.0 if length2 == 0.0 else min(max(float((point - a) @ ab) / length2, 0.0), 1.0)
+        best = min(best, float(np.linalg.norm(point - (a + w * ab))))
+    return best
+
+
+def corner_step(fun: ExtendedFunction, current: PathPoint, recent: list[FloatArray], radius: float,
+                options: NewtonOptions) -> tuple[NewtonResult, FloatArray] | None:
     """Step past a corner of the path that the pseudo-arclength hyperplane cannot reach.
 
     A piecewise-smooth residual can make the path turn by more than 90 deg at a kink
     (e.g. a non-smooth fold); no point then lies on the hyperplane ahead.  The step
     takes the tangent ``t_B`` of the Jacobian just beyond the corner (at
-    ``z + radius t``), solves on the sphere ``||z' - z|| = radius`` from ``z +- radius
-    t_B`` and keeps the solution farthest from the incoming direction (at least
-    ``min_angle_deg`` away from it).  Returns ``(solution, unit tangent)`` or None.
+    ``z + radius t``) and solves on the sphere ``||z' - z|| = radius`` from ``z +- radius
+    t_B`` and ``z + radius t``.  Solutions within ``radius / 10`` of the path already
+    traced (the polyline through ``recent``, ending at the current point) are the
+    incoming path and are rejected; of the others the one farthest from it is kept.
+    Returns ``(solution, unit tangent)`` or None.
     """
     _, jb = fun(current.z + radius * current.tangent, True)
     if jb is None:
@@ -183,19 +196,18 @@ def corner_step(fun: ExtendedFunction, current: PathPoint, incoming: FloatArray,
     tb = tangent_vector(jb, current.tangent)
     if tb is None:
         return None
-    cos_limit = math.cos(math.radians(min_angle_deg))
+    vertices = list(recent) + [current.z]
     best: tuple[float, NewtonResult, FloatArray] | None = None
     for direction in (tb, -tb, current.tangent):
         solved = sphere_solve(fun, current.z, radius, current.z + radius * direction, options)
         if not solved.converged or solved.jacobian is None:
             continue
-        offset = (solved.x - current.z) / radius
-        back = float(offset @ incoming)
-        if back > cos_limit:
+        clearance = _distance_to_polyline(solved.x, vertices) if len(vertices) > 1 else radius
+        if clearance < 0.1 * radius:
             continue  # the incoming path
-        tangent = tangent_vector(solved.jacobian, offset)
-        if tangent is not None and (best is None or back < best[0]):
-            best = (back, solved, tangent)
+        tangent = tangent_vector(solved.jacobian, (solved.x - current.z) / radius)
+        if tangent is not None and (best is None or clearance > best[0]):
+            best = (clearance, solved, tangent)
     return None if best is None else (best[1], best[2])
 
 
@@ -257,10 +269,9 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
             last_failure = reason
             if ds <= options.corner_step and not corner_tried and not reason.startswith("tangent"):
                 corner_tried = True
-                incoming = (points[-2].z - current.z) if len(points) > 1 else -current.tangent
-                incoming = incoming / max(float(np.linalg.norm(incoming)), 1e-300)
+                recent = [p.z for p in points[-12:-1]]
                 for radius in (options.corner_step, 10.0 * options.corner_step, 100.0 * options.corner_step):
-                    jumped = corner_step(fun, current, incoming, min(radius, options.max_step), options.newton)
+                    jumped = corner_step(fun, current, recent, min(radius, options.max_step), options.newton)
                     if jumped is not None:
                         break
                 if jumped is not None:
@@ -295,6 +306,9 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
             points.append(PathPoint(z_new, t_new, s_new, solved.iterations, solved.residual_norm))
             return PathResult(tuple(points), True, "passed the end of the range")
         points.append(PathPoint(z_new, t_new, s_new, solved.iterations, solved.residual_norm))
+        retrace = _retraced(points, ds)
+        if retrace:
+            return PathResult(tuple(points), False, retrace)
         if direction * (par - start_par) < -options.reversal_tolerance * span:
             return PathResult(tuple(points), False, "the path turned back past its start")
         if stop is not None:
@@ -303,6 +317,25 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
                 return PathResult(tuple(points), True, message)
         factor = options.target_iterations / max(solved.iterations, 1)
         ds = min(max(ds * min(max(factor, 0.5), 2.0), options.min_step), options.max_step)
+
+
+def _retraced(points: list[PathPoint], step: float, keep_clear: int = 4) -> str:
+    """Message if the newest point closes a loop of the path (an isola), else "".
+
+    Closed when it lies closer than ``step / 4`` to an earlier point (not among the
+    last ``keep_clear``) with a parallel tangent: the path would go round again.  (An
+    antiparallel neighbour is not a loop: very thin folds, where the path returns within
+    ``1e-4`` of the step, occur with impacts and are followed.)
+    """
+    if len(points) <= keep_clear + 1:
+        return ""
+    newest = points[-1]
+    earlier = np.array([p.z for p in points[: -keep_clear - 1]])
+    distance = np.linalg.norm(earlier - newest.z, axis=1)
+    i = int(np.argmin(distance))
+    if distance[i] < 0.25 * step and float(points[i].tangent @ newest.tangent) > 0.9:
+        return f"the path closed on itself at point {i} (an isola, or a loop of the discretised branch)"
+    return ""
 
 
 def refine_on_path(fun: ExtendedFunction, first: PathPoint, second: PathPoint,

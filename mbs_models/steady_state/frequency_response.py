@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .branch import Branch, BranchEvent, contact_loss_onset, locate_peak, locate_sign_changes
+from .branch import Branch, BranchEvent, closed_samples_min, contact_loss_onset, locate_peak, locate_sign_changes
 from .continuation import (
     ContinuationOptions,
     ExtendedFunction,
@@ -225,7 +225,8 @@ def solve_periodic(system: ContactSystem, omega_rad_s: float, force_amplitude_n:
 def _empty_branch(message: str, omega_stop: float, amplitude: float, band: tuple[float, float], basis: FourierBasis,
                   direction: str, coordinates: int, stability: bool) -> Branch:
     e = np.zeros(0)
-    return Branch(e, np.zeros((0, basis.size * coordinates)), e, e, e, e, e, np.zeros(0, dtype=bool),
+    return Branch(e, np.zeros((0, basis.size * coordinates)), e, e, e, e, np.zeros(0, dtype=np.int64), e,
+                  np.zeros(0, dtype=bool),
                   np.zeros((0, 2 * coordinates), dtype=complex) if stability else None, e, np.zeros(0, dtype=np.int64),
                   e, (), (), None, None, False, message, omega_stop, amplitude, band, basis.harmonics,
                   basis.time_samples, direction, stability)
@@ -317,6 +318,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
     mean = np.empty(n)
     open_fraction = np.empty(n)
     min_approach = np.empty(n)
+    resolution = np.empty(n, dtype=np.int64)
     max_real = np.full(n, np.nan)
     stable = np.zeros(n, dtype=bool)
     exponents = np.zeros((n, 2 * r), dtype=complex) if stability else None
@@ -329,6 +331,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         delta = ev.samples.approach_m
         open_fraction[i] = float(np.mean(np.any(delta < 0.0, axis=0)))
         min_approach[i] = float(delta.min())
+        resolution[i] = closed_samples_min(delta)
         if stability:
             floquet = floquet_exponents(system, basis, ev, float(omega[i]), sorting=sorting,
                                         tolerance=stability_tolerance)
@@ -368,6 +371,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         response_mean=mean,
         open_fraction=open_fraction,
         min_approach_m=min_approach,
+        closed_samples_min=resolution,
         max_floquet_real=max_real,
         stable=stable,
         floquet_exponents=exponents,

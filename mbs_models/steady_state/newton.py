@@ -48,7 +48,7 @@ class NewtonOptions:
 
     residual_tolerance: float = 1e-9
     step_tolerance: float = 1e-10
-    stagnation_tolerance: float = 1e-6
+    stagnation_tolerance: float = 1e-8
     max_iterations: int = 30
     armijo: float = 1e-4
     min_step_fraction: float = 2.0**-12
