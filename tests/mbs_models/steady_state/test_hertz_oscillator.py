@@ -56,7 +56,7 @@ def test_forced_response_with_contact_loss_converges(branches, law):
     branch = branches[law]
     assert branch.completed, branch.message
     assert branch.omega_rad_s[-1] == pytest.approx(BAND[1])
-    assert branch.residual_norm.max() <= 1e-6
+    assert branch.residual_norm.max() <= 1e-8
     assert branch.open_fraction.max() == 1.0
     onset = branch.contact_loss_onset
     assert onset is not None and BAND[0] < onset.omega_rad_s < W0

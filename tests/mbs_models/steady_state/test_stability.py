@@ -114,4 +114,4 @@ def test_duffing_exponents_match_the_monodromy_matrix(guess_amplitude, stable):
     reference = _monodromy_exponent(params, solution.coefficients, omega, harmonics)
     assert solution.response_amplitude == pytest.approx(guess_amplitude, rel=0.03)
     assert result.stable is stable
-    assert result.max_real == pytest.approx(reference, abs=1e-6)
+    assert result.max_real == pytest.approx(reference, abs=1e-9)

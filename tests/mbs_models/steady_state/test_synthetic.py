@@ -19,7 +19,7 @@ def test_branch_with_contact_loss_completes(law):
     assert branch.omega_rad_s[-1] == pytest.approx(band[1])
     assert branch.open_fraction.max() >= 0.1  # some contacts open during part of the period
     assert branch.contact_loss_onset is not None
-    assert branch.residual_norm.max() <= 1e-6
+    assert branch.residual_norm.max() <= 1e-8
     assert branch.stable[0] and branch.stable[-1]
     # the linear response away from the resonance: the branch starts on the linearised solution
     assert branch.open_fraction[0] == 0.0
