@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .fourier import FourierBasis
+from .laws import ContactLaw
 from .system import ContactSystem
 
 FloatArray = NDArray[np.float64]
@@ -109,7 +110,7 @@ def fourier_matrix(analysis: FloatArray, weights: FloatArray, gap_outer: FloatAr
     return full.transpose(0, 2, 1, 3).reshape(size * coordinates, size * coordinates)
 
 
-def _crossing_correction(law, delta: FloatArray, rate: FloatArray) -> tuple[FloatArray, ...] | None:
+def _crossing_correction(law: ContactLaw, delta: FloatArray, rate: FloatArray) -> tuple[FloatArray, ...] | None:
     """Force correction and its derivatives for sign changes of delta between samples.
 
     Returns ``(dF, kd_self, kd_next, kd_prev, kr_self, kr_next, kr_prev)`` (each
@@ -148,7 +149,10 @@ def _crossing_correction(law, delta: FloatArray, rate: FloatArray) -> tuple[Floa
     cn_d0, cn_d1 = cn_theta * dtheta_d0, cn_theta * dtheta_d1
     cs_r0, cs_r1 = sigma * a * djump * (1.0 - theta), sigma * a * djump * theta
     cn_r0, cn_r1 = -sigma * b * djump * (1.0 - theta), -sigma * b * djump * theta
-    shift = lambda x: np.roll(x, 1, axis=0)  # value of cell n-1 -> sample n
+
+    def shift(x: FloatArray) -> FloatArray:  # value of cell n - 1 -> sample n
+        return np.roll(x, 1, axis=0)
+
     correction = corr_self + shift(corr_next)
     return (
         correction,

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .continuation import ContinuationOptions, ExtendedFunction, continue_path
+from .continuation import ContinuationOptions, continue_path
 from .fourier import FourierBasis, first_harmonic_amplitude
 from .newton import newton_solve
 from .residual import hb_residual

@@ -38,7 +38,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
+from .newton import NewtonOptions, NewtonResult, newton_solve
 from .validation import check_integer, check_number
 
 FloatArray = NDArray[np.float64]

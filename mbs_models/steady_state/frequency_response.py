@@ -38,7 +38,7 @@ from .continuation import (
     refine_turning_point,
 )
 from .fourier import FourierBasis, first_harmonic_amplitude
-from .newton import NewtonOptions, NewtonResult, newton_solve
+from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
 from .residual import HBEvaluation, hb_residual
 from .stability import Sorting, floquet_exponents
 from .system import ContactSystem, Linearisation, linear_modes, linear_response, linearise
@@ -142,7 +142,7 @@ def _extended_function(system: ContactSystem, basis: FourierBasis, force_amplitu
     return fun
 
 
-def _fixed_parameter(fun: ExtendedFunction, value: float):
+def _fixed_parameter(fun: ExtendedFunction, value: float) -> ResidualFunction:
     def fixed(x: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
         r, jz = fun(np.append(x, value), need_jacobian)
         return r, (jz[:, :-1] if jz is not None else None)

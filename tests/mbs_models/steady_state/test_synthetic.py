@@ -1,6 +1,5 @@
 """Robustness on a synthetic reduced contact model with high-frequency modes in the basis and contact loss."""
 
-import numpy as np
 import pytest
 
 from mbs_models.steady_state import ContinuationOptions, frequency_response, linear_modes
