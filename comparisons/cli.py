@@ -19,6 +19,8 @@ from typing import Any, Callable, NoReturn, Sequence
 from mbs_models.parameters import ParameterError, PRSADesign, geometry_inconsistencies, load_design
 from mbs_models.presets import DEFAULT_PRESET, PRESETS
 
+#: (harmonics, reduction) defaults of prsa hbm (comparisons.hbm; cheap to import)
+HBM_DEFAULTS = (5, 10)
 _PRESET_HELP = f"modelling preset, one of {', '.join(PRESETS)} (default {DEFAULT_PRESET}; docs/model.md)"
 
 
@@ -243,6 +245,54 @@ def _cmd_frf(args: argparse.Namespace) -> None:
     _emit(args, result)
 
 
+def _cmd_hbm(args: argparse.Namespace) -> None:
+    from .hbm import HBMSpec, run_hbm
+
+    design = _design(args)
+    _geometry_notes(design, args)
+    try:
+        spec = HBMSpec(
+            preset=args.preset,
+            amplitudes_n=args.amplitudes,
+            band_hz=args.band,
+            modes=args.modes,
+            harmonics=args.harmonics,
+            reduction=args.reduction,
+            lumped_contacts=args.contacts if args.contacts_given else HBMSpec().lumped_contacts,
+        )
+    except ValueError as exc:
+        raise UsageError(_option_message(str(exc))) from None
+    progress = None if args.json else (lambda label: print(f"prsa hbm: {label}", file=sys.stderr, flush=True))
+    result = run_hbm(design, spec, progress=progress)
+    if args.out:
+        from pathlib import Path
+
+        from .hbm_plots import branch_rows, plot_hbm
+        from .measured import write_frf_csv, write_uff58
+        from .tables import write_csv
+
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "hbm.json").write_text(json.dumps(result.to_dict(), allow_nan=False, indent=1))
+        plot_hbm(result, out / "hbm.png")
+        write_csv(out / "hbm_branches.csv", ["mode", "label", "amplitude_n", "frequency_hz", "response_amplitude_um", "stable",
+                                             "contact_open_fraction"], branch_rows(result))
+        records = result.frf_records()
+        if records:
+            write_frf_csv(out / "hbm_frf.csv", records)
+            write_uff58(out / "hbm.uff", records)
+    _emit(args, result)
+
+
+def _option_message(message: str) -> str:
+    """Name the command-line option in a spec error (``harmonics = 0 ...`` -> ``--harmonics 0 ...``)."""
+    for name in ("harmonics", "reduction", "amplitudes_n", "band_hz", "modes", "time_samples"):
+        option = "--" + name.replace("_n", "").replace("_hz", "").replace("_", "-")
+        if message.startswith(name + " "):
+            return option + message[len(name):]
+    return message
+
+
 def _cmd_compare(args: argparse.Namespace) -> None:
     from .compare import compare_measured, plot_comparison
     from .measured import MeasuredFileError
@@ -368,6 +418,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")
     _add_common(p)
     p.set_defaults(handler=_cmd_frf)
+
+    p = sub.add_parser("hbm", help="steady-state nonlinear FRFs by harmonic balance: branches, stability, folds, backbones")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
+    p.add_argument("--modes", type=int, choices=(1, 2), default=2, help="analyse f1 only (1) or f1 and f2 (2, default)")
+    p.add_argument("--amplitudes", type=_amplitudes, default=None, metavar="N,N,..",
+                   help="force amplitudes [N] for every mode (default: as prsa frf, per mode 0.05, 0.4, 1.0 x its contact-loss force estimate)")
+    p.add_argument("--band", type=_band, default=None, metavar="LOW:HIGH", help="one band for all modes [Hz] (default: as prsa frf)")
+    p.add_argument("--harmonics", type=_count("--harmonics", 1, 64), default=HBM_DEFAULTS[0], metavar="H",
+                   help=f"harmonics H, 1-64 (default {HBM_DEFAULTS[0]}; docs/harmonic_balance.md)")
+    p.add_argument("--reduction", type=_count("--reduction", 1, 200), default=HBM_DEFAULTS[1], metavar="R",
+                   help=f"normal modes of the reduced model, 1-200, plus 2 static corrections (default {HBM_DEFAULTS[1]})")
+    p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
+                   help="contact fidelity (default: as prsa frf)")
+    p.add_argument("--out", metavar="DIR", help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
+    _add_common(p)
+    p.set_defaults(handler=_cmd_hbm)
 
     p = sub.add_parser("compare", help="a measured FRF (UFF 58 or CSV) against the model's linear FRF")
     p.add_argument("--measured", metavar="FILE", required=True, help="measured FRF: .uff/.unv (dataset 58) or .csv (docs/frf.md)")

@@ -44,7 +44,6 @@ import logging
 import math
 import multiprocessing
 import os
-import signal
 import sys
 import threading
 import time
@@ -64,6 +63,7 @@ from .excitation import SteppedSchedule, SweptSine, sweep_rate_limit_hz_per_s
 from .frf import ModeIdentificationError, frf_from_records, identify_modes
 from .nonlinear import detect_jump, sweep_envelope
 from .results import FRFCurve, JobResult, PreloadCheck, SweepResult, sweeps_of
+from .workers import init_worker, terminate
 
 logger = logging.getLogger(__name__)
 
@@ -815,9 +815,7 @@ def _run_in_pool(
                 logger.error("mode %d at %g N failed: %s: %s", job[0], job[1], type(error).__name__, error)
     except KeyboardInterrupt:
         interrupted = True
-        for process in list(getattr(pool, "_processes", {}).values()):
-            process.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+        terminate(pool)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         stop.set()
@@ -835,35 +833,12 @@ def _init_worker(queue: Any) -> None:
     die with the parent (Linux prctl PR_SET_PDEATHSIG), one BLAS thread."""
     global _WORKER_QUEUE
     _WORKER_QUEUE = queue
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent()
-    try:
-        import threadpoolctl
-
-        threadpoolctl.threadpool_limits(1)
-    except Exception:  # pragma: no cover - optional speed-up only
-        pass
+    init_worker()
 
 
 def _pool_job(design_toml: str, spec: FRFRunSpec, plan: BandPlan, amplitude_n: float, out_dir: str | None) -> JobResult:
     """:func:`run_job` in a pool worker, reporting progress to the worker's queue."""
     return run_job(design_toml, spec, plan, amplitude_n, out_dir, _WORKER_QUEUE)
-
-
-def _die_with_parent() -> None:
-    """Ask the kernel to SIGKILL this process when its parent dies (Linux only)."""
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        pr_set_pdeathsig = 1
-        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
-        if os.getppid() == 1:  # the parent died before prctl took effect
-            os._exit(1)
-    except OSError:  # pragma: no cover
-        pass
 
 
 class _BarQueue:

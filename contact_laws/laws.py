@@ -229,6 +229,11 @@ class ContactLawSet:
         return int(self.stiffness_coefficient_n_per_m1p5.size)
 
     @property
+    def contact_count(self) -> int:
+        """The number of contacts (the harmonic balance's law protocol)."""
+        return self.count
+
+    @property
     def damped(self) -> bool:
         return bool(np.any(self.damping_n_s_per_m != 0.0))
 

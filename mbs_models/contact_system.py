@@ -18,8 +18,10 @@ that state, the linear model's DOF with the supports eliminated)::
   preload, in balance at ``q = 0``;
 * ``b`` -- the unit force at the force point, ``c`` -- the response row at the sensor.
 
-Linearised at ``q = 0`` this is exactly the linear model (``K_s + G^T diag(k_t) G =
-K``, ``C_s + G^T diag(c) G = C``); a test checks it.  :func:`reduce_contact_system`
+The result is a :class:`mbs_models.steady_state.ContactSystem` (the harmonic
+balance's system) whose law is the project's :class:`contact_laws.ContactLawSet`.
+Linearised at ``q = 0`` it is exactly the linear model (``K_s + G^T diag(k_t) G = K``,
+``C_s + G^T diag(c) G = C``); a test checks it.  :func:`reduce_contact_system`
 projects it on a :mod:`mbs_models.reduction` basis (the preloaded system's lowest
 modes plus static correction modes for the force and the sensor), ``q = T eta``:
 the harmonic balance solves the reduced system, and the reduced Exudyn screw uses
@@ -38,69 +40,27 @@ from .checks import check_integer
 from .contacts import contact_law_set
 from .linear import LinearModel, contact_approach_maps
 from .reduction import Reduction, modal_reduction
+from .steady_state import ContactSystem
 
 
 @dataclass(frozen=True, eq=False)
-class ContactSystem:
-    """Matrices and contact data of the system above (SI units).
+class ReducedContactSystem:
+    """A contact system projected on a basis: ``q_free = basis @ eta``.
 
     Attributes
     ----------
-    mass, damping, stiffness : ndarray, shape (n, n)
-        ``M``, ``C_s``, ``K_s`` (contacts excluded).
-    gap_map : ndarray, shape (n_c, n)
-        ``G``.
-    preload_approach_m : ndarray, shape (n_c,)
-        ``delta0``.
-    law : ContactLawSet
-    static_force : ndarray, shape (n,)
-        ``G^T F0``.
-    force_shape, response_row : ndarray, shape (n,)
-        ``b`` and ``c``.
-    contact_side : ndarray of str, shape (n_c,)
-        ``"screw"``, ``"nut"`` or ``"series"`` per contact.
-    reduction : Reduction or None
-        The basis (``q_full_free = T eta``) when reduced.
+    system : ContactSystem
+        The reduced system (coordinates eta).
+    reduction : Reduction
+        The basis and the reduced tangent matrices and frequencies.
     """
 
-    mass: np.ndarray
-    damping: np.ndarray
-    stiffness: np.ndarray
-    gap_map: np.ndarray
-    preload_approach_m: np.ndarray
-    law: ContactLawSet
-    static_force: np.ndarray
-    force_shape: np.ndarray
-    response_row: np.ndarray
-    contact_side: np.ndarray
-    reduction: Reduction | None = None
+    system: ContactSystem
+    reduction: Reduction
 
-    @property
-    def size(self) -> int:
-        return int(self.mass.shape[0])
-
-    @property
-    def contact_count(self) -> int:
-        return int(self.gap_map.shape[0])
-
-    def tangent_stiffness(self) -> np.ndarray:
-        """``K_s + G^T diag(k_t) G`` at the preload (the linear model's K)."""
-        _, k_t, _ = self.law.evaluate(self.preload_approach_m)
-        return self.stiffness + self.gap_map.T @ (k_t[:, None] * self.gap_map)
-
-    def tangent_damping(self) -> np.ndarray:
-        """``C_s + G^T diag(c) G`` at the preload (the linear model's C)."""
-        _, _, c = self.law.evaluate(self.preload_approach_m, np.zeros(self.contact_count))
-        return self.damping + self.gap_map.T @ (c[:, None] * self.gap_map)
-
-    def receptance(self, frequency_hz: np.ndarray) -> np.ndarray:
-        """Linear receptance ``c (K - w^2 M + i w C)^-1 b`` at the preload [m/N]."""
-        k, c = self.tangent_stiffness(), self.tangent_damping()
-        out = np.empty(np.size(frequency_hz), dtype=complex)
-        for i, f in enumerate(np.atleast_1d(frequency_hz)):
-            w = 2.0 * np.pi * float(f)
-            out[i] = self.response_row @ np.linalg.solve(k - w**2 * self.mass + 1j * w * c, self.force_shape)
-        return out
+    def expand(self, eta: np.ndarray) -> np.ndarray:
+        """Free DOF of the linear model from reduced coordinates (R,) or (R, k)."""
+        return self.reduction.expand(eta)
 
 
 def preload_approach_m(law: ContactLawSet) -> np.ndarray:
@@ -110,6 +70,12 @@ def preload_approach_m(law: ContactLawSet) -> np.ndarray:
     if law.series_stiffness_n_per_m is None:
         return hertz
     return hertz + law.preload_n / law.series_stiffness_n_per_m
+
+
+def contact_sides(model: LinearModel) -> np.ndarray:
+    """``"screw"``/``"nut"`` (roller form) or ``"series"`` (study form) for every contact row."""
+    n = model.contacts.count
+    return np.array(["series"] * n if model.options.form == "study" else ["screw"] * n + ["nut"] * n)
 
 
 def contact_system(model: LinearModel, force_row: np.ndarray, response_row: np.ndarray) -> ContactSystem:
@@ -132,54 +98,63 @@ def contact_system(model: LinearModel, force_row: np.ndarray, response_row: np.n
     if law.count != gap.shape[0]:  # pragma: no cover - a programming error
         raise RuntimeError(f"{law.count} contact laws for {gap.shape[0]} gap rows")
     delta0 = preload_approach_m(law)
-    _, k_t, _ = law.evaluate(delta0)
-    _, _, c = law.evaluate(delta0, np.zeros(law.count))
+    _, k_t, c = law.evaluate(delta0, np.zeros(law.count))
     m_red, k_red = model.reduced()
     c_red = model.reduced_damping()
     k_s = k_red - gap.T @ (k_t[:, None] * gap)
     c_s = c_red - gap.T @ (c[:, None] * gap)
-    side = np.array(["series"] * screw.shape[0] if nut.shape[0] == 0 else ["screw"] * screw.shape[0] + ["nut"] * nut.shape[0])
     return ContactSystem(
-        mass=m_red,
-        damping=0.5 * (c_s + c_s.T),
-        stiffness=0.5 * (k_s + k_s.T),
+        mass_matrix=m_red,
+        damping_matrix=0.5 * (c_s + c_s.T),
+        stiffness_matrix=0.5 * (k_s + k_s.T),
         gap_map=gap,
-        preload_approach_m=delta0,
+        approach0_m=delta0,
+        static_force_n=gap.T @ law.preload_n,
+        excitation_shape=np.asarray(force_row, dtype=float)[free],
+        output_row=np.asarray(response_row, dtype=float)[free],
         law=law,
-        static_force=gap.T @ law.preload_n,
-        force_shape=np.asarray(force_row, dtype=float)[free],
-        response_row=np.asarray(response_row, dtype=float)[free],
-        contact_side=side,
     )
 
 
-def reduce_contact_system(system: ContactSystem, modes: int, static_corrections: bool = True) -> ContactSystem:
+def tangent_matrices(system: ContactSystem) -> tuple[np.ndarray, np.ndarray]:
+    """``(K_s + G^T diag(k_t) G, C_s + G^T diag(c) G)`` at ``q = 0`` (the preloaded state)."""
+    _, k_t, c = system.contact_forces(np.zeros(system.coordinate_count), np.zeros(system.coordinate_count))
+    g = system.gap_map
+    return system.stiffness_matrix + g.T @ (k_t[:, None] * g), system.damping_matrix + g.T @ (c[:, None] * g)
+
+
+def receptance(system: ContactSystem, frequency_hz: np.ndarray) -> np.ndarray:
+    """Linear receptance ``c (K_t - w^2 M + i w C_t)^-1 b`` at the preloaded state [m/N]."""
+    k, c = tangent_matrices(system)
+    out = np.empty(np.size(frequency_hz), dtype=complex)
+    for i, f in enumerate(np.atleast_1d(frequency_hz)):
+        w = 2.0 * np.pi * float(f)
+        out[i] = system.output_row @ np.linalg.solve(k - w**2 * system.mass_matrix + 1j * w * c, system.excitation_shape)
+    return out
+
+
+def reduce_contact_system(system: ContactSystem, modes: int, static_corrections: bool = True) -> ReducedContactSystem:
     """Project ``system`` on the lowest ``modes`` modes of its preloaded tangent system
     plus (``static_corrections``) the static correction modes of the force shape and
     the sensor row (:func:`mbs_models.reduction.modal_reduction`)."""
-    modes = check_integer("modes", modes, 1, system.size)
-    loads = np.stack([system.force_shape, system.response_row], axis=1) if static_corrections else None
-    basis = modal_reduction(system.mass, system.tangent_stiffness(), modes, static_loads=loads).basis
-    return project_contact_system(system, basis)
+    modes = check_integer("modes", modes, 1, system.coordinate_count)
+    loads = np.stack([system.excitation_shape, system.output_row], axis=1) if static_corrections else None
+    k_t, c_t = tangent_matrices(system)
+    reduction = modal_reduction(system.mass_matrix, k_t, modes, static_loads=loads, damping=c_t)
+    return ReducedContactSystem(project_contact_system(system, reduction.basis), reduction)
 
 
 def project_contact_system(system: ContactSystem, basis: np.ndarray) -> ContactSystem:
     """``q = T eta``: every matrix and row projected on the columns of ``basis``."""
     t = np.asarray(basis, dtype=float)
     sym = lambda a: 0.5 * (a + a.T)  # noqa: E731
-    m_r, k_r, c_r = sym(t.T @ system.mass @ t), sym(t.T @ system.stiffness @ t), sym(t.T @ system.damping @ t)
-    k_tan = sym(t.T @ system.tangent_stiffness() @ t)
-    w2 = np.linalg.eigvalsh(np.linalg.solve(m_r, k_tan)) if t.shape[1] <= 400 else np.zeros(0)
-    frequencies = np.sqrt(np.maximum(np.sort(w2.real), 0.0)) / (2.0 * np.pi)
-    reduction = Reduction(t, m_r, k_tan, sym(t.T @ system.tangent_damping() @ t), "modal", t.shape[1], 0, frequencies)
     return replace(
         system,
-        mass=m_r,
-        damping=c_r,
-        stiffness=k_r,
+        mass_matrix=sym(t.T @ system.mass_matrix @ t),
+        damping_matrix=sym(t.T @ system.damping_matrix @ t),
+        stiffness_matrix=sym(t.T @ system.stiffness_matrix @ t),
         gap_map=system.gap_map @ t,
-        static_force=t.T @ system.static_force,
-        force_shape=t.T @ system.force_shape,
-        response_row=system.response_row @ t,
-        reduction=reduction,
+        static_force_n=t.T @ system.static_force_n,
+        excitation_shape=t.T @ system.excitation_shape,
+        output_row=system.output_row @ t,
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mbs_models.contact_system import contact_system, reduce_contact_system
+from mbs_models.contact_system import contact_system, receptance, reduce_contact_system, tangent_matrices
 from mbs_models.linear import build_linear_model, direct_receptance, solve_modes
 from mbs_models.presets import get_preset
 from tests.reduced import REDUCED
@@ -23,18 +23,19 @@ def setup():
 def test_linearisation_is_the_linear_model(setup):
     model, b, c, system = setup
     m, k = model.reduced()
-    assert np.allclose(system.tangent_stiffness(), k, rtol=0, atol=1e-9 * np.abs(k).max())
-    assert np.allclose(system.tangent_damping(), model.reduced_damping(), rtol=0, atol=1e-9 * np.abs(model.reduced_damping()).max())
+    k_t, c_t = tangent_matrices(system)
+    assert np.allclose(k_t, k, rtol=0, atol=1e-9 * np.abs(k).max())
+    assert np.allclose(c_t, model.reduced_damping(), rtol=0, atol=1e-9 * np.abs(model.reduced_damping()).max())
     f = np.linspace(100.0, 400.0, 7)
-    assert np.allclose(system.receptance(f), direct_receptance(model, f, b, c), rtol=1e-9)
+    assert np.allclose(receptance(system, f), direct_receptance(model, f, b, c), rtol=1e-9)
 
 
 def test_preload_is_in_balance(setup):
     _, _, _, system = setup
-    force = system.law.force_n(system.preload_approach_m)
+    force = system.law.force_n(system.approach0_m)
     assert np.allclose(force, system.law.preload_n, rtol=1e-12)
-    residual = system.gap_map.T @ force - system.static_force
-    assert np.max(np.abs(residual)) <= 1e-12 * np.max(np.abs(system.static_force))
+    residual = system.gap_map.T @ force - system.static_force_n
+    assert np.max(np.abs(residual)) <= 1e-12 * np.max(np.abs(system.static_force_n))
     assert system.contact_count == 2 * model_contacts(setup)
 
 
@@ -48,11 +49,11 @@ def test_reduction_converges_to_the_full_receptance(setup):
     f1 = float(full.frequencies_hz[full.elastic[0]])
     axial = float(full.frequencies_hz[full.first_of("axial")])
     f = np.array([0.9 * axial, axial, 1.1 * axial])
-    exact = system.receptance(f)
+    exact = receptance(system, f)
     errors = []
     for modes in (4, 10, 20):
         reduced = reduce_contact_system(system, modes)
-        errors.append(float(np.max(np.abs(reduced.receptance(f) / exact - 1.0))))
+        errors.append(float(np.max(np.abs(receptance(reduced.system, f) / exact - 1.0))))
     assert errors[-1] < 1e-3 and errors[-1] < errors[0]
     reduced = reduce_contact_system(system, 12)
     assert np.any(np.isclose(reduced.reduction.frequencies_hz, f1, rtol=1e-6))
@@ -60,8 +61,8 @@ def test_reduction_converges_to_the_full_receptance(setup):
 
 def test_static_correction_makes_the_static_response_exact(setup):
     _, _, _, system = setup
-    exact = system.receptance(np.array([0.0]))[0]
-    plain = reduce_contact_system(system, 3, static_corrections=False).receptance(np.array([0.0]))[0]
-    corrected = reduce_contact_system(system, 3).receptance(np.array([0.0]))[0]
+    exact = receptance(system, np.array([0.0]))[0]
+    plain = receptance(reduce_contact_system(system, 3, static_corrections=False).system, np.array([0.0]))[0]
+    corrected = receptance(reduce_contact_system(system, 3).system, np.array([0.0]))[0]
     assert abs(plain / exact - 1) > 1e-6
     assert corrected == pytest.approx(exact, rel=1e-8)

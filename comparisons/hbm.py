@@ -1,0 +1,389 @@
+"""Steady-state nonlinear FRFs by harmonic balance (``prsa hbm``).
+
+For each analysed mode (the same modes, bands, force points, directions and default
+amplitudes as ``prsa frf``: :func:`comparisons.runs.plan_run`):
+
+1. the preloaded linear model at the run's fidelity becomes the contact system
+   ``M q'' + C_s q' + K_s q + G^T F(delta0 + G q, G q') = G^T F0 + b A cos(Omega t)``
+   (:mod:`mbs_models.contact_system`: the Exudyn vectorized contacts' kinematics and
+   law), reduced to its lowest ``reduction`` modes plus static correction modes for
+   the force and the sensor;
+2. per amplitude, a branch of periodic solutions by harmonic balance with H harmonics
+   and pseudo-arclength continuation from the low end of the band to the high end
+   (:func:`mbs_models.steady_state.frequency_response`), every point's stability by
+   Hill's method, folds, stability changes, the peak, the contact-open fraction and
+   the contact-loss onset;
+3. the backbone: the nonlinear normal mode of the undamped conservative system
+   (damping matrix and contact damping set to zero) by the extended periodic motion
+   concept (:func:`mbs_models.steady_state.backbone`), started from the analysed
+   linear mode (for the doubled swing pair: the combination the force excites).
+
+The response amplitude is the first-harmonic amplitude of the displacement at the
+sensor ``prsa frf`` uses (the screw axis at the last engaged thread, along the
+mode's channel: lateral x for the swing, axial z for the axial mode).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable
+
+import numpy as np
+
+from mbs_models.checks import check_integer
+from mbs_models.contact_system import ReducedContactSystem, contact_system, reduce_contact_system, tangent_matrices
+from mbs_models.linear import LinearModel, build_linear_model
+from mbs_models.parameters import PRSADesign
+from mbs_models.presets import DEFAULT_PRESET
+from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
+
+from .runs import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
+from .tables import fixed, number
+
+logger = logging.getLogger(__name__)
+
+#: Default number of harmonics (docs/harmonic_balance.md: the peaks move by less than
+#: 0.1 % when H doubles).
+DEFAULT_HARMONICS = 5
+#: Default number of normal modes of the reduction (plus 2 static correction modes);
+#: docs/harmonic_balance.md, convergence in R.
+DEFAULT_REDUCTION = 10
+#: Largest H and R accepted.
+MAX_HARMONICS = 64
+MAX_REDUCTION = 200
+#: The backbone is followed up to this factor times the largest forced peak response.
+BACKBONE_REACH = 1.25
+
+
+@dataclass(frozen=True)
+class HBMSpec:
+    """What a ``prsa hbm`` run does.
+
+    ``amplitudes_n``, ``band_hz``, ``modes`` and ``lumped_contacts`` mean what they mean
+    for ``prsa frf`` (:class:`comparisons.runs.FRFRunSpec`); ``harmonics`` is H,
+    ``reduction`` the number of normal modes kept, ``time_samples`` the AFT sampling
+    (None: the solver's default, a power of two >= 4 (2H + 1)).
+    """
+
+    preset: str = DEFAULT_PRESET
+    amplitudes_n: tuple[float, ...] | None = None
+    band_hz: tuple[float, float] | None = None
+    modes: int = 2
+    harmonics: int = DEFAULT_HARMONICS
+    reduction: int = DEFAULT_REDUCTION
+    lumped_contacts: int | None = FRFRunSpec().lumped_contacts
+    time_samples: int | None = None
+    backbones: bool = True
+
+    def __post_init__(self) -> None:
+        check_integer("harmonics", self.harmonics, 1, MAX_HARMONICS)
+        check_integer("reduction", self.reduction, 1, MAX_REDUCTION)
+        if self.time_samples is not None:
+            check_integer("time_samples", self.time_samples, 2 * self.harmonics + 1, 2**14)
+        self.frf_spec()  # validates preset, amplitudes, band, modes, contacts
+
+    def frf_spec(self) -> FRFRunSpec:
+        """The FRF run whose plan (modes, bands, amplitudes, force, sensor) this run shares."""
+        return FRFRunSpec(preset=self.preset, amplitudes_n=self.amplitudes_n, band_hz=self.band_hz, modes=self.modes,
+                          lumped_contacts=self.lumped_contacts)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "preset": self.preset,
+            "amplitudes_n": None if self.amplitudes_n is None else list(self.amplitudes_n),
+            "band_hz": None if self.band_hz is None else list(self.band_hz),
+            "modes": self.modes,
+            "harmonics": self.harmonics,
+            "reduction": self.reduction,
+            "lumped_contacts": self.lumped_contacts,
+            "time_samples": self.time_samples,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class HBMBranch:
+    """One amplitude's frequency-response branch of one mode (SI inside)."""
+
+    mode: int
+    label: str
+    amplitude_n: float
+    branch: Branch
+    wall_s: float
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return self.branch.omega_rad_s / (2.0 * math.pi)
+
+    @property
+    def response_amplitude_m(self) -> np.ndarray:
+        return self.branch.response_amplitude
+
+    @property
+    def contact_loss_onset_hz(self) -> float | None:
+        onset = self.branch.contact_loss_onset
+        return None if onset is None else onset.frequency_hz
+
+    def first_harmonic_frf(self, output_row: np.ndarray) -> np.ndarray:
+        """The describing-function FRF along the branch: the first harmonic of the
+        response per unit force, ``(c a_1 - i c b_1) / A`` [m/N] (phasor convention
+        ``Re(H e^{i Omega t})``, the force ``A cos(Omega t)``)."""
+        b = self.branch
+        n_h = 2 * b.harmonics + 1
+        q = b.coefficients.reshape(b.coefficients.shape[0], n_h, -1)
+        return (q[:, 1, :] @ output_row - 1j * (q[:, 2, :] @ output_row)) / self.amplitude_n
+
+    def stable_response_at(self, frequency_hz: float) -> list[float]:
+        """First-harmonic response amplitudes [m] of the stable branch parts at a frequency
+        (linear interpolation within each stable segment; one value per crossing)."""
+        f, a, stable = self.frequency_hz, self.response_amplitude_m, self.branch.stable
+        out = []
+        for i in range(f.size - 1):
+            if not (stable[i] and stable[i + 1]):
+                continue
+            lo, hi = sorted((f[i], f[i + 1]))
+            if lo <= frequency_hz <= hi and hi > lo:
+                w = (frequency_hz - f[i]) / (f[i + 1] - f[i])
+                out.append(float(a[i] + w * (a[i + 1] - a[i])))
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        b = self.branch
+        peak = b.peak
+        return {
+            "mode": self.mode,
+            "label": self.label,
+            "amplitude_n": self.amplitude_n,
+            "points": [
+                {"frequency_hz": float(f), "response_amplitude_um": 1e6 * float(a), "stable": bool(s),
+                 "contact_open_fraction": float(o)}
+                for f, a, s, o in zip(self.frequency_hz, b.response_amplitude, b.stable, b.open_fraction)
+            ],
+            "peak": None if peak is None else {"frequency_hz": peak.frequency_hz, "response_amplitude_um": 1e6 * peak.response_amplitude},
+            "folds": [{"frequency_hz": e.frequency_hz, "response_amplitude_um": 1e6 * e.response_amplitude} for e in b.folds],
+            "stability_changes": [{"frequency_hz": e.frequency_hz, "response_amplitude_um": 1e6 * e.response_amplitude,
+                                   "detail": e.detail} for e in b.stability_changes],
+            "contact_loss_onset_hz": self.contact_loss_onset_hz,
+            "completed": bool(b.completed),
+            "message": b.message,
+            "stopped_at_hz": None if b.stop_omega_rad_s is None else b.stop_omega_rad_s / (2.0 * math.pi),
+            "wall_s": self.wall_s,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class HBMBackbone:
+    """The backbone (nonlinear normal mode) of one analysed mode."""
+
+    mode: int
+    label: str
+    backbone: Backbone
+    wall_s: float
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        return self.backbone.omega_rad_s / (2.0 * math.pi)
+
+    def to_dict(self) -> dict[str, Any]:
+        b = self.backbone
+        return {
+            "mode": self.mode,
+            "label": self.label,
+            "linear_hz": b.linear_omega_rad_s / (2.0 * math.pi),
+            "points": [{"frequency_hz": float(f), "response_amplitude_um": 1e6 * float(a), "contact_open_fraction": float(o)}
+                       for f, a, o in zip(self.frequency_hz, b.response_amplitude, b.open_fraction)],
+            "completed": bool(b.completed),
+            "message": b.message,
+            "wall_s": self.wall_s,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class HBMResult:
+    """All branches and backbones of a ``prsa hbm`` run."""
+
+    spec: HBMSpec
+    plans: tuple[BandPlan, ...]
+    facts: LinearFacts
+    branches: tuple[HBMBranch, ...]
+    backbones: tuple[HBMBackbone, ...]
+    coordinates: int
+    contacts: int
+    wall_s: float
+    systems: dict[int, ReducedContactSystem] = field(default_factory=dict, repr=False)
+
+    @property
+    def linear_hz(self) -> list[float]:
+        return [p.linear_hz for p in self.plans]
+
+    @property
+    def incomplete(self) -> list[HBMBranch]:
+        return [b for b in self.branches if not b.branch.completed]
+
+    def branches_of(self, mode: int) -> list[HBMBranch]:
+        return sorted((b for b in self.branches if b.mode == mode), key=lambda b: b.amplitude_n)
+
+    def frf_records(self) -> list[Any]:
+        """Every branch's describing-function FRF as a :class:`comparisons.measured.MeasuredFRF`
+        (for UFF 58 / CSV export); points in path order, so a branch that folds back is
+        cut into its monotonic pieces."""
+        from .measured import MeasuredFRF
+
+        out = []
+        for hb in self.branches:
+            system = self.systems[hb.mode].system
+            f, h = hb.frequency_hz, hb.first_harmonic_frf(system.output_row)
+            plan = next(p for p in self.plans if p.mode == hb.mode)
+            pieces = np.split(np.arange(f.size), np.flatnonzero(np.diff(np.sign(np.diff(f))) != 0) + 1)
+            for k, idx in enumerate(pieces):
+                idx = idx[np.argsort(f[idx])]
+                if idx.size >= 3 and np.all(np.diff(f[idx]) > 0):
+                    name = f"f{hb.mode} {hb.label} {hb.amplitude_n:g} N HB first harmonic" + (f" part {k + 1}" if len(pieces) > 1 else "")
+                    out.append(MeasuredFRF(name, f[idx], h[idx], plan.channel))  # type: ignore[arg-type]
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON object of ``prsa hbm --json`` (public keys of the issue first)."""
+        return {
+            "preset": self.spec.preset,
+            "harmonics": self.spec.harmonics,
+            "reduction": self.spec.reduction,
+            "linear_hz": self.linear_hz,
+            "branches": [b.to_dict() for b in self.branches],
+            "backbones": [b.to_dict() for b in self.backbones],
+            "coordinates": self.coordinates,
+            "contacts": self.contacts,
+            "time_samples": self.branches[0].branch.time_samples if self.branches else None,
+            "spec": self.spec.to_dict(),
+            "bands": [{"mode": p.mode, "label": p.label, "low_hz": p.low_hz, "high_hz": p.high_hz,
+                       "force_direction": list(p.force_direction), "contact_loss_force_n": p.contact_loss_force_n}
+                      for p in self.plans],
+            "wall_s": self.wall_s,
+        }
+
+    def to_text(self) -> str:
+        lines = [
+            f"PRSA harmonic balance: preset {self.spec.preset}, H = {self.spec.harmonics}, reduction "
+            f"{self.spec.reduction} modes + 2 static corrections ({self.coordinates} coordinates), {self.contacts} contacts, "
+            f"{self.wall_s:.1f} s",
+        ]
+        for plan in self.plans:
+            lines.append(f"  f{plan.mode} ({plan.label}): linear {fixed(plan.linear_hz, 2)} Hz, band "
+                         f"{fixed(plan.low_hz, 1)}–{fixed(plan.high_hz, 1)} Hz")
+            for b in self.branches_of(plan.mode):
+                br = b.branch
+                peak = br.peak
+                folds = ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none"
+                onset = "none" if b.contact_loss_onset_hz is None else f"{fixed(b.contact_loss_onset_hz, 1)} Hz"
+                status = "" if br.completed else f"  [stopped at {fixed((br.stop_omega_rad_s or 0) / (2 * math.pi), 1)} Hz: {br.message}]"
+                lines.append(
+                    f"    {number(b.amplitude_n):>6} N: peak {fixed(peak.frequency_hz if peak else None, 2)} Hz, "
+                    f"{number(1e6 * peak.response_amplitude if peak else None)} µm; folds at {folds} Hz; "
+                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}; contact loss from {onset}{status}"
+                )
+        for bb in self.backbones:
+            f = bb.frequency_hz
+            lines.append(f"  backbone f{bb.mode} ({bb.label}): {fixed(f[0] if f.size else None, 2)} → "
+                         f"{fixed(f[-1] if f.size else None, 2)} Hz up to "
+                         f"{number(1e6 * bb.backbone.response_amplitude[-1] if f.size else None)} µm"
+                         + ("" if bb.backbone.completed else f" [{bb.backbone.message}]"))
+        return "\n".join(lines)
+
+
+def sensor_rows(model: LinearModel, plan: BandPlan, force_z_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(force row b, response row c) of a plan: the FRF runs' force point and sensor."""
+    b = np.asarray(plan.force_direction) @ model.point_map(force_z_m)
+    axis = np.array([0.0, 0.0, 1.0]) if plan.channel == "axial" else np.array([1.0, 0.0, 0.0])
+    c = axis @ model.point_map(float(model.mesh.thread_z_m[-1]))
+    return b, c
+
+
+def analysed_mode_shape(reduced: ReducedContactSystem, frequency_hz: float) -> np.ndarray:
+    """The reduced system's linear mode at ``frequency_hz`` that the force excites.
+
+    For a degenerate pair (the swing and lateral pairs of 11 equal rollers) the
+    M-orthogonal projection of the force on the pair's eigenspace; mass-normalised.
+    """
+    system = reduced.system
+    k_t, _ = tangent_matrices(system)
+    import scipy.linalg
+
+    omega2, shapes = scipy.linalg.eigh(k_t, system.mass_matrix)
+    freq = np.sqrt(np.maximum(omega2, 0.0)) / (2.0 * math.pi)
+    near = np.flatnonzero(np.abs(freq - frequency_hz) <= 1e-5 * frequency_hz)
+    if near.size == 0:
+        near = np.array([int(np.argmin(np.abs(freq - frequency_hz)))])
+    pair = shapes[:, near]
+    phi = pair @ (pair.T @ system.excitation_shape)
+    if not np.any(phi):
+        phi = pair[:, 0]
+    return phi / math.sqrt(float(phi @ system.mass_matrix @ phi))
+
+
+def conservative(system: ContactSystem) -> ContactSystem:
+    """The undamped conservative system: no damping matrix, no contact damping."""
+    law = system.law
+    undamped = replace(law, damping_n_s_per_m=np.zeros(law.count)) if hasattr(law, "damping_n_s_per_m") else law
+    return replace(system, damping_matrix=np.zeros_like(system.damping_matrix), law=undamped)
+
+
+def run_hbm(
+    design: PRSADesign,
+    spec: HBMSpec = HBMSpec(),
+    progress: Callable[[str], None] | None = None,
+) -> HBMResult:
+    """Branches and backbones of every analysed mode (module docstring).
+
+    ``progress(label)`` is called before each branch or backbone (the CLI shows it);
+    a branch that does not converge is returned with ``completed=False``, the point
+    where it stopped and why (never an exception).
+    """
+    import threadpoolctl
+
+    # small dense matrices: one BLAS thread (several spin-wait badly on a loaded machine)
+    with threadpoolctl.threadpool_limits(1):
+        return _run_hbm(design, spec, progress)
+
+
+def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] | None) -> HBMResult:
+    started = time.perf_counter()
+    frf_spec = spec.frf_spec()
+    plans, facts = plan_run(design, frf_spec)
+    model = build_linear_model(design, model_options(frf_spec))
+    branches: list[HBMBranch] = []
+    backbones: list[HBMBackbone] = []
+    systems: dict[int, ReducedContactSystem] = {}
+    coordinates = contacts = 0
+    for plan in plans:
+        b, c = sensor_rows(model, plan, frf_spec.force_z_m)
+        full = contact_system(model, b, c)
+        reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count))
+        systems[plan.mode] = reduced
+        coordinates, contacts = reduced.system.coordinate_count, full.contact_count
+        band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
+        for amplitude in plan.amplitudes_n:
+            if progress is not None:
+                progress(f"f{plan.mode} ({plan.label}) at {amplitude:g} N")
+            t0 = time.perf_counter()
+            branch = frequency_response(reduced.system, amplitude, band, harmonics=spec.harmonics,
+                                        time_samples=spec.time_samples)
+            if not branch.completed:
+                logger.warning("f%d at %g N stopped at %.2f Hz: %s", plan.mode, amplitude,
+                               (branch.stop_omega_rad_s or 0.0) / (2 * math.pi), branch.message)
+            branches.append(HBMBranch(plan.mode, plan.label, float(amplitude), branch, time.perf_counter() - t0))
+        if spec.backbones:
+            if progress is not None:
+                progress(f"backbone f{plan.mode} ({plan.label})")
+            t0 = time.perf_counter()
+            reach = max((float(np.max(br.branch.response_amplitude)) for br in branches
+                         if br.mode == plan.mode and br.branch.response_amplitude.size), default=0.0)
+            phi = analysed_mode_shape(reduced, plan.linear_hz)
+            if reach <= 0.0:
+                reach = abs(float(reduced.system.output_row @ phi)) * 1e-6
+            bb = backbone(conservative(reduced.system), phi, BACKBONE_REACH * reach, harmonics=spec.harmonics,
+                          time_samples=spec.time_samples)
+            backbones.append(HBMBackbone(plan.mode, plan.label, bb, time.perf_counter() - t0))
+    return HBMResult(spec, tuple(plans), facts, tuple(branches), tuple(backbones), coordinates, contacts,
+                     time.perf_counter() - started, systems)

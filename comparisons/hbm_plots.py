@@ -1,0 +1,109 @@
+"""Figures of the harmonic balance: branches per amplitude, backbones, and the time-domain check."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .plots import _save, plt
+
+
+def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, bool]]:
+    """Consecutive runs of equal stability (a point shared at each change, so lines join)."""
+    out = []
+    start = 0
+    for i in range(1, x.size + 1):
+        if i == x.size or stable[i] != stable[start]:
+            stop = min(i + 1, x.size)
+            out.append((x[start:stop], y[start:stop], bool(stable[start])))
+            start = i
+    return out
+
+
+def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: Any | None = None) -> Path:
+    """Per analysed mode: the HB branches of every amplitude (stable solid, unstable
+    dashed, folds ×, contact-loss onset ▼), the backbone (black), and where given the
+    time-domain steady states of the check (○ started on a stable point, □ started on an
+    unstable one) and the sweep envelopes of a time-domain FRF run (up and down dotted,
+    thin)."""
+    plans = list(result.plans)
+    fig, axes = plt.subplots(1, len(plans), figsize=(6.2 * len(plans), 4.8), squeeze=False)
+    for col, plan in enumerate(plans):
+        ax = axes[0, col]
+        branches = result.branches_of(plan.mode)
+        for k, hb in enumerate(branches):
+            color = f"C{k}"
+            f, a = hb.frequency_hz, 1e6 * hb.response_amplitude_m
+            for xs, ys, stable in _segments(f, a, hb.branch.stable):
+                ax.plot(xs, ys, "-" if stable else "--", color=color, lw=1.6 if stable else 1.2)
+            ax.plot([], [], "-", color=color, label=f"{hb.amplitude_n:g} N")
+            for fold in hb.branch.folds:
+                ax.plot(fold.frequency_hz, 1e6 * fold.response_amplitude, "x", color=color, ms=9, mew=2)
+            onset = hb.branch.contact_loss_onset
+            if onset is not None:
+                ax.plot(onset.frequency_hz, 1e6 * onset.response_amplitude, "v", color=color, ms=8, mec="k")
+            if frf_run is not None:
+                for sweep in frf_run.sweeps(plan.mode):
+                    if sweep.amplitude_n == hb.amplitude_n and sweep.envelope is not None:
+                        env = sweep.envelope
+                        style = (0, (1, 1)) if sweep.direction == "up" else (0, (4, 2))
+                        ax.plot(env.frequency_hz, 1e6 * env.amplitude, ls=style, color=color, lw=0.9, alpha=0.8)
+        for bb in result.backbones:
+            if bb.mode == plan.mode and bb.frequency_hz.size:
+                ax.plot(bb.frequency_hz, 1e6 * bb.backbone.response_amplitude, "-", color="k", lw=1.1, label="backbone")
+        if check is not None:
+            for point in check.points_of(plan.mode):
+                marker = "o" if point.started_stable else "s"
+                ax.plot(point.frequency_hz, 1e6 * point.time_domain_amplitude_m, marker, mfc="none", mec="k", ms=7)
+            ax.plot([], [], "o", mfc="none", mec="k", label="Exudyn steady state")
+        ax.plot([], [], "--", color="0.4", label="unstable (Hill)")
+        ax.plot([], [], "x", color="0.4", mew=2, label="fold")
+        ax.plot([], [], "v", color="0.4", mec="k", label="contact loss onset")
+        if frf_run is not None:
+            ax.plot([], [], ls=(0, (1, 1)), color="0.4", label="sweep envelope up")
+            ax.plot([], [], ls=(0, (4, 2)), color="0.4", label="sweep envelope down")
+        ax.axvline(plan.linear_hz, color="0.6", lw=0.8, ls="-.")
+        ax.set_yscale("log")
+        ax.set_xlim(plan.low_hz, plan.high_hz)
+        ax.set_xlabel("excitation frequency [Hz]")
+        ax.set_ylabel(f"first-harmonic response, {plan.channel} [µm]")
+        ax.set_title(f"f{plan.mode} ({plan.label}): linear {plan.linear_hz:.1f} Hz", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7, loc="upper left", ncol=2)
+    fig.suptitle(f"Harmonic balance (H = {result.spec.harmonics}, {result.coordinates} coordinates), preset {result.spec.preset}",
+                 fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_check_errors(check: Any, path: str | Path) -> Path:
+    """Relative difference of the Exudyn steady states from the HB branch they sat on."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    for k, mode in enumerate(sorted({p.mode for p in check.points})):
+        pts = check.points_of(mode)
+        for p in pts:
+            if p.rel_error is None:
+                continue
+            ax.plot(p.frequency_hz / p.linear_hz, 100.0 * p.rel_error, "o" if p.started_stable else "s",
+                    color=f"C{k}", mfc="none" if not p.started_stable else f"C{k}")
+        ax.plot([], [], "o", color=f"C{k}", label=f"f{mode}")
+    ax.axhspan(-100.0 * check.tolerance, 100.0 * check.tolerance, color="0.9", label=f"±{100 * check.tolerance:g} %")
+    ax.axhline(0.0, color="0.5", lw=0.7)
+    ax.set_xlabel("excitation frequency / linear frequency")
+    ax.set_ylabel("time domain vs HB (stable branch) [%]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def branch_rows(result: Any) -> Sequence[Sequence[Any]]:
+    """CSV rows of every branch point."""
+    rows = []
+    for hb in result.branches:
+        b = hb.branch
+        for f, a, s, o in zip(hb.frequency_hz, b.response_amplitude, b.stable, b.open_fraction):
+            rows.append([hb.mode, hb.label, hb.amplitude_n, float(f), 1e6 * float(a), bool(s), float(o)])
+    return rows
