@@ -6,11 +6,17 @@ materials  elastic materials and the equivalent modulus E*
 geometry   principal curvatures of the thread flanks; contact-angle convention
 hertz      exact elliptical Hertz contact and Hamrock-Brewe closed forms
 laws       unilateral F = k <delta>_+^1.5 law with preload and damping
-assembly   series thread stiffness, projections and assembly totals
+assembly   series thread stiffness, projections, contact layout (phasing, flanks), assembly totals
+load_distribution  elastic load distribution along the engaged threads
 """
 
 from .assembly import (
     DEFAULT_PRESSURE_LIMIT_PA,
+    PHASINGS,
+    PRELOAD_ARRANGEMENTS,
+    Phasing,
+    PreloadArrangement,
+    thread_phase_shift_m,
     AssemblyStiffness,
     ContactLayout,
     ContactValidityWarning,
@@ -45,10 +51,33 @@ from .laws import (
     series_hertz_approach_m,
     series_stiffness_coefficient,
 )
+from .load_distribution import (
+    LOADINGS,
+    HertzThreadLaw,
+    LinearThreadLaw,
+    Loading,
+    ThreadLoadDistribution,
+    continuous_layer_loads_n,
+    thread_load_distribution,
+    uniform_thread_loads,
+)
 from .materials import Material, equivalent_modulus_pa
 
 __all__ = [
     "DEFAULT_PRESSURE_LIMIT_PA",
+    "PHASINGS",
+    "PRELOAD_ARRANGEMENTS",
+    "Phasing",
+    "PreloadArrangement",
+    "thread_phase_shift_m",
+    "LOADINGS",
+    "HertzThreadLaw",
+    "LinearThreadLaw",
+    "Loading",
+    "ThreadLoadDistribution",
+    "continuous_layer_loads_n",
+    "thread_load_distribution",
+    "uniform_thread_loads",
     "AssemblyStiffness",
     "ContactLayout",
     "ContactValidityWarning",

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -27,6 +28,16 @@ from .laws import series_stiffness_coefficient
 #: Default limit of the Hertz peak pressure [Pa]: the static-capacity contact stress
 #: of through-hardened bearing steel for ball contacts, ISO 76:2006 (4200 MPa).
 DEFAULT_PRESSURE_LIMIT_PA = 4.2e9
+
+
+#: Axial positions of the contacts: all rollers at the same positions, or shifted
+#: with the roller azimuth by the screw's multi-start helix (:func:`thread_phase_shift_m`).
+Phasing = Literal["off", "helical"]
+PHASINGS: tuple[str, ...] = get_args(Phasing)
+#: One loaded flank per thread (preloaded by a dead load), or both flanks of every
+#: thread, preloaded against each other.
+PreloadArrangement = Literal["single-flank", "opposed-flanks"]
+PRELOAD_ARRANGEMENTS: tuple[str, ...] = get_args(PreloadArrangement)
 
 
 class ContactValidityWarning(UserWarning):
@@ -168,16 +179,28 @@ def flank_length_m(pitch_m: float, contact_angle_rad: float) -> float:
 class ContactLayout:
     """Positions and normals of the screw-side thread contacts.
 
+    The project's one source of contact geometry (every model derives its contact
+    positions from it).  Order: flank family (0, then 1 for opposed flanks), then
+    roller, then thread.
+
     Attributes
     ----------
-    points_m : ndarray, shape (n*m, 3)
-        Contact points on the screw flank (radius r_s) [m].
-    normals : ndarray, shape (n*m, 3)
-        Unit normal of the force the screw exerts on the roller.
-    roller_index, thread_index : ndarray of int, shape (n*m,)
+    points_m : ndarray, shape (N, 3)
+        Contact points on the screw flank (radius r_s) [m]; ``N = n m`` (single
+        flank) or ``2 n m`` (opposed flanks).
+    normals : ndarray, shape (N, 3)
+        Unit normal of the force the screw exerts on the roller:
+        ``cos b e_r + sin b e_z`` (flank 0) or ``cos b e_r - sin b e_z`` (flank 1,
+        mirrored in z).
+    roller_index, thread_index, flank_index : ndarray of int, shape (N,)
     roller_angles_rad : ndarray, shape (n,)
     thread_positions_m : ndarray, shape (m,)
-        Axial positions of the engaged threads [m].
+        Axial positions of the engaged threads without phasing [m].
+    screw_shift_m, nut_shift_m : ndarray, shape (n,)
+        Axial phase shift of each roller's screw-side contacts (applied to
+        ``points_m``) and the nut helix's phase at the roller (see
+        :func:`contact_layout`) [m].
+    phasing, arrangement : str
     """
 
     points_m: np.ndarray
@@ -186,6 +209,16 @@ class ContactLayout:
     thread_index: np.ndarray
     roller_angles_rad: np.ndarray
     thread_positions_m: np.ndarray
+    flank_index: np.ndarray | None = None
+    screw_shift_m: np.ndarray | None = None
+    nut_shift_m: np.ndarray | None = None
+    phasing: str = "off"
+    arrangement: str = "single-flank"
+
+    @property
+    def flank_families(self) -> int:
+        """1 (single flank) or 2 (opposed flanks)."""
+        return 2 if self.arrangement == "opposed-flanks" else 1
 
 
 def roller_angles_rad(roller_count: int, first_roller_angle_rad: float = 0.0) -> np.ndarray:
@@ -198,6 +231,19 @@ def thread_positions_m(threads_per_roller: int, pitch_m: float, centre_m: float)
     return centre_m + pitch_m * (np.arange(threads_per_roller) - 0.5 * (threads_per_roller - 1))
 
 
+def thread_phase_shift_m(roller_angle_rad: np.ndarray, starts: int, pitch_m: float) -> np.ndarray:
+    """Axial phase of an ``N``-start helix of pitch P at the azimuths theta [m].
+
+    The flank of a right-hand thread with N starts (lead ``N P``) passes the
+    azimuth theta at ``z0 + N P theta / (2 pi)`` modulo P.  Returned wrapped into
+    ``[-P/2, P/2)``: ``P (x - floor(x + 1/2))`` with ``x = N theta / (2 pi)``.
+    For Table 1 (N_s = 5, n = 11 rollers) roller i is shifted by
+    ``P wrap(5 i / 11)``: every multiple of P/11 once.
+    """
+    x = starts * np.asarray(roller_angle_rad, dtype=float) / (2.0 * np.pi)
+    return pitch_m * (x - np.floor(x + 0.5))
+
+
 def contact_layout(
     roller_count: int,
     threads_per_roller: int,
@@ -206,17 +252,61 @@ def contact_layout(
     screw_radius_m: float,
     contact_angle_rad: float,
     first_roller_angle_rad: float = 0.0,
+    *,
+    phasing: Phasing = "off",
+    screw_starts: int = 1,
+    nut_starts: int | None = None,
+    arrangement: PreloadArrangement = "single-flank",
 ) -> ContactLayout:
-    """Screw-side contact points and normals of all ``n x m`` thread contacts."""
+    """Screw-side contact points and normals of all thread contacts.
+
+    Parameters
+    ----------
+    phasing : {"off", "helical"}
+        ``off``: roller i's threads sit at ``z_j`` (the study's model, every roller
+        at the same positions).  ``helical``: at ``z_j + s_i`` with the screw
+        helix's phase at the roller, ``s_i = thread_phase_shift_m(theta_i, N_s, P)``:
+        the screw's N_s-start flank reaches the azimuth theta_i at that height,
+        and the roller (held axially by the carrier at the nut centre, free to
+        spin) meshes with it there.  The nut side meets the nut helix, whose phase
+        at theta_i is ``thread_phase_shift_m(theta_i, N_n, P)`` (``nut_shift_m``):
+        for N_n = N_s (Table 1) the same shift as the screw side, so a roller
+        meshes with both at one spin angle.  The models put the nut-side contact
+        on the line of action of the screw-side one (``mbs_models.contacts``), so
+        it carries the screw-side shift plus a roller-independent offset, which
+        equals the nut helix's phase whenever ``N_n - N_s`` is a multiple of n
+        (otherwise the rollers cannot all mesh; ``geometry_inconsistencies``).
+    screw_starts, nut_starts : int
+        N_s and N_n (``helical`` only; ``nut_starts`` defaults to ``screw_starts``).
+    arrangement : {"single-flank", "opposed-flanks"}
+        ``opposed-flanks`` adds, for every contact, one at the same point on the
+        opposite flank with the normal mirrored in z (``cos b e_r - sin b e_z``).
+    """
+    if phasing not in PHASINGS:
+        raise ValueError(f"phasing = {phasing!r} is unknown; allowed {', '.join(PHASINGS)}")
+    if arrangement not in PRELOAD_ARRANGEMENTS:
+        raise ValueError(f"arrangement = {arrangement!r} is unknown; allowed {', '.join(PRELOAD_ARRANGEMENTS)}")
     theta = roller_angles_rad(roller_count, first_roller_angle_rad)
     z = thread_positions_m(threads_per_roller, pitch_m, centre_m)
-    roller = np.repeat(np.arange(roller_count), threads_per_roller)
-    thread = np.tile(np.arange(threads_per_roller), roller_count)
+    if phasing == "helical":
+        screw_shift = thread_phase_shift_m(theta, screw_starts, pitch_m)
+        nut_shift = thread_phase_shift_m(theta, screw_starts if nut_starts is None else nut_starts, pitch_m)
+    else:
+        screw_shift = np.zeros(roller_count)
+        nut_shift = np.zeros(roller_count)
+    families = 2 if arrangement == "opposed-flanks" else 1
+    roller = np.tile(np.repeat(np.arange(roller_count), threads_per_roller), families)
+    thread = np.tile(np.arange(threads_per_roller), roller_count * families)
+    flank = np.repeat(np.arange(families), roller_count * threads_per_roller)
     th = theta[roller]
     points = np.stack(
-        [screw_radius_m * np.cos(th), screw_radius_m * np.sin(th), z[thread]], axis=1
+        [screw_radius_m * np.cos(th), screw_radius_m * np.sin(th), z[thread] + screw_shift[roller]], axis=1
     )
-    return ContactLayout(points, contact_normals(th, contact_angle_rad), roller, thread, theta, z)
+    normals = contact_normals(th, contact_angle_rad)
+    normals[flank == 1, 2] *= -1.0
+    return ContactLayout(
+        points, normals, roller, thread, theta, z, flank, screw_shift, nut_shift, phasing, arrangement
+    )
 
 
 def contact_normals(roller_angle_rad: np.ndarray, contact_angle_rad: float) -> np.ndarray:
@@ -225,7 +315,8 @@ def contact_normals(roller_angle_rad: np.ndarray, contact_angle_rad: float) -> n
     The project's one definition of the contact normal: beta measured from the
     radial plane, ``e_r`` the radial unit vector at the roller azimuth theta
     (docs/contact.md).  The force of the screw on a roller acts along +n; its
-    axial component is ``Q sin(b)``.
+    axial component is ``Q sin(b)``.  (The opposed flank of
+    :func:`contact_layout` mirrors it in z.)
     """
     th = np.asarray(roller_angle_rad, dtype=float)
     c, s = np.cos(contact_angle_rad), np.sin(contact_angle_rad)
@@ -301,9 +392,11 @@ def assembly_stiffness(
     layout : ContactLayout
     axial_load_n : float
         Total axial load [N], > 0.
-    load_share : ndarray, shape (n*m,), optional
+    load_share : ndarray, shape (N,), optional
         Relative load of each contact (normalised to mean 1); uniform by default,
-        so that each thread carries ``Q = F_a / (n m sin b)``.
+        so that each thread carries ``Q = F_a / (n m sin b)``.  With opposed
+        flanks (``2 n m`` contacts) every flank family carries the preload
+        ``F_a`` against the other: the same Q on each flank.
     """
     if axial_load_n <= 0.0:
         raise ValueError(f"axial_load_n must be > 0, got {axial_load_n}")
@@ -312,7 +405,8 @@ def assembly_stiffness(
     if share.shape != (count,) or np.any(share < 0.0) or share.sum() <= 0.0:
         raise ValueError(f"load_share must be {count} non-negative weights")
     share = share * count / share.sum()
-    q = meshing.normal_load_from_axial_n(axial_load_n / count) * share
+    per_family = count // layout.flank_families
+    q = meshing.normal_load_from_axial_n(axial_load_n / per_family) * share
     k = meshing.series_tangent_stiffness_n_per_m(q)
     centre = np.array([0.0, 0.0, float(np.mean(layout.thread_positions_m))])
     matrix = support_stiffness_matrix(layout.points_m, layout.normals, k, centre)

@@ -3,22 +3,40 @@
 Every engaged thread of every roller has a screw-side and a nut-side contact.  A
 contact is a spring along the fixed normal ``n = cos(b) e_r + sin(b) e_z``:
 
-* screw side: at the screw flank point ``p`` (radius r_s, thread position z);
-  approach ``delta_s = n . (u_screw(p) - u_roller(p))``;
+* screw side: at the screw flank point ``p`` (radius r_s, axial position from
+  :func:`contact_laws.contact_layout`, with the helical phase shift of the
+  roller when ``options.phasing = "helical"``); approach
+  ``delta_s = n . (u_screw(p) - u_roller(p))``;
 * nut side: on the same line of action, at the nut pitch radius,
   ``q = p + (2 r_r / cos b) n``; approach ``delta_n = n . (u_roller(q) - u_nut(q))``.
 
 Placing both on one line (through the centre of the roller's profile arc, which
-lies on the roller axis) means a roller carries no couple under a uniform preload,
-so the load share stays uniform as in the study and in
-:func:`contact_laws.assembly_stiffness`.  For rigid bodies the approach along n does
-not depend on where on the line the spring is attached.  (Pairing each screw flank
-with the nut flank at the same axial position would instead load each roller with
-a couple ``2 Q r_r sin b`` per thread; see ``docs/model.md``.)
+lies on the roller axis) means a roller carries no couple under its thread
+loads.  For rigid bodies the approach along n does not depend on where on the
+line the spring is attached.  (Pairing each screw flank with the nut flank at the
+same axial position would instead load each roller with a couple
+``2 Q r_r sin b`` per thread; see ``docs/model.md``.)  With the nut on the
+line of action the nut side carries the screw side's phase: the nut helix's own
+phase at the roller, up to a roller-independent constant, for ``N_n = N_s``.
 
-With ``lumped_contacts = N`` the threads of each roller are split into N
-contiguous groups; a group's spring sits at the group's mean position with the
-summed Hertz coefficient and preload (exact for a uniform approach).
+With ``preload_arrangement = "opposed-flanks"`` every contact has a twin on the
+opposite flank at the same screw point with the normal mirrored in z,
+``n' = cos(b) e_r - sin(b) e_z`` (its nut point ``p + (2 r_r / cos b) n'``); both
+carry the preload.
+
+Per-thread loads: ``design.thread_load_distribution`` (uniform, or the elastic
+share of screw and nut bars on the model's own thread springs, i.e. with the
+stiffness scale), so every contact has its own preload and tangent stiffness.
+
+With ``lumped_contacts = N`` the threads of each roller (and flank) are split into
+N contiguous groups; a group's spring sits at the group's mean position (with
+the roller's phase shift) with the summed tangent stiffness and preload (exact
+for a uniform approach).
+
+``options.compliance = "series"``: each side's tangent ``k_t = kappa k_H`` (kappa the
+stiffness scale, k_H the physical Hertz tangent at the contact's preload) is split
+into the physical Hertz contact in series with a linear spring
+``k_L = kappa k_H / (1 - kappa)`` (``1/k_t = 1/k_H + 1/k_L``).
 """
 
 from __future__ import annotations
@@ -28,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contact_laws import ContactLawSet, contact_normals, roller_angles_rad
+from contact_laws import ContactLawSet, study_deflection_m
 
 from .mesh import thread_groups
 from .options import ModelOptions
@@ -41,6 +59,20 @@ def hertz_coefficient_from_tangent(tangent_n_per_m: np.ndarray, preload_n: np.nd
     From ``k_t = 1.5 k^(2/3) F0^(1/3)``: ``k = (k_t / (1.5 F0^(1/3)))^1.5``.
     """
     return (np.asarray(tangent_n_per_m) / (1.5 * np.cbrt(np.asarray(preload_n)))) ** 1.5
+
+
+def _series(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
+    """Two springs in series, ``(1/a + 1/b)^-1``; None is rigid."""
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return a * b / (a + b)
+
+
+def _hertz_part(tangent: np.ndarray, linear: np.ndarray | None) -> np.ndarray:
+    """Hertz tangent of a contact whose total tangent ``tangent`` includes ``linear`` in series."""
+    return tangent if linear is None else 1.0 / (1.0 / tangent - 1.0 / linear)
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,9 +90,20 @@ class ContactSet:
     preload_n : ndarray, shape (N,)
         Normal force of each spring at the preload.
     screw_tangent_n_per_m, nut_tangent_n_per_m : ndarray, shape (N,)
-        Tangent stiffness of each side at the preload (stiffness scale applied).
+        Tangent stiffness of each side at its preload (stiffness scale applied;
+        with a series compliance, of the Hertz contact and the linear spring
+        together).
     roller_centres_m : ndarray, shape (n, 3)
     roller_angles_rad : ndarray, shape (n,)
+    flank_index : ndarray of int, shape (N,)
+        0: the loaded flank (normal ``cos b e_r + sin b e_z``); 1: the opposed
+        flank (normal mirrored in z).
+    group_index : ndarray of int, shape (N,)
+        Thread (or lumped group) index along the roller, from the low-z end.
+    screw_linear_n_per_m, nut_linear_n_per_m : ndarray or None
+        Linear spring in series with each side's Hertz contact (``compliance =
+        "series"``); None: the compliance is inside the Hertz law.
+    arrangement : {"single-flank", "opposed-flanks"}
     """
 
     roller_index: np.ndarray
@@ -74,10 +117,19 @@ class ContactSet:
     nut_tangent_n_per_m: np.ndarray
     roller_centres_m: np.ndarray
     roller_angles_rad: np.ndarray
+    flank_index: np.ndarray | None = None
+    group_index: np.ndarray | None = None
+    screw_linear_n_per_m: np.ndarray | None = None
+    nut_linear_n_per_m: np.ndarray | None = None
+    arrangement: str = "single-flank"
 
     @property
     def count(self) -> int:
         return int(self.z_m.size)
+
+    @property
+    def opposed_flanks(self) -> bool:
+        return self.arrangement == "opposed-flanks"
 
     @property
     def series_tangent_n_per_m(self) -> np.ndarray:
@@ -85,54 +137,117 @@ class ContactSet:
         ks, kn = self.screw_tangent_n_per_m, self.nut_tangent_n_per_m
         return ks * kn / (ks + kn)
 
+    # -- the Hertz parts and the linear springs in series ---------------------------------
+    @property
+    def screw_hertz_tangent_n_per_m(self) -> np.ndarray:
+        """Tangent of the screw side's Hertz contact alone [N/m]."""
+        return _hertz_part(self.screw_tangent_n_per_m, self.screw_linear_n_per_m)
+
+    @property
+    def nut_hertz_tangent_n_per_m(self) -> np.ndarray:
+        return _hertz_part(self.nut_tangent_n_per_m, self.nut_linear_n_per_m)
+
+    @property
+    def series_hertz_tangent_n_per_m(self) -> np.ndarray:
+        """Hertz part of the series screw-nut pair (the two Hertz contacts in series)."""
+        return _series(self.screw_hertz_tangent_n_per_m, self.nut_hertz_tangent_n_per_m)  # type: ignore[return-value]
+
+    @property
+    def series_linear_n_per_m(self) -> np.ndarray | None:
+        """Linear part of the series pair (both linear springs in series), or None."""
+        return _series(self.screw_linear_n_per_m, self.nut_linear_n_per_m)
+
     @property
     def screw_coefficient_n_per_m1p5(self) -> np.ndarray:
-        return hertz_coefficient_from_tangent(self.screw_tangent_n_per_m, self.preload_n)
+        return hertz_coefficient_from_tangent(self.screw_hertz_tangent_n_per_m, self.preload_n)
 
     @property
     def nut_coefficient_n_per_m1p5(self) -> np.ndarray:
-        return hertz_coefficient_from_tangent(self.nut_tangent_n_per_m, self.preload_n)
+        return hertz_coefficient_from_tangent(self.nut_hertz_tangent_n_per_m, self.preload_n)
 
     @property
     def series_coefficient_n_per_m1p5(self) -> np.ndarray:
-        return hertz_coefficient_from_tangent(self.series_tangent_n_per_m, self.preload_n)
+        return hertz_coefficient_from_tangent(self.series_hertz_tangent_n_per_m, self.preload_n)
+
+    @staticmethod
+    def _opening(preload: np.ndarray, hertz: np.ndarray, linear: np.ndarray | None) -> np.ndarray:
+        """Approach at the preload, from touching: ``1.5 F0 / k_H`` (+ ``F0 / k_L``)."""
+        approach = 1.5 * preload / hertz
+        return approach if linear is None else approach + preload / linear
 
     @property
     def screw_preload_deflection_m(self) -> np.ndarray:
-        """``1.5 F0 / k_t`` of the screw side [m]."""
-        return 1.5 * self.preload_n / self.screw_tangent_n_per_m
+        """Approach of the screw side at its preload [m]: ``1.5 F0 / k_t`` (Hertz law),
+        ``1.5 F0 / k_H + F0 / k_L`` with a series compliance -- the approach by
+        which the contact must open to lose contact."""
+        return self._opening(self.preload_n, self.screw_hertz_tangent_n_per_m, self.screw_linear_n_per_m)
 
     @property
     def nut_preload_deflection_m(self) -> np.ndarray:
-        return 1.5 * self.preload_n / self.nut_tangent_n_per_m
+        return self._opening(self.preload_n, self.nut_hertz_tangent_n_per_m, self.nut_linear_n_per_m)
+
+    @property
+    def series_preload_deflection_m(self) -> np.ndarray:
+        """Approach of the series pair at its preload (screw + nut side) [m]."""
+        return self.screw_preload_deflection_m + self.nut_preload_deflection_m
 
 
 def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
     """Contact springs of ``design`` as modelled by ``options``."""
     n, m = design.roller_count, design.threads_per_roller
     beta = design.contact_angle_rad
-    q = design.thread_normal_preload_n
     meshing = design.thread_meshing()
-    ks = float(meshing.screw_side.tangent_stiffness_n_per_m(q))
-    kn = float(meshing.nut_side.tangent_stiffness_n_per_m(q))
+    factor = 1.0
     if options.thread_stiffness_n_per_m is not None:
-        factor = options.thread_stiffness_n_per_m / (ks * kn / (ks + kn))
-        ks, kn = ks * factor, kn * factor
-    ks *= options.stiffness_scale
-    kn *= options.stiffness_scale
+        q_ref = design.thread_normal_preload_n
+        ks_ref = float(meshing.screw_side.tangent_stiffness_n_per_m(q_ref))
+        kn_ref = float(meshing.nut_side.tangent_stiffness_n_per_m(q_ref))
+        factor = options.thread_stiffness_n_per_m / (ks_ref * kn_ref / (ks_ref + kn_ref))
+    scale = options.stiffness_scale
+    if options.preload_arrangement == "opposed-flanks" and design.load_share == "elastic":
+        raise ValueError(
+            "load_share = 'elastic' needs preload_arrangement = 'single-flank': opposed flanks preload each "
+            "other thread by thread, no axial force flows along screw and nut and the share is uniform"
+        )
+    # per-thread normal loads from the model's own thread springs (scale and user stiffness applied)
+    q_thread = design.thread_load_distribution(stiffness_scale=scale * factor).thread_normal_loads_n
+    ks_hertz = factor * np.asarray(meshing.screw_side.tangent_stiffness_n_per_m(q_thread))
+    kn_hertz = factor * np.asarray(meshing.nut_side.tangent_stiffness_n_per_m(q_thread))
 
-    z_threads = design.contact_layout().thread_positions_m
+    layout = design.contact_layout(options.phasing, options.preload_arrangement)
     groups = thread_groups(m, options.lumped_contacts)
-    group_z = np.array([z_threads[g].mean() for g in groups])
-    group_count = np.array([g.size for g in groups])
+    group_of_thread = np.empty(m, dtype=int)
+    for g, members in enumerate(groups):
+        group_of_thread[members] = g
+    per_roller = len(groups)
+    families = layout.flank_families
+    # one spring per (flank, roller, group), in the layout's order
+    key = (layout.flank_index * n + layout.roller_index) * per_roller + group_of_thread[layout.thread_index]
+    size = families * n * per_roller
 
-    theta = roller_angles_rad(n, design.first_roller_angle_rad)
-    roller = np.repeat(np.arange(n), group_z.size)
-    z = np.tile(group_z, n)
-    count = np.tile(group_count, n)
+    def total(values: np.ndarray) -> np.ndarray:
+        return np.bincount(key, weights=values, minlength=size)
+
+    count = np.bincount(key, minlength=size).astype(int)
+    thread = layout.thread_index
+    z = total(layout.points_m[:, 2]) / count
+    preload = total(q_thread[thread])
+    ks = scale * total(ks_hertz[thread])
+    kn = scale * total(kn_hertz[thread])
+    screw_linear = nut_linear = None
+    if options.compliance == "series":
+        # 1/k_t = 1/k_H + 1/k_L with k_t = kappa k_H (the same ratio for every thread: the
+        # sums over a lumped group keep it)
+        screw_linear = ks / (1.0 - scale)
+        nut_linear = kn / (1.0 - scale)
+    first = np.searchsorted(key, np.arange(size)) if np.all(np.diff(key) >= 0) else None
+    if first is None:
+        raise RuntimeError("contact layout order is not flank, roller, thread")
+    roller = layout.roller_index[first]
+    normals = layout.normals[first]
+    theta = layout.roller_angles_rad
     th = theta[roller]
     e_r = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=1)
-    normals = contact_normals(th, beta)
     screw_points = design.screw_radius_m * e_r + z[:, None] * np.array([0.0, 0.0, 1.0])
     nut_points = screw_points + (2.0 * design.roller_radius_m / math.cos(beta)) * normals
     centres = np.stack(
@@ -150,11 +265,16 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
         screw_points_m=screw_points,
         nut_points_m=nut_points,
         normals=normals,
-        preload_n=q * count,
-        screw_tangent_n_per_m=ks * count,
-        nut_tangent_n_per_m=kn * count,
+        preload_n=preload,
+        screw_tangent_n_per_m=ks,
+        nut_tangent_n_per_m=kn,
         roller_centres_m=centres,
         roller_angles_rad=theta,
+        flank_index=layout.flank_index[first],
+        group_index=group_of_thread[layout.thread_index[first]],
+        screw_linear_n_per_m=screw_linear,
+        nut_linear_n_per_m=nut_linear,
+        arrangement=options.preload_arrangement,
     )
 
 
@@ -162,22 +282,58 @@ def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSe
     """The nonlinear law of every contact spring of a model, in the models' order.
 
     Roller form: the screw sides of all contacts, then the nut sides; study form:
-    one series spring per contact.  Hertz coefficients from the tangent stiffness
-    at the preload (:func:`hertz_coefficient_from_tangent`), viscous coefficients
-    from ``options.damping`` (``c = 2 zeta k_t / (2 pi f_ref)``), the preload force
-    of each spring, and ``options.damping.contact_damping_model``.  The Exudyn
-    vectorized contacts and the harmonic balance both evaluate this law.
+    one series spring per contact.  Hertz coefficients from the Hertz part of the
+    tangent stiffness at the preload (:func:`hertz_coefficient_from_tangent`), the
+    linear spring in series with a ``series`` compliance
+    (``ContactLawSet.series_stiffness_n_per_m``), viscous coefficients from
+    ``options.damping`` (``c = 2 zeta k_t / (2 pi f_ref)`` on the total tangent),
+    the preload force of each spring, and ``options.damping.contact_damping_model``.
+    The Exudyn vectorized contacts and the harmonic balance both evaluate this law.
     """
     spec = options.damping
     if options.form == "study":
         tangent = contacts.series_tangent_n_per_m
+        hertz = contacts.series_hertz_tangent_n_per_m
+        linear = contacts.series_linear_n_per_m
         preload = contacts.preload_n
     else:
         tangent = np.concatenate([contacts.screw_tangent_n_per_m, contacts.nut_tangent_n_per_m])
+        hertz = np.concatenate([contacts.screw_hertz_tangent_n_per_m, contacts.nut_hertz_tangent_n_per_m])
+        linear = (
+            None
+            if contacts.screw_linear_n_per_m is None or contacts.nut_linear_n_per_m is None
+            else np.concatenate([contacts.screw_linear_n_per_m, contacts.nut_linear_n_per_m])
+        )
         preload = np.concatenate([contacts.preload_n, contacts.preload_n])
     return ContactLawSet(
-        stiffness_coefficient_n_per_m1p5=hertz_coefficient_from_tangent(tangent, preload),
+        stiffness_coefficient_n_per_m1p5=hertz_coefficient_from_tangent(hertz, preload),
         damping_n_s_per_m=spec.contact_damping_n_s_per_m(tangent),
         preload_n=preload,
         damping_model=spec.contact_damping_model,
+        series_stiffness_n_per_m=linear,
     )
+
+
+def study_literal_springs(design: PRSADesign, options: ModelOptions, thread_z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The study's thread springs read literally (``spring_model = "study-literal"``).
+
+    "At the locations corresponding to thread engagements (nodes 13 to 87) I
+    added spring elements with stiffness K_H": one spring per engaged thread
+    node, with the study's own K_H -- its deformation formula
+    (:func:`contact_laws.study_deflection_m`, the exact Hertz approach times
+    cos(beta)), the secant ``K_HS = F / delta_S`` and ``K_HN = F / delta_N`` in
+    series, ``K_H = F / (delta_S + delta_N)`` at the thread's normal load -- times
+    ``options.stiffness_scale`` (or ``options.thread_stiffness_n_per_m`` if given).
+    The spring acts on the screw axis in x, y and z (the model applies it in each
+    direction).  Returns (positions [m], stiffness [N/m]) per thread.
+    """
+    z = np.asarray(thread_z_m, dtype=float)
+    if options.thread_stiffness_n_per_m is not None:
+        k = np.full(z.size, options.thread_stiffness_n_per_m)
+    else:
+        meshing = design.thread_meshing()
+        beta = design.contact_angle_rad
+        q = design.thread_load_distribution(stiffness_scale=options.stiffness_scale).thread_normal_loads_n
+        deflection = study_deflection_m(meshing.screw_side, q, beta) + study_deflection_m(meshing.nut_side, q, beta)
+        k = q / deflection
+    return z, options.stiffness_scale * k

@@ -4,7 +4,9 @@ Degrees of freedom (full vector, before supports are applied):
 
 * screw: 5 per node, ``ux, uy, uz, rx, ry`` (:mod:`mbs_models.beam`);
 * roller form: 6 per roller at its centre, ``ux, uy, uz, rx, ry, rz``;
-* rigid nut: 6 at the centre of the engaged zone.
+* nut body (``nut = "rigid"`` or ``"elastic"``, either form): 6 at the centre of
+  the engaged zone; an elastic nut adds the axial displacements of its bar nodes
+  relative to its supported face (whose axial displacement is the body's uz).
 
 Every contact spring of stiffness k along the unit normal n contributes
 ``k g g^T``, where ``g`` maps the DOF to the approach ``n . (u_a - u_b)`` of its two
@@ -25,21 +27,26 @@ import scipy.linalg
 import threadpoolctl
 
 from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix
-from .contacts import ContactSet, build_contacts
+from .contacts import ContactSet, build_contacts, study_literal_springs
 from .labels import RIGID_BODY_LIMIT_HZ, mode_label
 from .mesh import ScrewMesh, screw_mesh
-from .options import ModelOptions
+from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
 
 
 
 @dataclass(frozen=True)
 class DofLayout:
-    """Where each body's DOF sit in the full DOF vector."""
+    """Where each body's DOF sit in the full DOF vector.
+
+    ``rigid_nut``: the nut is a body (rigid or elastic); ``nut_bar_dofs``: the
+    relative axial displacements of an elastic nut's bar nodes (0: rigid).
+    """
 
     screw_nodes: int
     rollers: int
     rigid_nut: bool
+    nut_bar_dofs: int = 0
 
     @property
     def screw_dofs(self) -> int:
@@ -55,8 +62,18 @@ class DofLayout:
         return slice(start, start + 6)
 
     @property
+    def nut_bar_slice(self) -> slice:
+        start = self.nut_slice.stop
+        return slice(start, start + self.nut_bar_dofs)
+
+    @property
+    def nut_block(self) -> slice:
+        """All nut DOF (rigid body and bar)."""
+        return slice(self.nut_slice.start, self.nut_slice.stop + self.nut_bar_dofs)
+
+    @property
     def total(self) -> int:
-        return self.screw_dofs + 6 * self.rollers + (6 if self.rigid_nut else 0)
+        return self.screw_dofs + 6 * self.rollers + ((6 + self.nut_bar_dofs) if self.rigid_nut else 0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,6 +163,71 @@ class _Builder:
     section: BeamSection
     options: ModelOptions
     layout: DofLayout
+    nut: "NutBody | None" = None
+
+
+@dataclass(frozen=True, eq=False)
+class NutBody:
+    """Kinematics of the nut body: rigid, or with an elastic axial bar.
+
+    Attributes
+    ----------
+    centre_m : ndarray, shape (3,)
+        Reference point of the rotations (centre of the engaged zone).
+    bar_z_m : ndarray
+        Axial positions of the bar nodes (elastic nut; empty for a rigid nut).
+    supported_node : int
+        Bar node at the supported face (its relative displacement is 0).
+    """
+
+    centre_m: np.ndarray
+    bar_z_m: np.ndarray
+    supported_node: int
+
+    @property
+    def elastic(self) -> bool:
+        return self.bar_z_m.size > 0
+
+    def bar_dof_nodes(self) -> np.ndarray:
+        """Bar nodes that carry a relative axial DOF (all but the supported one)."""
+        return np.delete(np.arange(self.bar_z_m.size), self.supported_node)
+
+    def point_rows(self, point_m: np.ndarray) -> np.ndarray:
+        """3 x (6 + bar DOF) map from the nut block to the displacement of a nut point:
+        ``u + theta x (q - c)`` plus the bar's axial displacement at q (linear
+        interpolation between the bar nodes)."""
+        rows = _rigid_rows(np.asarray(point_m, dtype=float) - self.centre_m)
+        if not self.elastic:
+            return rows
+        z = float(point_m[2])
+        nodes = self.bar_z_m
+        if not nodes[0] - 1e-12 <= z <= nodes[-1] + 1e-12:
+            raise ValueError(
+                f"a nut-side contact at z = {z * 1e3:.4g} mm lies outside the nut "
+                f"[{nodes[0] * 1e3:.4g}, {nodes[-1] * 1e3:.4g}] mm"
+            )
+        e = int(np.clip(np.searchsorted(nodes, z, side="right") - 1, 0, nodes.size - 2))
+        xi = (z - nodes[e]) / (nodes[e + 1] - nodes[e])
+        weights = np.zeros(nodes.size)
+        weights[e], weights[e + 1] = 1.0 - xi, xi
+        bar = np.zeros((3, nodes.size - 1))
+        bar[2] = weights[self.bar_dof_nodes()]
+        return np.hstack([rows, bar])
+
+
+def nut_body(design: PRSADesign, options: ModelOptions) -> NutBody | None:
+    """The nut body of ``options.nut`` (None: ground).  An elastic nut's bar spans
+    the nut length with ``NUT_BAR_ELEMENTS`` equal elements; it is held at the
+    face at the loaded end (thread 0, low z) for ``design.loading = "same-side"``,
+    else at the other face."""
+    if options.nut == "ground" or options.bare:
+        return None
+    centre = np.array([0.0, 0.0, design.nut_centre_m])
+    if options.nut == "rigid":
+        return NutBody(centre, np.zeros(0), 0)
+    half = 0.5 * design.nut_length_m
+    bar = np.linspace(design.nut_centre_m - half, design.nut_centre_m + half, NUT_BAR_ELEMENTS + 1)
+    return NutBody(centre, bar, 0 if design.loading == "same-side" else NUT_BAR_ELEMENTS)
 
 
 def default_added_mass_kg(design: PRSADesign, options: ModelOptions) -> float:
@@ -153,17 +235,18 @@ def default_added_mass_kg(design: PRSADesign, options: ModelOptions) -> float:
 
     ``options.added_mass_kg`` if given, else what the study lumps there (its
     "additional mass elements ... of the rollers and nut") minus what the form
-    models as bodies: rollers + nut (study form), the nut (roller form, grounded
-    nut), nothing (roller form, rigid nut); plus ``options.extra_mass_kg``.
+    models as bodies: the rollers unless they are bodies (roller form), the nut
+    unless it is a body (``nut = "rigid"`` or ``"elastic"``); plus
+    ``options.extra_mass_kg``.
     """
     if options.added_mass_kg is not None:
         base = options.added_mass_kg
-    elif options.form == "study":
-        base = design.roller_count * design.roller_mass_kg + design.nut_mass_kg
-    elif options.nut == "ground":
-        base = design.nut_mass_kg
     else:
         base = 0.0
+        if options.form == "study":
+            base += design.roller_count * design.roller_mass_kg
+        if options.nut == "ground":
+            base += design.nut_mass_kg
     return base + options.extra_mass_kg
 
 
@@ -174,8 +257,9 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
     if options.bare:
         options = options.as_bare()
     rollers = design.roller_count if options.form == "roller" else 0
-    layout = DofLayout(mesh.node_count, rollers, options.form == "roller" and options.nut == "rigid")
-    builder = _Builder(mesh, section, options, layout)
+    nut = nut_body(design, options)
+    layout = DofLayout(mesh.node_count, rollers, nut is not None, 0 if nut is None else max(nut.bar_z_m.size - 1, 0))
+    builder = _Builder(mesh, section, options, layout, nut)
     ndof = layout.total
     mass = np.zeros((ndof, ndof))
     beam_k = np.zeros((ndof, ndof))
@@ -199,9 +283,17 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
         for direction in range(3):
             _scatter_springs(mass, index, maps[:, direction, :], weights)
 
+    if options.rig_mass_kg > 0.0 and not options.bare:
+        _add_rig_mass(mass, options)
+
     spec = options.damping
     damping = spec.rayleigh_mass_per_s * beam_m + spec.rayleigh_stiffness_s * beam_k
-    if not options.bare:
+    if not options.bare and options.spring_model == "study-literal":
+        z_springs, k_springs = study_literal_springs(design, options, mesh.thread_z_m)
+        _add_nodal_springs(stiffness, builder, z_springs, k_springs)
+        if spec.contact_damping_ratio > 0.0:
+            _add_nodal_springs(damping, builder, z_springs, spec.contact_damping_n_s_per_m(k_springs))
+    elif not options.bare:
         _add_contact_springs(stiffness, builder, contacts, design)
         if spec.contact_damping_ratio > 0.0:
             _add_contact_springs(
@@ -223,13 +315,8 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
             mass[sl, sl] += np.diag([m_r, m_r, m_r, j_transverse, j_transverse, j_axial])
             for g6, k in _carrier_springs(theta, design.contact_angle_rad, options):
                 stiffness[sl, sl] += k * np.outer(g6, g6)
-    if layout.rigid_nut:
-        sl = layout.nut_slice
-        m_n = design.nut_mass_kg
-        j_a, j_t = design.nut_inertia_kg_m2
-        mass[sl, sl] += np.diag([m_n, m_n, m_n, j_t, j_t, j_a])
-        kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
-        stiffness[sl, sl] += np.diag([kt, kt, kt, kr, kr, kr])
+    if nut is not None:
+        _add_nut_body(mass, stiffness, layout, nut, design, options)
 
     fixed: list[int] = []
     for node, support in ((0, options.left_end), (mesh.node_count - 1, options.right_end)):
@@ -239,6 +326,77 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
             stiffness[base + d, base + d] += k
     free = np.setdiff1d(np.arange(ndof), np.array(fixed, dtype=int))
     return LinearModel(design, options, mesh, section, contacts, layout, mass, stiffness, beam_k, beam_m, damping, free)
+
+
+def _add_nut_body(
+    mass: np.ndarray, stiffness: np.ndarray, layout: DofLayout, nut: NutBody, design: PRSADesign, options: ModelOptions
+) -> None:
+    """Mass, rotary inertia and mounting springs of the nut body; an elastic nut's bar.
+
+    Rigid nut: ``diag(m, m, m, J_t, J_t, J_a)`` and mounting springs ``diag(k_t,
+    k_t, k_housing, k_r, k_r, k_r)`` at its centre.  Elastic nut: the same lateral
+    and rotary terms; axially the consistent mass and stiffness of the bar
+    (``rho A L_e / 6 [2 1; 1 2]``, ``EA / L_e [1 -1; -1 1]``) on the nodal axial
+    displacements ``a_k = uz + b_k`` (``b`` = 0 at the supported face), and the
+    housing spring on uz (the supported face).
+    """
+    sl = layout.nut_slice
+    m_n = design.nut_mass_kg
+    j_a, j_t = design.nut_inertia_kg_m2
+    kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
+    ka = options.housing_axial_stiffness_n_per_m
+    stiffness[sl, sl] += np.diag([kt, kt, ka, kr, kr, kr])
+    if not nut.elastic:
+        mass[sl, sl] += np.diag([m_n, m_n, m_n, j_t, j_t, j_a])
+        return
+    mass[sl, sl] += np.diag([m_n, m_n, 0.0, j_t, j_t, j_a])
+    nodes = nut.bar_z_m.size
+    transform = np.zeros((nodes, 1 + layout.nut_bar_dofs))  # a = T [uz, b...]
+    transform[:, 0] = 1.0
+    transform[nut.bar_dof_nodes(), 1 + np.arange(layout.nut_bar_dofs)] = 1.0
+    bar_m = np.zeros((nodes, nodes))
+    bar_k = np.zeros((nodes, nodes))
+    area = math.pi * (design.nut_outer_radius_m**2 - design.nut_radius_m**2)
+    rho, e_mod = design.nut_material.density_kg_per_m3, design.nut_material.youngs_modulus_pa
+    for e, length in enumerate(np.diff(nut.bar_z_m)):
+        idx = np.ix_([e, e + 1], [e, e + 1])
+        bar_m[idx] += rho * area * length / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+        bar_k[idx] += e_mod * area / length * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    index = np.concatenate([[sl.start + 2], np.arange(layout.nut_bar_slice.start, layout.nut_bar_slice.stop)])
+    mass[np.ix_(index, index)] += transform.T @ bar_m @ transform
+    stiffness[np.ix_(index, index)] += transform.T @ bar_k @ transform
+
+
+def _add_rig_mass(mass: np.ndarray, options: ModelOptions) -> None:
+    """The rig's moving mass at the screw end z = 0 (node 0): axially only
+    (``rig_coupling = "axial"``), or rigidly with its lateral mass and the rotary
+    inertia ``m k^2`` about both transverse axes (``"rigid"``)."""
+    m = options.rig_mass_kg
+    if options.rig_coupling == "axial":
+        mass[2, 2] += m
+        return
+    inertia = m * options.rig_radius_of_gyration_m**2
+    mass[np.arange(5), np.arange(5)] += np.array([m, m, m, inertia, inertia])
+
+
+def _add_nodal_springs(matrix: np.ndarray, builder: "_Builder", z_m: np.ndarray, k: np.ndarray) -> None:
+    """Springs of stiffness k in x, y and z on the screw axis at ``z_m`` (to ground,
+    or to the nut body's point on the axis): the study-literal thread springs."""
+    index, maps = _screw_point_rows_batch(builder, z_m, np.zeros((z_m.size, 3)))
+    nut = builder.nut
+    for direction in range(3):
+        g = maps[:, direction, :]
+        if nut is None:
+            _scatter_springs(matrix, index, g, k)
+            continue
+        block = np.arange(builder.layout.nut_block.start, builder.layout.nut_block.stop)
+        g_nut = np.stack([nut.point_rows(np.array([0.0, 0.0, z]))[direction] for z in z_m])
+        _scatter_springs(
+            matrix,
+            np.concatenate([index, np.broadcast_to(block, (z_m.size, block.size))], axis=1),
+            np.concatenate([g, -g_nut], axis=1),
+            k,
+        )
 
 
 def _screw_point_rows_batch(builder: "_Builder", z_m: np.ndarray, arms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -285,8 +443,17 @@ def _add_contact_springs(
     n = contacts.normals
     index, maps = _screw_point_rows_batch(builder, contacts.z_m, contacts.screw_points_m)
     g_screw = np.einsum("ci,cij->cj", n, maps)
+    nut = builder.nut
+    if nut is not None:
+        nut_index = np.broadcast_to(np.arange(layout.nut_block.start, layout.nut_block.stop), (contacts.count, layout.nut_block.stop - layout.nut_block.start))
+        g_nut = np.stack([n[c] @ nut.point_rows(contacts.nut_points_m[c]) for c in range(contacts.count)])
     if builder.options.form == "study":
-        _scatter_springs(stiffness, index, g_screw, series_k)
+        if nut is None:
+            _scatter_springs(stiffness, index, g_screw, series_k)
+        else:
+            _scatter_springs(
+                stiffness, np.concatenate([index, nut_index], axis=1), np.concatenate([g_screw, -g_nut], axis=1), series_k
+            )
         return
     centres = contacts.roller_centres_m[contacts.roller_index]
     roller_index = layout.screw_dofs + 6 * contacts.roller_index[:, None] + np.arange(6)[None, :]
@@ -300,10 +467,7 @@ def _add_contact_springs(
         np.concatenate([g_screw, -g_roller_p], axis=1),
         screw_k,
     )
-    if layout.rigid_nut:
-        arm_nut = contacts.nut_points_m - np.array([0.0, 0.0, design.nut_centre_m])
-        g_nut = np.concatenate([n, np.cross(arm_nut, n)], axis=1)
-        nut_index = np.broadcast_to(np.arange(layout.nut_slice.start, layout.nut_slice.stop), (contacts.count, 6))
+    if nut is not None:
         _scatter_springs(
             stiffness,
             np.concatenate([roller_index, nut_index], axis=1),
@@ -317,10 +481,12 @@ def _add_contact_springs(
 def _carrier_springs(theta: float, beta: float, options: ModelOptions) -> list[tuple[np.ndarray, float]]:
     """Springs of the planetary frame and ring gear on one roller (6-DOF g vectors).
 
-    The threads give a roller stiffness only along the contact normal n and in
-    tilt about the tangential axis e_t.  The carrier holds the four remaining
-    directions: translation along e_t (orbit) and along the flank direction
-    ``d = -sin(b) e_r + cos(b) e_z``, rotation about e_r and about the roller axis.
+    The threads of one flank give a roller stiffness only along the contact
+    normal n and in tilt about the tangential axis e_t.  The carrier holds the
+    four remaining directions: translation along e_t (orbit) and along the flank
+    direction ``d = -sin(b) e_r + cos(b) e_z``, rotation about e_r and about the
+    roller axis.  With opposed flanks the threads also hold d (the two normals
+    span the axial plane), so the carrier holds only the other three.
     """
     e_r = np.array([math.cos(theta), math.sin(theta), 0.0])
     e_t = np.array([-math.sin(theta), math.cos(theta), 0.0])
@@ -328,12 +494,15 @@ def _carrier_springs(theta: float, beta: float, options: ModelOptions) -> list[t
     d = -math.sin(beta) * e_r + math.cos(beta) * e_z
     kt, kr = options.carrier_stiffness_n_per_m, options.carrier_rotational_stiffness_n_m_per_rad
     zero = np.zeros(3)
-    return [
+    springs = [
         (np.concatenate([e_t, zero]), kt),
         (np.concatenate([d, zero]), kt),
         (np.concatenate([zero, e_r]), kr),
         (np.concatenate([zero, e_z]), kr),
     ]
+    if options.preload_arrangement == "opposed-flanks":
+        del springs[1]
+    return springs
 
 
 # -- eigen-analysis ----------------------------------------------------------------------
@@ -409,7 +578,7 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
         "axial": per_dof[:screw][node == 2].sum(axis=0),
         "rotation": per_dof[:screw][node > 2].sum(axis=0),
         "rollers": per_dof[screw : screw + 6 * model.layout.rollers].sum(axis=0),
-        "nut": per_dof[model.layout.nut_slice].sum(axis=0) if model.layout.rigid_nut else np.zeros(shapes.shape[1]),
+        "nut": per_dof[model.layout.nut_block].sum(axis=0) if model.layout.rigid_nut else np.zeros(shapes.shape[1]),
     }
     total = sum(out.values())
     return {k: v / np.where(np.abs(total) > 0, total, 1.0) for k, v in out.items()}
@@ -523,14 +692,19 @@ def contact_approach_maps(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     Study form: one series approach per contact (the nut-side block is empty).
     """
     contacts = model.contacts
-    builder = _Builder(model.mesh, model.section, model.options, model.layout)
+    builder = _Builder(model.mesh, model.section, model.options, model.layout, nut_body(model.design, model.options))
     index, maps = _screw_point_rows_batch(builder, contacts.z_m, contacts.screw_points_m)
     n = contacts.normals
     g_screw = np.einsum("ci,cij->cj", n, maps)
     total = model.layout.total
     screw = np.zeros((contacts.count, total))
     np.add.at(screw, (np.arange(contacts.count)[:, None], index), g_screw)
+    body = builder.nut
+    block = model.layout.nut_block
     if model.options.form == "study":
+        if body is not None:
+            for k in range(contacts.count):
+                screw[k, block] -= n[k] @ body.point_rows(contacts.nut_points_m[k])
         return screw, np.zeros((0, total))
     nut = np.zeros((contacts.count, total))
     centres = contacts.roller_centres_m[contacts.roller_index]
@@ -538,9 +712,8 @@ def contact_approach_maps(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
         sl = model.layout.roller_slice(int(contacts.roller_index[k]))
         screw[k, sl] -= np.concatenate([n[k], np.cross(contacts.screw_points_m[k] - centres[k], n[k])])
         nut[k, sl] += np.concatenate([n[k], np.cross(contacts.nut_points_m[k] - centres[k], n[k])])
-        if model.layout.rigid_nut:
-            arm = contacts.nut_points_m[k] - np.array([0.0, 0.0, model.design.nut_centre_m])
-            nut[k, model.layout.nut_slice] -= np.concatenate([n[k], np.cross(arm, n[k])])
+        if body is not None:
+            nut[k, block] -= n[k] @ body.point_rows(contacts.nut_points_m[k])
     return screw, nut
 
 
@@ -549,14 +722,19 @@ def contact_loss_force_n(model: LinearModel, frequency_hz: float, input_map: np.
 
     At ``frequency_hz`` the steady-state approach amplitude of every contact per
     unit force is ``|G x|`` with ``(K - w^2 M + i w C) x = b``; a contact opens
-    when it reaches the preload approach ``delta0 = 1.5 F0 / k_t``.  Returns
+    when it reaches its approach at the preload, the opening approach of the law
+    actually used: ``delta0 = 1.5 F0 / k_t`` (compliance in the Hertz law), or
+    ``1.5 F0 / k_H + F0 / k_L`` (physical Hertz contact in series with a linear
+    spring; the same tangent ``k_t``, a smaller ``delta0``).  Returns
     ``min delta0 / |G x|`` [N].  (The Hertz law softens on the opening side, so
     the real onset is somewhat lower.)
     """
+    if model.options.spring_model != "flank":
+        raise ValueError("contact_loss_force_n needs spring_model = 'flank' (unilateral contacts)")
     screw, nut = contact_approach_maps(model)
     contacts = model.contacts
     if model.options.form == "study":
-        delta0 = 1.5 * contacts.preload_n / contacts.series_tangent_n_per_m
+        delta0 = contacts.series_preload_deflection_m
         maps = screw
     else:
         delta0 = np.concatenate([contacts.screw_preload_deflection_m, contacts.nut_preload_deflection_m])

@@ -12,7 +12,14 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
-from contact_laws import CONTACT_DAMPING_MODELS, ContactDampingModel
+from contact_laws import (
+    CONTACT_DAMPING_MODELS,
+    PHASINGS,
+    PRELOAD_ARRANGEMENTS,
+    ContactDampingModel,
+    Phasing,
+    PreloadArrangement,
+)
 
 from .beam import BeamTheory
 from .mesh import MeshSpec
@@ -24,7 +31,19 @@ DEFAULT_LUMPED_CONTACTS = 15
 
 Form = Literal["study", "roller"]
 SupportKind = Literal["free", "pinned", "clamped", "elastic"]
-NutKind = Literal["ground", "rigid"]
+NutKind = Literal["ground", "rigid", "elastic"]
+NUT_KINDS: tuple[str, ...] = get_args(NutKind)
+#: Where the calibrated compliance lives (``ModelOptions.compliance``).
+Compliance = Literal["in-hertz", "series"]
+COMPLIANCES: tuple[str, ...] = get_args(Compliance)
+#: How the rig's moving mass is attached to the screw end (``ModelOptions.rig_coupling``).
+RigCoupling = Literal["axial", "rigid"]
+RIG_COUPLINGS: tuple[str, ...] = get_args(RigCoupling)
+#: The thread springs (``ModelOptions.spring_model``).
+SpringModel = Literal["flank", "study-literal"]
+SPRING_MODELS: tuple[str, ...] = get_args(SpringModel)
+#: Axial bar elements of an elastic nut.
+NUT_BAR_ELEMENTS = 13
 
 
 @dataclass(frozen=True)
@@ -144,14 +163,66 @@ class ModelOptions:
     extra_mass_kg : float
         Further mass lumped on the engaged nodes on top of ``added_mass_kg`` (an
         effective added mass of attached hardware; a calibration scalar).
-    nut : {"ground", "rigid"}
-        Roller form only: the nut as ground, or as a rigid body on mounting springs.
+    nut : {"ground", "rigid", "elastic"}
+        ``ground``: the nut is ground and (as in the study) its mass is lumped on
+        the screw; ``rigid``: a rigid body (mass and rotary inertia of the tube
+        r_n .. r_n,o) on the nut side of the contacts, on mounting springs
+        (study form: the series springs act between the screw flank points and
+        the nut); ``elastic``: the same body with an elastic axial displacement
+        field (an axial bar of ``NUT_BAR_ELEMENTS`` linear elements, E pi
+        (r_n,o^2 - r_n^2)), held axially at its supported face (the face at the
+        loaded end for ``design.loading = "same-side"``, else the other one) by
+        the housing; linear model only.
     nut_mount_stiffness_n_per_m, nut_mount_rotational_stiffness_n_m_per_rad : float
-        Mounting springs of a rigid nut (all three directions / two tilts).
+        Mounting springs of a rigid or elastic nut (three directions / three
+        rotations, at the nut centre).
+    nut_housing_axial_stiffness_n_per_m : float or None
+        Axial stiffness of the housing that holds the nut (rigid nut: at its
+        centre; elastic nut: at its supported face); ``None`` =
+        ``nut_mount_stiffness_n_per_m``.
     carrier_stiffness_n_per_m, carrier_rotational_stiffness_n_m_per_rad : float
         Planetary frame and ring gear: springs that hold each roller in the
         directions where the threads give no stiffness (orbit, the flank direction
-        in the axial plane, spin, and rotation about the radial axis).
+        in the axial plane -- only with a single flank; opposed flanks hold it --,
+        spin, and rotation about the radial axis).
+    phasing : {"off", "helical"}
+        Axial positions of the contacts (:func:`contact_laws.contact_layout`):
+        ``off`` (every roller at the same positions, the study's model) or
+        ``helical`` (shifted with the roller azimuth by the screw's multi-start
+        helix).  Contacts then lie between the study mesh's nodes.
+    preload_arrangement : {"single-flank", "opposed-flanks"}
+        ``single-flank``: one loaded flank per thread, preloaded by a dead load
+        (today's model: the contacts soften and separate at large amplitude);
+        ``opposed-flanks``: a second unilateral contact on the opposite flank of
+        every contact (normal mirrored in z), both carrying the preload against
+        each other, no net external preload (docs/model.md: small-amplitude
+        stiffness doubled, a weakly softening pair that stiffens once a flank
+        opens).
+    compliance : {"in-hertz", "series"}
+        Where the calibrated compliance (``stiffness_scale < 1``) lives:
+        ``in-hertz`` (the Hertz law itself is softened: coefficient times
+        kappa^1.5, preload approach times 1/kappa), or ``series``: the physical
+        Hertz contact (scale 1) in series with a linear spring ``k_L = kappa k_H /
+        (1 - kappa)`` (housing, nut body, rig) -- the same tangent stiffness at the
+        preload, so the same linear model, but a different amplitude dependence.
+    rig_mass_kg : float
+        Mass of the rig parts on the screw's axial path (exciter armature, force
+        sensor, preload device), a rigid mass at the screw end z = 0.
+    rig_coupling : {"axial", "rigid"}
+        ``axial``: coupled axially only (a stinger: axially stiff, laterally
+        compliant); ``rigid``: rigidly fixed to the screw end, with its lateral
+        mass and the rotary inertia ``m k^2`` of ``rig_radius_of_gyration_m``.
+    rig_radius_of_gyration_m : float
+        Radius of gyration of the rig mass about a transverse axis through the
+        screw end (``rigid`` coupling).
+    spring_model : {"flank", "study-literal"}
+        ``flank``: the thread springs of :mod:`mbs_models.contacts` (along the
+        contact normals at the flank points).  ``study-literal``: the study's text
+        read literally -- at every engaged thread node ONE spring of the study's
+        K_H (its own formula, :func:`contact_laws.study_deflection_m`, secant
+        F / delta, screw and nut sides in series, times ``stiffness_scale``),
+        acting axially and in both lateral directions on the screw axis; study
+        form only, linear model only.
     lumped_contacts : int or None
         ``None`` = one contact per engaged thread (11 x 75 per side); ``N`` = the
         threads of each roller lumped into N springs per side.
@@ -175,6 +246,14 @@ class ModelOptions:
     nut_mount_rotational_stiffness_n_m_per_rad: float = 1.0e6
     carrier_stiffness_n_per_m: float = 1.0e9
     carrier_rotational_stiffness_n_m_per_rad: float = 1.0e5
+    nut_housing_axial_stiffness_n_per_m: float | None = None
+    phasing: Phasing = "off"
+    preload_arrangement: PreloadArrangement = "single-flank"
+    compliance: Compliance = "in-hertz"
+    rig_mass_kg: float = 0.0
+    rig_coupling: RigCoupling = "axial"
+    rig_radius_of_gyration_m: float = 0.0
+    spring_model: SpringModel = "flank"
     lumped_contacts: int | None = None
     damping: DampingSpec = field(default_factory=DampingSpec)
     bare: bool = False
@@ -184,8 +263,35 @@ class ModelOptions:
             raise ValueError(f"form must be 'study' or 'roller', got {self.form!r}")
         if self.beam_theory not in get_args(BeamTheory):
             raise ValueError(f"beam_theory must be one of {get_args(BeamTheory)}, got {self.beam_theory!r}")
-        if self.nut not in ("ground", "rigid"):
-            raise ValueError(f"nut must be 'ground' or 'rigid', got {self.nut!r}")
+        if self.nut not in NUT_KINDS:
+            raise ValueError(f"nut = {self.nut!r} is unknown; allowed {', '.join(NUT_KINDS)}")
+        for name, allowed in (
+            ("phasing", PHASINGS),
+            ("preload_arrangement", PRELOAD_ARRANGEMENTS),
+            ("compliance", COMPLIANCES),
+            ("rig_coupling", RIG_COUPLINGS),
+            ("spring_model", SPRING_MODELS),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} = {getattr(self, name)!r} is unknown; allowed {', '.join(allowed)}")
+        if self.compliance == "series" and not self.stiffness_scale < 1.0:
+            raise ValueError(
+                f"compliance = 'series' needs stiffness_scale < 1 (a linear spring in series with the "
+                f"physical Hertz contact), got {self.stiffness_scale!r}; allowed (0, 1)"
+            )
+        if self.spring_model == "study-literal" and self.form != "study":
+            raise ValueError("spring_model = 'study-literal' is a study-form model; allowed form: study")
+        for name in ("rig_mass_kg", "rig_radius_of_gyration_m"):
+            value = getattr(self, name)
+            if not (value >= 0.0 and math.isfinite(value)):
+                raise ValueError(f"{name} = {value!r} is out of range; allowed [0, inf)")
+        if self.nut_housing_axial_stiffness_n_per_m is not None and not (
+            self.nut_housing_axial_stiffness_n_per_m > 0.0 and math.isfinite(self.nut_housing_axial_stiffness_n_per_m)
+        ):
+            raise ValueError(
+                f"nut_housing_axial_stiffness_n_per_m = {self.nut_housing_axial_stiffness_n_per_m!r} is out of range; "
+                "allowed (0, inf) N/m or None"
+            )
         if self.thread_stiffness_n_per_m is not None and not (self.thread_stiffness_n_per_m > 0.0):
             raise ValueError(f"thread_stiffness_n_per_m must be > 0, got {self.thread_stiffness_n_per_m}")
         if not (self.stiffness_scale > 0.0 and math.isfinite(self.stiffness_scale)):
@@ -204,6 +310,13 @@ class ModelOptions:
         ):
             if not (getattr(self, name) > 0.0):
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def housing_axial_stiffness_n_per_m(self) -> float:
+        """Axial stiffness of the nut's housing [N/m] (``nut_housing_axial_stiffness_n_per_m``
+        or the mount stiffness)."""
+        value = self.nut_housing_axial_stiffness_n_per_m
+        return self.nut_mount_stiffness_n_per_m if value is None else value
 
     def as_bare(self) -> "ModelOptions":
         """The bare-screw variant: study form, no springs or masses, free ends."""

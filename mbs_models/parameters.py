@@ -34,6 +34,16 @@ from contact_laws import (
     flank_length_m,
 )
 from contact_laws.hertz import HertzMethod
+from contact_laws.load_distribution import (
+    LOADINGS,
+    HertzThreadLaw,
+    ThreadLoadDistribution,
+    thread_load_distribution,
+    uniform_thread_loads,
+)
+
+#: How the axial load is shared by the engaged threads (``PRSADesign.load_share``).
+LOAD_SHARES = ("uniform", "elastic")
 
 STEEL = Material(youngs_modulus_pa=210.0e9, poisson_ratio=0.3, density_kg_per_m3=7850.0)
 
@@ -115,6 +125,9 @@ RANGES: dict[str, _Range] = {
     "flank_length_m": _LENGTH,
 }
 
+#: Allowed names of the design's text fields.
+CHOICES: dict[str, tuple[str, ...]] = {"load_share": LOAD_SHARES, "loading": LOADINGS}
+
 MATERIAL_RANGES: dict[str, _Range] = {
     "youngs_modulus_pa": _Range(0.0, 2e12, scale=1e-9, unit="GPa"),
     "poisson_ratio": _Range(-1.0, 0.5, high_open=True),
@@ -158,6 +171,16 @@ class PRSADesign:
     flank_length_m : float or None
         Usable flank length for the ellipse-fit check; None = sharp-V flank
         ``P / (2 cos beta)``.
+    load_share : {"uniform", "elastic"}
+        How the axial preload is shared by the engaged threads: ``uniform``
+        (every thread ``F / (n m sin b)``, the study's assumption), or
+        ``elastic``: from compatibility of the screw and the nut as axial bars
+        and the nonlinear Hertz thread springs
+        (:func:`contact_laws.load_distribution.thread_load_distribution`).
+    loading : {"same-side", "opposite-side"}
+        Where the load leaves the nut relative to where it enters the screw
+        (thread 0 = the loaded end, the low-z end of the engaged zone); used by
+        the elastic share.
     """
 
     screw_radius_m: float = 10.5e-3
@@ -184,6 +207,8 @@ class PRSADesign:
     first_roller_angle_rad: float = 0.0
     roller_profile_radius_m: float | None = None
     flank_length_m: float | None = None
+    load_share: str = "uniform"
+    loading: str = "same-side"
 
     def __post_init__(self) -> None:
         validate_design(self)
@@ -212,6 +237,45 @@ class PRSADesign:
         of a contact force is ``Q sin b``)."""
         return axial_load_n / (self.roller_count * self.threads_per_roller * math.sin(self.contact_angle_rad))
 
+    @property
+    def screw_axial_stiffness_n(self) -> float:
+        """Axial rigidity of the screw, ``E pi r_s^2`` [N] (solid at the pitch radius,
+        the beam section of the models)."""
+        return self.screw_material.youngs_modulus_pa * math.pi * self.screw_radius_m**2
+
+    @property
+    def nut_axial_stiffness_n(self) -> float:
+        """Axial rigidity of the nut, ``E pi (r_n,o^2 - r_n^2)`` [N]."""
+        return self.nut_material.youngs_modulus_pa * math.pi * (self.nut_outer_radius_m**2 - self.nut_radius_m**2)
+
+    def thread_load_distribution(
+        self, axial_load_n: float | None = None, stiffness_scale: float = 1.0
+    ) -> ThreadLoadDistribution:
+        """Loads of the engaged thread positions under ``axial_load_n`` (default: the
+        preload), shared as ``load_share`` says.
+
+        ``elastic``: screw and nut as axial bars (:attr:`screw_axial_stiffness_n`,
+        :attr:`nut_axial_stiffness_n`), the series Hertz pair of each roller thread
+        (screw side + nut side) with its tangent scaled by ``stiffness_scale``
+        (coefficient times ``stiffness_scale**1.5``: the thread springs of a model
+        with that stiffness scale), loaded as ``loading`` says.
+        """
+        load = self.axial_preload_n if axial_load_n is None else float(axial_load_n)
+        if self.load_share == "uniform":
+            return uniform_thread_loads(load, self.threads_per_roller, self.roller_count, self.contact_angle_rad, self.loading)
+        law = HertzThreadLaw(self.thread_meshing().series_coefficient_n_per_m1p5 * stiffness_scale**1.5)
+        return thread_load_distribution(
+            load,
+            self.threads_per_roller,
+            self.thread_pitch_m,
+            self.screw_axial_stiffness_n,
+            self.nut_axial_stiffness_n,
+            law,
+            self.contact_angle_rad,
+            self.roller_count,
+            self.loading,  # type: ignore[arg-type]
+        )
+
     def thread_geometry(self) -> ThreadGeometry:
         """Flank geometry for :mod:`contact_laws.geometry`."""
         return ThreadGeometry(
@@ -234,8 +298,10 @@ class PRSADesign:
             method,
         )
 
-    def contact_layout(self) -> ContactLayout:
-        """Screw-side contact points and normals of all n x m contacts."""
+    def contact_layout(self, phasing: str = "off", arrangement: str = "single-flank") -> ContactLayout:
+        """Screw-side contact points and normals of all thread contacts
+        (:func:`contact_laws.contact_layout`: phasing from the screw and nut starts
+        and the pitch; flank arrangement)."""
         return contact_layout(
             self.roller_count,
             self.threads_per_roller,
@@ -244,6 +310,10 @@ class PRSADesign:
             self.screw_radius_m,
             self.contact_angle_rad,
             self.first_roller_angle_rad,
+            phasing=phasing,  # type: ignore[arg-type]
+            screw_starts=self.screw_starts,
+            nut_starts=self.nut_starts,
+            arrangement=arrangement,  # type: ignore[arg-type]
         )
 
     # -- masses (solid cylinders at the pitch radii) --------------------------------
@@ -324,6 +394,11 @@ def validate_design(design: PRSADesign) -> None:
             continue
         if value is None and f.name in ("roller_profile_radius_m", "flank_length_m"):
             continue
+        if f.name in CHOICES:
+            if value not in CHOICES[f.name]:
+                allowed = ", ".join(CHOICES[f.name])
+                raise ParameterError(f.name, f"{f.name} = {value!r} is unknown; allowed {allowed}", allowed)
+            continue
         kind = int if f.type in ("int", int) else float
         _check_value(f.name, value, kind, RANGES[f.name])
     if design.nut_outer_radius_m <= design.nut_radius_m:
@@ -379,6 +454,10 @@ def geometry_inconsistencies(design: PRSADesign, rel_tol: float = 0.01) -> list[
       ``P = L_r / m``;
     * roller and nut helix angles equal (no axial roller migration);
     * the rollers do not overlap: ``2 (r_s + r_r) sin(pi / n) > 2 r_r``;
+    * every roller can mesh with both screw and nut at one spin angle:
+      ``N_n - N_s`` is a multiple of n (the screw and nut helices then have the
+      same phase at every roller, up to one constant; see
+      :func:`contact_laws.contact_layout`);
     * the roller fits in the nut: ``L_r <= L_n``.
 
     Returns
@@ -416,6 +495,12 @@ def geometry_inconsistencies(design: PRSADesign, rel_tol: float = 0.01) -> list[
         out.append(
             f"{d.roller_count} rollers of radius {d.roller_radius_m * 1e3:.4g} mm overlap: the distance between "
             f"neighbouring roller axes is {chord * 1e3:.4g} mm < 2 r_r = {2e3 * d.roller_radius_m:.4g} mm"
+        )
+    if (d.nut_starts - d.screw_starts) % d.roller_count != 0:
+        out.append(
+            f"nut starts {d.nut_starts} and screw starts {d.screw_starts} differ by a non-multiple of the "
+            f"{d.roller_count} rollers: the helices' phases differ from roller to roller, so not every roller "
+            "can mesh with both (the models put the nut-side contacts on the screw-side lines of action)"
         )
     if d.roller_length_m > d.nut_length_m:
         out.append(
@@ -510,6 +595,8 @@ def design_to_toml(design: PRSADesign) -> str:
 
 
 def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         return str(int(value))
     return repr(float(value))

@@ -38,15 +38,26 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
         raise ValueError(f"contact_law must be one of {CONTACT_LAWS}, got {contact_law!r}")
     if user_function not in USER_FUNCTION_KINDS:
         raise ValueError(f"user_function must be one of {USER_FUNCTION_KINDS}, got {user_function!r}")
-    _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function)
+    _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function, options.compliance)
+    if options.nut == "elastic" and not options.bare:
+        raise ValueError("nut = 'elastic' is implemented in the linear model only; allowed here: ground, rigid")
+    if options.spring_model != "flank" and not options.bare:
+        raise ValueError(
+            f"spring_model = {options.spring_model!r} is implemented in the linear model only; allowed here: flank"
+        )
 
 
-def _check_law_implementation(damping_model: str, contact_law: str, user_function: str) -> None:
-    """The connectors' user functions implement the viscous Hertz law only."""
+def _check_law_implementation(damping_model: str, contact_law: str, user_function: str, compliance: str = "in-hertz") -> None:
+    """The connectors' user functions implement the viscous pure-Hertz law only."""
     if contact_law == "hertz" and damping_model != "viscous" and user_function != "vectorized":
         raise ValueError(
             f"contact_damping_model = {damping_model!r} needs user_function = 'vectorized' "
             f"(the {user_function!r} connectors implement the viscous law only)"
+        )
+    if contact_law == "hertz" and compliance != "in-hertz" and user_function != "vectorized":
+        raise ValueError(
+            f"compliance = {compliance!r} needs user_function = 'vectorized' "
+            f"(the {user_function!r} connectors implement the pure Hertz law only)"
         )
 
 def _add_thread_contacts(
@@ -75,6 +86,11 @@ def _add_thread_contacts(
             roller_ends.append(roller)
             out.markers["roller_points"].append(roller.marker)
             out.screw_side.append(out.add(springs, screw, roller, n, k_s[c], c_s[c]))
+        elif nut is not None:  # study form, nut body: the series spring from the flank to the nut
+            far = _body_end(ctx, nut[0], nut[1], nut_centre, contacts.nut_points_m[c])
+            out.markers["nut_points"].append(far.marker)
+            out.screw_side.append(out.add(springs, screw, far, n, k_s[c], c_s[c]))
+            out.loads.append(out.load(springs, far, -f0 * n))
         else:
             out.screw_side.append(out.add(springs, screw, _ground_end(ctx, p), n, k_s[c], c_s[c]))
         out.loads.append(out.load(springs, screw, f0 * n))
@@ -158,8 +174,8 @@ def build_exudyn_model(
     if not options.bare:
         if options.form == "roller":
             rollers = _add_rollers(ctx, design, options, contacts)
-            if options.nut == "rigid":
-                nut = _add_nut(ctx, design, options)
+        if options.nut == "rigid":
+            nut = _add_nut(ctx, design, options)
         parts = _add_thread_contacts(ctx, springs, design, options, contacts, rollers, nut)
     generic = springs.finish()
     keep: list[Any] = [] if springs.user_function is None else [springs.user_function]
@@ -186,9 +202,9 @@ def build_exudyn_model(
         parts.nut_side = [generic] * len(parts.nut_side)
         parts.loads = [generic] if parts.loads else []
     if options.bare:
-        approach, expected_disp = np.zeros(0), math.nan
+        approach, static, expected_disp = np.zeros(0), np.zeros(0), math.nan
     else:
-        approach, expected_disp = _expected_static(contacts, design, options, contact_law)
+        approach, static, expected_disp = _expected_static(contacts, design, options, contact_law)
     forces = _ContactForces(
         law=contact_law,
         point_a=np.array(parts.point_a, dtype=int),
@@ -234,6 +250,7 @@ def build_exudyn_model(
         _default_response=(starts, response_weights, response_z_m),
         _state=state,
         _vectorized=springs.vectorized,
+        _static_interference_m=static,
     )
 
 

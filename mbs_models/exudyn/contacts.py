@@ -314,19 +314,41 @@ class _Springs:
 
 def _expected_static(
     contacts: ContactSet, design: PRSADesign, options: ModelOptions, law: ContactLaw
-) -> tuple[np.ndarray, float]:
-    """(expected approach of every contact [m], expected axial screw displacement [m])."""
-    factor = 1.5 if law == "hertz" else 1.0
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(expected approach of every contact at the preload [m], static interference
+    [m], expected axial screw displacement [m]).
+
+    The approach at the preload is the law's: ``1.5 F0 / k_t`` (Hertz, compliance
+    inside), ``1.5 F0 / k_H + F0 / k_L`` (Hertz in series with a linear spring),
+    ``F0 / k_t`` (linear law).  The static interference ``g_c`` is the part of each
+    contact's approach that the rigid-body preload state does not produce: a
+    single flank reaches it by a rigid axial translation of the screw (and the
+    rollers), which gives every contact of a side the same approach, the mean
+    ``a_mean``; so ``g_c = a_c - a_mean`` (0 for a uniform share).  Opposed flanks
+    preload each other without any displacement: ``g_c = a_c`` and the expected
+    displacement is 0.
+    """
     f0 = contacts.preload_n
-    if options.form == "study":
-        approach = factor * f0 / contacts.series_tangent_n_per_m
-        per_contact = approach
+    if law == "hertz":
+        screw, nut, series = (
+            contacts.screw_preload_deflection_m,
+            contacts.nut_preload_deflection_m,
+            contacts.series_preload_deflection_m,
+        )
     else:
-        screw = factor * f0 / contacts.screw_tangent_n_per_m
-        nut = factor * f0 / contacts.nut_tangent_n_per_m
-        approach = np.concatenate([screw, nut])
-        per_contact = screw + nut
-    return approach, float(np.mean(per_contact)) / math.sin(design.contact_angle_rad)
+        screw, nut = f0 / contacts.screw_tangent_n_per_m, f0 / contacts.nut_tangent_n_per_m
+        series = f0 / contacts.series_tangent_n_per_m
+    sides = [series] if options.form == "study" else [screw, nut]
+    approach = np.concatenate(sides)
+    if contacts.opposed_flanks:
+        return approach, approach.copy(), 0.0
+    if law == "hertz":
+        # exactly 0 for a uniform share (no round-off interference)
+        static = np.concatenate([side - np.mean(side) if np.ptp(side) > 1e-12 * np.mean(side) else 0.0 * side for side in sides])
+    else:
+        static = np.zeros(approach.size)  # the linear law's dead loads need no interference
+    per_contact = series if options.form == "study" else screw + nut
+    return approach, static, float(np.mean(per_contact)) / math.sin(design.contact_angle_rad)
 
 
 @dataclass

@@ -59,9 +59,11 @@ def solve_preload(
 ) -> PreloadResult:
     """Static equilibrium under the preload, then make it the initial state.
 
-    Interference continuation (module docstring): solve with ``g0 = 0.5 x`` the
-    expected approach of every contact, then with ``g0 = 0`` (the law without
-    offset) from that state; ``SolveStatic(updateInitialValues=True)``.  Checks
+    Interference continuation (module docstring): solve with ``g0 = g_s + 0.5
+    (a - g_s)`` (``a`` the expected approach of every contact, ``g_s`` its static
+    interference: 0 for a uniform single-flank preload, the offsets of a
+    non-uniform load share, or the whole approach for opposed flanks), then with
+    ``g0 = g_s`` from that state; ``SolveStatic(updateInitialValues=True)``.  Checks
     the static displacement against the contact laws' secant deflection, the
     contact forces against ``ContactSet.preload_n`` and the eigenvalues of the
     linearised system for negative values.
@@ -89,8 +91,10 @@ def solve_preload(
     started = time.perf_counter()
     iterations = [0, 0]
     fractions = (INTERFERENCE_FRACTION, 0.0) if model.contact_law == "hertz" else (0.0,)
+    expected = model._expected_approach_m
+    static = np.zeros_like(expected) if model._static_interference_m is None else model._static_interference_m
     for i, fraction in enumerate(fractions):
-        _set_interference(model, fraction * model._expected_approach_m)
+        _set_interference(model, static + fraction * (expected - static))
         iterations[i + 2 - len(fractions)] = _solve_static(model, tolerances)
     elapsed = time.perf_counter() - started
 
@@ -115,9 +119,18 @@ def solve_preload(
         negative_eigenvalues=negatives,
         newton_iterations=(iterations[0], iterations[1]),
         solve_time_s=elapsed,
+        displacement_scale_m=_displacement_scale_m(model),
     )
     model._state.preload = result
     return result
+
+
+def _displacement_scale_m(model: ExudynModel) -> float:
+    """Mean expected approach over sin(beta) [m] (the scale of a displacement error)."""
+    approach = model._expected_approach_m
+    if model.design is None or approach.size == 0:
+        return float(np.mean(approach)) if approach.size else math.nan
+    return float(np.mean(approach)) / math.sin(model.design.contact_angle_rad)
 
 
 def _preload_displacement(model: ExudynModel, q: np.ndarray) -> float:

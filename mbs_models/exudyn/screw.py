@@ -118,6 +118,22 @@ def _added_mass_matrix(mesh: ScrewMesh, total_kg: float) -> Any:
     return _sparse(rows, cols, values, size)
 
 
+def _rig_mass_matrix(mesh: ScrewMesh, options: ModelOptions) -> Any:
+    """``options.rig_mass_kg`` at the screw end z = 0 (node 0), on the screw nodes'
+    coordinates: axially (``rig_coupling = "axial"``), or on the three translations
+    and, as ``m k^2``, on the two bending rotations (coordinates 3 and 5:
+    ``rx = theta0``, ``ry = -theta2``) -- the linear model's rig mass."""
+    size = 6 * mesh.node_count
+    m = 0.0 if options.bare else options.rig_mass_kg
+    if m <= 0.0:
+        return _sparse([], [], [], size)
+    if options.rig_coupling == "axial":
+        return _sparse([np.array([2])], [np.array([2])], [np.array([m])], size)
+    inertia = m * options.rig_radius_of_gyration_m**2
+    index = np.array([0, 1, 2, 3, 5])
+    return _sparse([index], [index], [np.array([m, m, m, inertia, inertia])], size)
+
+
 def _sparse(rows: list[np.ndarray], cols: list[np.ndarray], values: list[np.ndarray], size: int) -> Any:
     """CSR matrix from COO pieces (duplicates summed, explicit zeros removed)."""
     import scipy.sparse
@@ -187,4 +203,6 @@ def _add_screw(ctx: _Context, design: PRSADesign, options: ModelOptions) -> None
     spec = options.damping
     damping = _screw_damping_matrix(mesh, section, spec.rayleigh_mass_per_s, spec.rayleigh_stiffness_s)
     added = _added_mass_matrix(mesh, 0.0 if options.bare else default_added_mass_kg(design, options))
+    added = (added + _rig_mass_matrix(mesh, options)).tocsr()
+    added.eliminate_zeros()
     _add_screw_mass_and_damping(mbs, ctx.screw_nodes, added, damping)

@@ -154,6 +154,9 @@ class ExudynModel:
     _default_response: tuple[np.ndarray, np.ndarray, float | None]
     _state: _ModelState
     _vectorized: _VectorizedContacts | None = None
+    #: interference of every contact in the preloaded state (0 for a uniform single-flank
+    #: preload; see :func:`mbs_models.exudyn.contacts._expected_static`)
+    _static_interference_m: np.ndarray | None = None
 
     @property
     def is_preloaded(self) -> bool:
@@ -247,10 +250,16 @@ class PreloadResult:
     negative_eigenvalues: int
     newton_iterations: tuple[int, int]
     solve_time_s: float
+    #: scale of the displacement error when none is expected (opposed flanks): the
+    #: mean contact approach over sin(beta) [m]
+    displacement_scale_m: float = math.nan
 
     @property
     def displacement_error(self) -> float:
-        """Relative error of the static displacement."""
+        """Relative error of the static displacement (opposed flanks, which expect
+        none: the displacement relative to ``displacement_scale_m``)."""
+        if self.expected_displacement_m == 0.0:
+            return self.displacement_m / self.displacement_scale_m
         return self.displacement_m / self.expected_displacement_m - 1.0
 
     @property
