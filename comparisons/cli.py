@@ -62,6 +62,44 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print exactly one JSON object")
 
 
+def _add_load_share(parser: argparse.ArgumentParser) -> None:
+    """Design overrides of the thread load share (docs/contact.md)."""
+    parser.add_argument("--load-share", choices=("uniform", "elastic"), default=None,
+                        help="how the axial preload is shared by the threads (default: the design's, uniform)")
+    parser.add_argument("--loading", choices=("same-side", "opposite-side"), default=None,
+                        help="elastic share: the load leaves the nut at the end where it enters the screw, or at the other")
+    parser.add_argument("--arrangement", choices=("single-flank", "opposed-flanks"), default=None,
+                        help="preload on one flank per thread (default) or on opposed flanks against each other")
+
+
+def _add_physics(parser: argparse.ArgumentParser) -> None:
+    """Model-option overrides of the physics readings (docs/model.md)."""
+    _add_load_share(parser)
+    parser.add_argument("--preload", type=_positive("--preload", "N"), metavar="N", default=None,
+                        help="total axial preload [N] (default: the design's, 5000)")
+    parser.add_argument("--phasing", choices=("off", "helical"), default=None, help="thread phasing (default: off)")
+    parser.add_argument("--compliance", choices=("in-hertz", "series"), default=None,
+                        help="where the calibrated compliance lives (default: in-hertz)")
+    parser.add_argument("--nut", choices=("ground", "rigid", "elastic"), default=None,
+                        help="the nut as ground (mass lumped on the screw), a rigid body or an elastic bar (default: the preset's)")
+
+
+def _physics_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """ModelOptions changes from the physics options."""
+    names = {"phasing": "phasing", "compliance": "compliance", "nut": "nut", "arrangement": "preload_arrangement"}
+    return {field: getattr(args, name) for name, field in names.items() if getattr(args, name, None) is not None}
+
+
+def _physics_design(args: argparse.Namespace) -> PRSADesign:
+    """The design with the load-share and preload overrides."""
+    design = _design(args, axial_preload_n=getattr(args, "preload", None))
+    changes = {k: getattr(args, k) for k in ("load_share", "loading") if getattr(args, k, None) is not None}
+    design = replace(design, **changes) if changes else design
+    if design.load_share == "elastic" and getattr(args, "arrangement", None) == "opposed-flanks":
+        raise UsageError("--load-share elastic needs --arrangement single-flank (opposed flanks share the preload uniformly)")
+    return design
+
+
 def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
     """Design from ``--params`` with command-line overrides (SI values)."""
     base = load_design(args.params) if args.params else PRSADesign()
@@ -103,8 +141,13 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
         contact_angle_rad=None if args.contact_angle is None else math.radians(args.contact_angle),
         roller_radius_m=None if args.roller_radius is None else args.roller_radius * 1e-3,
     )
+    changes = {k: getattr(args, k) for k in ("load_share", "loading") if getattr(args, k) is not None}
+    design = replace(design, **changes) if changes else design
+    arrangement = args.arrangement or "single-flank"
+    if design.load_share == "elastic" and arrangement == "opposed-flanks":
+        raise UsageError("--load-share elastic needs --arrangement single-flank (opposed flanks share the preload uniformly)")
     _geometry_notes(design, args)
-    result = stiffness_summary(design, args.thread_load, args.axial_load, args.method)
+    result = stiffness_summary(design, args.thread_load, args.axial_load, args.method, arrangement)
     _emit(args, result)
 
 
@@ -132,10 +175,13 @@ def _count(name: str, low: int, high: int) -> Callable[[str], int]:
 def _cmd_modes(args: argparse.Namespace) -> None:
     from .modes import modes_report
 
-    design = _design(args)
+    design = _physics_design(args)
     _geometry_notes(design, args)
     stiffness = None if args.thread_stiffness is None else args.thread_stiffness * 1e6
-    report = modes_report(design, args.preset, args.form, stiffness, args.bare, args.n)
+    try:
+        report = modes_report(design, args.preset, args.form, stiffness, args.bare, args.n, _physics_changes(args))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     if args.plot:
         from .plots import plot_mode_shapes
 
@@ -146,8 +192,11 @@ def _cmd_modes(args: argparse.Namespace) -> None:
 def _cmd_study(args: argparse.Namespace) -> None:
     from .studies import parameter_study
 
-    design = _design(args)
-    table = parameter_study(args.parameter, args.preset, design)
+    design = _physics_design(args)
+    try:
+        table = parameter_study(args.parameter, args.preset, design, changes=_physics_changes(args))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     if args.plot:
         from .plots import plot_study
 
@@ -187,9 +236,15 @@ def _contacts(text: str) -> int | None:
 def _cmd_crosscheck(args: argparse.Namespace) -> None:
     from .crosscheck import cross_check
 
-    design = _design(args)
+    design = _physics_design(args)
     _geometry_notes(design, args)
-    _emit(args, cross_check(design, args.preset, args.contacts, args.n))
+    changes = _physics_changes(args)
+    user_function = "vectorized" if changes.get("compliance") == "series" or changes.get("phasing") == "helical" else "symbolic"
+    try:
+        result = cross_check(design, args.preset, args.contacts, args.n, user_function, changes)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    _emit(args, result)
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
@@ -253,6 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     load.add_argument("--thread-load", type=_positive("--thread-load", "N"), metavar="N", help="normal load on one thread contact [N]")
     load.add_argument("--axial-load", type=_positive("--axial-load", "N"), metavar="N", help="total axial load [N] (default: the design preload)")
     p.add_argument("--method", choices=("exact", "hamrock-brewe"), default="exact", help="Hertz solution (default exact)")
+    _add_load_share(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_stiffness)
 
@@ -268,13 +324,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bare", action="store_true", help="bare screw: no springs, no added masses, free ends")
     p.add_argument("--n", type=_count("--n", 1, 400), default=12, help="number of modes (default 12)")
     p.add_argument("--plot", metavar="FILE", help="write mode shapes (PNG)")
+    _add_physics(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_modes)
 
-    p = sub.add_parser("study", help="parameter study of contact angle or roller radius")
-    p.add_argument("parameter", choices=("contact-angle", "roller-radius"))
+    p = sub.add_parser("study", help="parameter study of contact angle, roller radius or axial preload")
+    p.add_argument("parameter", choices=("contact-angle", "roller-radius", "preload"))
     p.add_argument("--preset", type=_preset_name, default="study", help="modelling preset (default study)")
     p.add_argument("--plot", metavar="FILE", help="write the study curves (PNG)")
+    _add_physics(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_study)
 
@@ -282,6 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", type=_preset_name, default="study-calibrated", help="modelling preset (default study-calibrated)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N", help="contact fidelity (default per-thread)")
     p.add_argument("--n", type=_count("--n", 1, 100), default=8, help="number of elastic modes (default 8)")
+    _add_physics(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_crosscheck)
 

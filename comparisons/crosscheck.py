@@ -133,17 +133,19 @@ def cross_check(
     lumped_contacts: int | None = None,
     count: int = 8,
     user_function: str = "symbolic",
+    changes: dict[str, Any] | None = None,
 ) -> CrossCheck:
     """Compare the first ``count`` elastic modes of the Exudyn and linear models.
 
     Lumped contacts use the zone mesh with nodes at the lumped positions
     (``MeshSpec(zone_groups=N)``), as the FRF runs do.  ``user_function`` selects
     the Exudyn contact implementation (``"symbolic"`` connectors, or
-    ``"vectorized"``, the FRF runs' default; docs/performance.md).
+    ``"vectorized"``, the FRF runs' default; docs/performance.md).  ``changes``:
+    changes of the preset's options (phasing, compliance, ...).
     """
     from mbs_models.exudyn import build_exudyn_model, linearized_modes, solve_preload
 
-    options: ModelOptions = get_preset(preset).options_for("roller").at_contact_fidelity(lumped_contacts)
+    options: ModelOptions = get_preset(preset).options_for("roller", **(changes or {})).at_contact_fidelity(lumped_contacts)
     linear_model = build_linear_model(design, options)
     linear = solve_modes(linear_model, count + 12)
     linear_hz, labels = _elastic(linear, count)

@@ -91,9 +91,11 @@ def modes_report(
     thread_stiffness_n_per_m: float | None = None,
     bare: bool = False,
     count: int = 12,
+    changes: dict[str, Any] | None = None,
 ) -> ModesReport:
-    """Solve the lowest ``count`` modes of ``design`` under a preset."""
-    options = get_preset(preset).options_for(form)
+    """Solve the lowest ``count`` modes of ``design`` under a preset (``changes``:
+    changes of its :class:`~mbs_models.options.ModelOptions`)."""
+    options = get_preset(preset).options_for(form, **(changes or {}))
     if thread_stiffness_n_per_m is not None:
         options = replace(options, thread_stiffness_n_per_m=thread_stiffness_n_per_m)
     if bare:

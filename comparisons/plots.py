@@ -77,7 +77,9 @@ def plot_study(tables: Sequence[StudyTable] | StudyTable, path: str | Path) -> P
     ax2 = ax_k.twinx()
     ax2.plot(x, cols["axial_stiffness_n_per_m"] * 1e-6, "s--", color="C3", label="assembly axial (Hertz)")
     ax2.set_ylabel("assembly axial stiffness [N/um]", color="C3")
-    label = "contact angle beta [deg]" if first.parameter == "contact-angle" else "roller radius r_r [mm]"
+    label = {"contact-angle": "contact angle beta [deg]", "roller-radius": "roller radius r_r [mm]"}.get(
+        first.parameter, "axial preload [kN]"
+    )
     for ax in (ax_f, ax_k):
         ax.set_xlabel(label)
         ax.grid(alpha=0.3)

@@ -7,6 +7,8 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from contact_laws import ContactValidityWarning, HertzContact, assembly_stiffness
 from contact_laws.hertz import HertzMethod
 from mbs_models.parameters import PRSADesign
@@ -31,6 +33,9 @@ class StiffnessSummary:
     radial_stiffness_n_per_m: float
     tilting_stiffness_n_m_per_rad: float
     warnings: list[str] = field(default_factory=list)
+    thread_loads_n: np.ndarray | None = None
+    load_ratio_max_to_mean: float = 1.0
+    arrangement: str = "single-flank"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON object of ``prsa stiffness --json`` (public keys)."""
@@ -65,6 +70,11 @@ class StiffnessSummary:
                 "threads_per_roller": self.design.threads_per_roller,
             },
             "method": self.method,
+            "load_share": self.design.load_share,
+            "loading": self.design.loading,
+            "arrangement": self.arrangement,
+            "thread_loads_n": [] if self.thread_loads_n is None else [float(q) for q in self.thread_loads_n],
+            "load_ratio_max_to_mean": self.load_ratio_max_to_mean,
             "warnings": list(self.warnings),
         }
 
@@ -102,6 +112,10 @@ class StiffnessSummary:
             f"    axial stiffness    {a['axial_stiffness_n_per_um']:.4g} N/um",
             f"    radial stiffness   {a['radial_stiffness_n_per_um']:.4g} N/um",
             f"    tilting stiffness  {a['tilting_stiffness_n_m_per_urad']:.4g} N m/urad",
+            f"  load share {d['load_share']}"
+            + (f" ({d['loading']} loading)" if d["load_share"] == "elastic" else "")
+            + f", {d['arrangement']}: thread loads {min(d['thread_loads_n']):.4g} .. {max(d['thread_loads_n']):.4g} N "
+            f"(max / mean {d['load_ratio_max_to_mean']:.4g}), from the loaded end",
         ]
         for message in self.warnings:
             lines.append(f"  warning: {message}")
@@ -113,18 +127,26 @@ def stiffness_summary(
     thread_load_n: float | None = None,
     axial_load_n: float | None = None,
     method: HertzMethod = "exact",
+    arrangement: str = "single-flank",
 ) -> StiffnessSummary:
     """Stiffness of ``design`` at a thread normal load or a total axial load.
 
     Parameters
     ----------
     design : PRSADesign
+        Its ``load_share`` says how the axial load is shared by the threads
+        (``elastic``: :meth:`PRSADesign.thread_load_distribution` with the physical
+        Hertz threads, loaded as ``design.loading`` says); the per-side table is at
+        the mean normal load, the assembly totals use the per-thread loads.
     thread_load_n : float, optional
-        Normal load on one thread contact [N].
+        (Mean) normal load on one thread contact [N].
     axial_load_n : float, optional
-        Total axial load shared uniformly by all contacts [N].  With neither given,
-        the design's axial preload is used.
+        Total axial load carried by all contacts [N].  With neither given, the
+        design's axial preload is used.
     method : {"exact", "hamrock-brewe"}
+    arrangement : {"single-flank", "opposed-flanks"}
+        Opposed flanks: a second contact on the opposite flank of every thread,
+        both at the preload (the assembly totals count both).
     """
     if thread_load_n is not None and axial_load_n is not None:
         raise ValueError("give thread_load_n or axial_load_n, not both")
@@ -140,10 +162,14 @@ def stiffness_summary(
     sides: dict[str, dict[str, Any]] = {}
     for name, contact in (("screw", meshing.screw_side), ("nut", meshing.nut_side)):
         sides[name] = _side(contact, q)
+    distribution = design.thread_load_distribution(axial)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ContactValidityWarning)
-        messages = meshing.validity_messages(q, design.usable_flank_length_m)
-    totals = assembly_stiffness(meshing, design.contact_layout(), axial)
+        # at the most loaded thread (the mean load for a uniform share)
+        peak = max(q, float(np.max(distribution.thread_normal_loads_n)))
+        messages = meshing.validity_messages(peak, design.usable_flank_length_m)
+    layout = design.contact_layout(arrangement=arrangement)
+    totals = assembly_stiffness(meshing, layout, axial, distribution.share[layout.thread_index])
     return StiffnessSummary(
         design=design,
         thread_normal_load_n=q,
@@ -156,6 +182,9 @@ def stiffness_summary(
         radial_stiffness_n_per_m=totals.radial_stiffness_n_per_m,
         tilting_stiffness_n_m_per_rad=totals.tilting_stiffness_n_m_per_rad,
         warnings=messages,
+        thread_loads_n=distribution.thread_normal_loads_n,
+        load_ratio_max_to_mean=distribution.load_ratio_max_to_mean,
+        arrangement=arrangement,
     )
 
 

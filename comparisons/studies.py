@@ -1,32 +1,42 @@
-"""Design parameter studies: contact angle and roller radius (``prsa study``).
+"""Design parameter studies: contact angle, roller radius and axial preload (``prsa study``).
 
 Each row keeps every other parameter fixed except what the geometry forces
 (:meth:`mbs_models.parameters.PRSADesign.with_roller_radius`: nut radius, roller and
 nut helix angles, roller mass and inertia, nut mass).  The preset's calibration
 scalars stay at their fitted values.  The loads follow the design's *axial*
-preload, so the normal load per thread is ``F / (n m sin b)`` and changes with b.
-These results are predictions; the study's Tables 4 and 5 are held out.
+preload, so the normal load per thread is ``F / (n m sin b)`` (its mean, with an
+elastic load share) and changes with b.  The preload study varies the axial
+preload over 1-20 kN.  These results are predictions; the study's Tables 4 and 5
+are held out.
+
+The assembly stiffness of each row uses the design's load share
+(``PRSADesign.load_share``): the physical Hertz threads with the uniform or the
+elastic share of screw and nut bars.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
 
 from contact_laws import assembly_stiffness
-from mbs_models.linear import build_linear_model, solve_modes
+from mbs_models.linear import build_linear_model, rigid_screw_support_matrix, solve_modes
 from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 from mbs_models.presets import get_preset
 
-StudyParameter = Literal["contact-angle", "roller-radius"]
+StudyParameter = Literal["contact-angle", "roller-radius", "preload"]
 
-#: Study grids (the study's own values): contact angle [deg], roller radius [mm].
+#: Study grids (the study's own values): contact angle [deg], roller radius [mm];
+#: and the axial preloads of the preload study [kN] (the study gives none).
 CONTACT_ANGLES_DEG = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0)
 ROLLER_RADII_MM = (2.5, 3.0, 3.5, 4.0, 4.5)
+PRELOADS_KN = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0)
+#: Unit of each study's values.
+STUDY_UNITS = {"contact-angle": "deg", "roller-radius": "mm", "preload": "kN"}
 
 
 @dataclass(frozen=True)
@@ -44,6 +54,8 @@ class StudyRow:
     labels: tuple[str, ...]
     frequencies_hz: tuple[float, ...]
     warnings: tuple[str, ...]
+    load_ratio_max_to_mean: float = 1.0
+    f1_axial_energy_fraction: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -55,6 +67,8 @@ class StudyTable:
     preset: str
     rows: tuple[StudyRow, ...]
     reference_thread_load_n: float
+    load_share: str = "uniform"
+    loading: str = "same-side"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON object of ``prsa study --json`` (public keys)."""
@@ -62,6 +76,8 @@ class StudyTable:
             "parameter": self.parameter,
             "unit": self.unit,
             "preset": self.preset,
+            "load_share": self.load_share,
+            "loading": self.loading,
             "reference_thread_load_n": self.reference_thread_load_n,
             "rows": [
                 {
@@ -75,6 +91,8 @@ class StudyTable:
                     "series_stiffness_fixed_load_n_per_um": r.series_stiffness_fixed_load_n_per_m * 1e-6,
                     "model_axial_stiffness_n_per_um": r.model_axial_stiffness_n_per_m * 1e-6,
                     "frequencies_hz": list(r.frequencies_hz),
+                    "load_ratio_max_to_mean": r.load_ratio_max_to_mean,
+                    "f1_axial_energy_fraction": r.f1_axial_energy_fraction,
                     "warnings": list(r.warnings),
                 }
                 for r in self.rows
@@ -83,7 +101,8 @@ class StudyTable:
 
     def to_text(self) -> str:
         header = (
-            f"PRSA parameter study: {self.parameter} [{self.unit}], preset {self.preset}\n"
+            f"PRSA parameter study: {self.parameter} [{self.unit}], preset {self.preset}, "
+            f"load share {self.load_share}" + (f" ({self.loading})" if self.load_share == "elastic" else "") + "\n"
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
             f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness\n\n"
             f"  {'value':>6} {'Q [N]':>7} {'K_H [N/um]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/um]':>12}"
@@ -108,7 +127,11 @@ def _design_for(base: PRSADesign, parameter: StudyParameter, value: float) -> PR
         return base.with_contact_angle(math.radians(value))
     if parameter == "roller-radius":
         return base.with_roller_radius(value * 1e-3)
-    raise ValueError(f"parameter must be 'contact-angle' or 'roller-radius', got {parameter!r}")
+    if parameter == "preload":
+        if not value > 0.0:
+            raise ValueError(f"preload = {value!r} kN is out of range; allowed (0, inf) kN")
+        return replace(base, axial_preload_n=value * 1e3)
+    raise ValueError(f"parameter must be one of {', '.join(STUDY_UNITS)}, got {parameter!r}")
 
 
 def parameter_study(
@@ -117,23 +140,28 @@ def parameter_study(
     design: PRSADesign | None = None,
     values: tuple[float, ...] | None = None,
     mode_count: int = 12,
+    changes: dict[str, Any] | None = None,
 ) -> StudyTable:
     """Run a parameter study on the linear model of ``preset``.
 
     Parameters
     ----------
-    parameter : {"contact-angle", "roller-radius"}
+    parameter : {"contact-angle", "roller-radius", "preload"}
     preset : str
     design : PRSADesign, optional
-        Base design (default: Table 1).
+        Base design (default: Table 1); its ``load_share`` and ``loading`` select
+        the uniform or elastic share.
     values : tuple of float, optional
-        Values in degrees (contact angle) or millimetres (roller radius); default:
-        the study's grid.
+        Values in degrees (contact angle), millimetres (roller radius) or kN
+        (preload); default: the study's grid, :data:`PRELOADS_KN`.
+    changes : dict, optional
+        Changes of the preset's :class:`~mbs_models.options.ModelOptions`
+        (phasing, compliance, nut, ...).
     """
     base = PRSADesign() if design is None else design
     if values is None:
-        values = CONTACT_ANGLES_DEG if parameter == "contact-angle" else ROLLER_RADII_MM
-    options = get_preset(preset).options
+        values = {"contact-angle": CONTACT_ANGLES_DEG, "roller-radius": ROLLER_RADII_MM, "preload": PRELOADS_KN}[parameter]
+    options = get_preset(preset).options_for(**(changes or {}))
     reference_load = base.thread_normal_preload_n
     rows = []
     for value in values:
@@ -143,8 +171,11 @@ def parameter_study(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             messages = geometry_inconsistencies(d) + meshing.validity_messages(q, d.usable_flank_length_m)
-        totals = assembly_stiffness(meshing, d.contact_layout(), d.axial_preload_n)
-        result = solve_modes(build_linear_model(d, options), mode_count)
+        share = d.thread_load_distribution()
+        layout = d.contact_layout()
+        totals = assembly_stiffness(meshing, layout, d.axial_preload_n, share.share[layout.thread_index])
+        model = build_linear_model(d, options)
+        result = solve_modes(model, mode_count)
         elastic = result.elastic
         axial = result.first_of("axial")
         rows.append(
@@ -154,16 +185,17 @@ def parameter_study(
                 series_stiffness_n_per_m=float(meshing.series_tangent_stiffness_n_per_m(q)),
                 series_stiffness_fixed_load_n_per_m=float(meshing.series_tangent_stiffness_n_per_m(reference_load)),
                 axial_stiffness_n_per_m=totals.axial_stiffness_n_per_m,
-                model_axial_stiffness_n_per_m=totals.axial_stiffness_n_per_m * options.stiffness_scale,
+                model_axial_stiffness_n_per_m=float(rigid_screw_support_matrix(model)[2, 2]),
                 f1_hz=float(result.frequencies_hz[elastic[0]]),
                 f2_hz=None if axial is None else float(result.frequencies_hz[axial]),
                 labels=tuple(result.labels[i] for i in elastic),
                 frequencies_hz=tuple(float(result.frequencies_hz[i]) for i in elastic),
                 warnings=tuple(messages),
+                load_ratio_max_to_mean=share.load_ratio_max_to_mean,
+                f1_axial_energy_fraction=float(result.energy["axial"][elastic[0]]),
             )
         )
-    unit = "deg" if parameter == "contact-angle" else "mm"
-    return StudyTable(parameter, unit, preset, tuple(rows), reference_load)
+    return StudyTable(parameter, STUDY_UNITS[parameter], preset, tuple(rows), reference_load, base.load_share, base.loading)
 
 
 def study_arrays(table: StudyTable) -> dict[str, np.ndarray]:
