@@ -32,13 +32,39 @@
     exciter attachment), fitted to the same targets.  Its swing mode is held
     mostly by the end support, so its f1 depends much less on the thread
     geometry; the two readings bracket the predictions of the parameter studies.
+
+``study-literal``
+    The study's text read literally (``spring_model = "study-literal"``): at every
+    engaged thread node ONE spring of the study's own K_H (its deformation
+    formula, the secant ``F / delta`` of screw and nut sides in series) acting
+    axially and in both lateral directions on the screw axis, and "additional
+    mass elements" on the engaged nodes.  The study gives neither the spring
+    scale nor the mass; both are fitted to 182 / 781 Hz (two scalars).  It shows
+    what the study can have computed: its K_H scaled by 0.136 and 2.29 kg of mass
+    elements (the rollers and nut weigh 0.78 kg).
+
+``rig-mass``
+    A physical reading of the extra mass: the nut as a rigid body (mass and
+    rotary inertia) on the nut side of the springs, held by a stiff housing; the
+    stiffness scale (a support path softer than Hertz); and the moving mass of
+    the rig on the screw's axial path -- exciter armature, force sensor, preload
+    device -- at the screw end z = 0, coupled axially only (through a stinger:
+    axially stiff, laterally compliant, so that its rotary inertia does not act
+    on the screw).  Two scalars fitted: the scale and the rig mass.
+
+``nut-housing``
+    A physical reading of the compliance: physical Hertz threads (scale 1),
+    physical masses, the nut as a rigid body on a housing whose axial and
+    tilting stiffness are fitted to 182 / 781 Hz.  The fit needs a housing tilt
+    stiffness of about 6e3 N m/rad, 50 times softer than the threads' own tilt
+    stiffness -- docs/model.md discusses why no real nut housing is that soft.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Callable, Literal
 
 import numpy as np
 import scipy.optimize
@@ -56,6 +82,18 @@ CALIBRATED_EXTRA_MASS_KG = 6.74058
 #: Fitted by ``calibrate(kind="end-support")``: the alternative reading.
 SUPPORT_CALIBRATED_STIFFNESS_SCALE = 0.0115342
 SUPPORT_CALIBRATED_LATERAL_STIFFNESS_N_PER_M = 3.27111e5
+#: Fitted by ``calibrate(kind="literal")``: scale on the study's K_H, mass elements [kg].
+LITERAL_STIFFNESS_SCALE = 0.136431
+LITERAL_ADDED_MASS_KG = 2.29421
+#: Fitted by ``calibrate(kind="rig-mass")``: stiffness scale, rig mass at z = 0 [kg].
+RIG_STIFFNESS_SCALE = 0.0466476
+RIG_MASS_KG = 4.22399
+#: Fitted by ``calibrate(kind="nut-housing")``: housing tilt [N m/rad] and axial [N/m] stiffness.
+HOUSING_ROTATIONAL_STIFFNESS_N_M_PER_RAD = 6041.54
+HOUSING_AXIAL_STIFFNESS_N_PER_M = 3.56651e7
+#: A nut housing stiff against the (calibrated) threads: the nut's mass and inertia
+#: on the nut side without a housing mode in the band.
+STIFF_HOUSING = {"nut": "rigid", "nut_mount_stiffness_n_per_m": 1.0e12, "nut_mount_rotational_stiffness_n_m_per_rad": 1.0e9}
 
 
 @dataclass(frozen=True)
@@ -98,17 +136,39 @@ def study_frequencies_hz(design: PRSADesign, options: ModelOptions) -> tuple[flo
     return float(result.frequencies_hz[elastic[0]]), float(result.frequencies_hz[axial])
 
 
-CalibrationKind = Literal["extra-mass", "end-support"]
+CalibrationKind = Literal["extra-mass", "end-support", "literal", "rig-mass", "nut-housing"]
+CALIBRATION_KINDS: tuple[str, ...] = ("extra-mass", "end-support", "literal", "rig-mass", "nut-housing")
 
 
-def _calibration_options(base: ModelOptions, kind: CalibrationKind, kappa: float, second: float) -> ModelOptions:
+def _calibration_options(base: ModelOptions, kind: CalibrationKind, first: float, second: float) -> ModelOptions:
+    """The options of a calibration kind with its two scalars (``calibrate``)."""
     if kind == "extra-mass":
-        return replace(base, stiffness_scale=kappa, extra_mass_kg=second)
+        return replace(base, stiffness_scale=first, extra_mass_kg=second)
     if kind == "end-support":
         return replace(
-            base, stiffness_scale=kappa, left_end=EndSupport("elastic", lateral_stiffness_n_per_m=second)
+            base, stiffness_scale=first, left_end=EndSupport("elastic", lateral_stiffness_n_per_m=second)
         )
-    raise ValueError(f"calibration kind must be 'extra-mass' or 'end-support', got {kind!r}")
+    if kind == "literal":
+        return replace(base, spring_model="study-literal", stiffness_scale=first, added_mass_kg=second)
+    if kind == "rig-mass":
+        return replace(base, stiffness_scale=first, rig_mass_kg=second)
+    if kind == "nut-housing":
+        return replace(
+            base, stiffness_scale=1.0, nut_mount_rotational_stiffness_n_m_per_rad=first, nut_housing_axial_stiffness_n_per_m=second
+        )
+    raise ValueError(f"calibration kind = {kind!r} is unknown; allowed {', '.join(CALIBRATION_KINDS)}")
+
+
+def calibration_base(kind: CalibrationKind) -> ModelOptions:
+    """The fixed part of each calibration's options (the study form with the
+    default damping; ``rig-mass``: the nut as a body on a stiff housing, the rig
+    mass coupled axially; ``nut-housing``: the nut as a body)."""
+    study = _study_options()
+    if kind == "rig-mass":
+        return replace(study, rig_coupling="axial", **STIFF_HOUSING)  # type: ignore[arg-type]
+    if kind == "nut-housing":
+        return replace(study, nut="rigid")
+    return study
 
 
 def calibrate(
@@ -121,23 +181,71 @@ def calibrate(
 
     ``kind="extra-mass"``: (stiffness_scale, extra_mass_kg);
     ``kind="end-support"``: (stiffness_scale, lateral stiffness of an elastic
-    support at the screw end z = 0 [N/m]).  Solves the two equations
+    support at the screw end z = 0 [N/m]);
+    ``kind="literal"``: (scale on the study's K_H, the mass of the study's
+    "additional mass elements" [kg]) with ``spring_model = "study-literal"``;
+    ``kind="rig-mass"``: (stiffness_scale, rig_mass_kg) -- ``base`` says how the rig
+    mass is coupled and where the nut is;
+    ``kind="nut-housing"``: (rotational, axial stiffness of the nut's housing
+    [N m/rad, N/m]) with physical Hertz threads (scale 1) and the nut as a body.
+    Solves the two equations
     ``log(f_i / f_i,target) = 0`` in the logarithms of the scalars with Powell's
     hybrid method (``scipy.optimize.root``); each evaluation is one eigen-solve.
     """
+    if kind not in CALIBRATION_KINDS:
+        raise ValueError(f"calibration kind = {kind!r} is unknown; allowed {', '.join(CALIBRATION_KINDS)}")
     design = PRSADesign() if design is None else design
-    base = _study_options() if base is None else base
-    start = {"extra-mass": (0.06, 6.0), "end-support": (0.0115, 3.0e5)}[kind]
+    base = calibration_base(kind) if base is None else base
+    start = {
+        "extra-mass": (0.06, 6.0),
+        "end-support": (0.0115, 3.0e5),
+        "literal": (0.12, 2.5),
+        "rig-mass": (0.065, 7.0),
+        "nut-housing": (6.0e3, 3.0e7),
+    }[kind]
 
     def residual(x: np.ndarray) -> list[float]:
         options = _calibration_options(base, kind, math.exp(x[0]), math.exp(x[1]))
         f1, f2 = study_frequencies_hz(design, options)
         return [math.log(f1 / targets_hz[0]), math.log(f2 / targets_hz[1])]
 
-    solution = scipy.optimize.root(residual, np.log(start), method="hybr", options={"xtol": 1e-9})
-    if not solution.success or np.max(np.abs(solution.fun)) > 1e-6:
-        raise RuntimeError(f"calibration ({kind}) did not converge: {solution.message}")
-    return float(math.exp(solution.x[0])), float(math.exp(solution.x[1]))
+    logs = solve_two_scalars(residual, np.log(start), f"calibration ({kind})")
+    return float(math.exp(logs[0])), float(math.exp(logs[1]))
+
+
+def solve_two_scalars(residual: Callable[[np.ndarray], list[float]], start: np.ndarray, what: str = "fit") -> np.ndarray:
+    """Root of two equations in two unknowns: Powell's hybrid method
+    (``scipy.optimize.root``), then, if it stalls (the eigenvalues' round-off of
+    ~1e-9 spoils its forward-difference Jacobian), Newton's method with a
+    central-difference Jacobian (step 1e-4) and step halving.  RuntimeError if
+    neither brings the residual below 1e-6."""
+    solution = scipy.optimize.root(residual, np.asarray(start, dtype=float), method="hybr", options={"xtol": 1e-9})
+    if solution.success and np.max(np.abs(solution.fun)) <= 1e-6:
+        return np.asarray(solution.x, dtype=float)
+    x = np.asarray(start, dtype=float)
+    r = np.asarray(residual(x))
+    for _ in range(40):
+        if np.max(np.abs(r)) <= 1e-9:
+            break
+        jac = np.empty((2, 2))
+        for j in range(2):
+            step = np.zeros(2)
+            step[j] = 1e-4
+            jac[:, j] = (np.asarray(residual(x + step)) - np.asarray(residual(x - step))) / 2e-4
+        delta = np.linalg.solve(jac, -r)
+        scale = 1.0
+        while scale > 1e-3:
+            trial = x + scale * delta
+            r_trial = np.asarray(residual(trial))
+            if np.max(np.abs(r_trial)) < np.max(np.abs(r)):
+                x, r = trial, r_trial
+                break
+            scale *= 0.5
+        else:
+            break
+    if np.max(np.abs(r)) > 1e-6:
+        raise RuntimeError(f"{what} did not converge: residual {np.max(np.abs(r)):.2g} ({solution.message})")
+    return x
 
 
 PRESETS: dict[str, Preset] = {}
@@ -162,6 +270,26 @@ def _register() -> None:
         "lateral support at the screw end z = 0, fitted once to 182 / 781 Hz.",
         _calibration_options(
             study, "end-support", SUPPORT_CALIBRATED_STIFFNESS_SCALE, SUPPORT_CALIBRATED_LATERAL_STIFFNESS_N_PER_M
+        ),
+    )
+    PRESETS["study-literal"] = Preset(
+        "study-literal",
+        "The study's text read literally: one spring of the study's own K_H per engaged node, axially and "
+        "in both lateral directions on the axis; its scale and the mass elements fitted to 182 / 781 Hz.",
+        _calibration_options(calibration_base("literal"), "literal", LITERAL_STIFFNESS_SCALE, LITERAL_ADDED_MASS_KG),
+    )
+    PRESETS["rig-mass"] = Preset(
+        "rig-mass",
+        "Physical masses, the nut as a body on a stiff housing, a stiffness scale and the rig's moving mass "
+        "(exciter armature, force sensor, preload device) on the axial path at z = 0, fitted to 182 / 781 Hz.",
+        _calibration_options(calibration_base("rig-mass"), "rig-mass", RIG_STIFFNESS_SCALE, RIG_MASS_KG),
+    )
+    PRESETS["nut-housing"] = Preset(
+        "nut-housing",
+        "Physical Hertz threads and masses, the nut as a body on a housing whose tilt and axial stiffness "
+        "are fitted to 182 / 781 Hz.",
+        _calibration_options(
+            calibration_base("nut-housing"), "nut-housing", HOUSING_ROTATIONAL_STIFFNESS_N_M_PER_RAD, HOUSING_AXIAL_STIFFNESS_N_PER_M
         ),
     )
 
