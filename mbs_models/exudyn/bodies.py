@@ -61,11 +61,13 @@ def _add_rollers(
 
 
 def _add_nut(ctx: _Context, design: PRSADesign, options: ModelOptions) -> tuple[int, int]:
-    """Rigid nut at the centre of the engaged zone on its mounting springs."""
+    """Rigid nut at the centre of the engaged zone on its mounting springs (axially:
+    the housing stiffness), as in the linear model."""
     m_n = design.nut_mass_kg
     j_a, j_t = design.nut_inertia_kg_m2
     centre = np.array([0.0, 0.0, design.nut_centre_m])
     node, body = _rigid_body(ctx.mbs, centre, m_n, (j_t, j_t, j_a))
     kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
-    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, kt, kr, kr, kr]))
+    ka = options.housing_axial_stiffness_n_per_m
+    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, ka, kr, kr, kr]))
     return node, body

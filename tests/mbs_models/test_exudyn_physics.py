@@ -25,6 +25,8 @@ CASES = {
     "opposed-flanks": (REDUCED, {"form": "roller", "preload_arrangement": "opposed-flanks"}),
     "opposed-flanks-phased": (REDUCED, {"form": "roller", "preload_arrangement": "opposed-flanks", "phasing": "helical"}),
     "study-form-nut": (REDUCED, {"form": "study", "nut": "rigid"}),
+    "nut-housing": (REDUCED, {"form": "roller", "nut": "rigid", "nut_housing_axial_stiffness_n_per_m": 3e7,
+                              "nut_mount_rotational_stiffness_n_m_per_rad": 6e3}),
     "rig-rigid": (REDUCED, {"form": "study", "rig_mass_kg": 0.5, "rig_coupling": "rigid", "rig_radius_of_gyration_m": 0.01}),
 }
 
