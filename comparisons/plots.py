@@ -94,7 +94,9 @@ def plot_study(tables: Sequence[StudyTable] | StudyTable, path: str | Path) -> P
     ax2 = ax_k.twinx()
     ax2.plot(x, cols["axial_stiffness_n_per_m"] * 1e-6, "s:", color="C3", label="assembly axial (Hertz, right axis)")
     ax2.set_ylabel("assembly axial stiffness [N/µm]", color="C3")
-    label = "contact angle β [°]" if first.parameter == "contact-angle" else "roller radius r_r [mm]"
+    label = {"contact-angle": "contact angle β [°]", "roller-radius": "roller radius r_r [mm]"}.get(
+        first.parameter, "axial preload [kN]"
+    )
     for ax, what in ((ax_1, "f1, lowest elastic mode [Hz]"), (ax_2, "f2, lowest axial mode [Hz]")):
         ax.set_ylabel(what)
         ax.legend(fontsize=7)

@@ -21,7 +21,7 @@ from mbs_models.parameters import PRSADesign
 
 from comparisons import sweep_engines, sweep_jobs
 from comparisons.cli import main
-from comparisons.sweep_jobs import SweepSpecError, value_list
+from comparisons.sweep_jobs import value_list
 from comparisons.sweeps import load_sweep_spec, parse_sweep_spec, read_table, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]

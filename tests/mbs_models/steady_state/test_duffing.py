@@ -133,7 +133,6 @@ def test_time_integration_settles_on_both_stable_branches(branches):
     stable_points = _harmonic_solution_at(branch, omega, True)
     assert len(stable_points) == 2  # lower and upper stable branch
     period = 2 * math.pi / omega
-    n_h = 2 * branch.harmonics + 1
 
     def rhs(t, y):
         x, v = y
