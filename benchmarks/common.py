@@ -30,6 +30,7 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
     sys.path.insert(0, str(ROOT))
 
 from mbs_models.mesh import MeshSpec  # noqa: E402
+from mbs_models.integrator import generalized_alpha_frequency_error  # noqa: E402,F401
 from mbs_models.options import DEFAULT_LUMPED_CONTACTS, ModelOptions  # noqa: E402
 from comparisons.runs import FRFRunSpec  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
@@ -207,26 +208,6 @@ def run_small_amplitude_sweep(model: Any, holder: SignalHolder, plan: Any, ampli
     (estimate,) = identify_modes(frf, [plan.linear_hz], band_hz=(plan.low_hz, plan.high_hz), method="sdof-fit")
     out.update(frequency_hz=estimate.frequency_hz, damping_ratio=estimate.damping_ratio, peak_magnitude=estimate.peak_magnitude)
     return out
-
-
-def generalized_alpha_frequency_error(omega_h: float, spectral_radius: float = 0.9) -> float:
-    """Relative frequency error ``omega_numerical / omega - 1`` of Exudyn's
-    generalized-alpha scheme (Arnold & Bruls 2007: alpha_m = (2 rho - 1) / (rho + 1),
-    alpha_f = rho / (rho + 1), gamma = 1/2 + alpha_f - alpha_m,
-    beta = (gamma + 1/2)^2 / 4) for ``x'' + omega^2 x = 0``: the phase of the
-    principal eigenvalue of the amplification matrix per step.  For rho = 1
-    (trapezoidal rule) it is ``(2 / (omega h)) atan(omega h / 2) - 1 ~ -(omega h)^2 / 12``."""
-    rho, h = spectral_radius, omega_h
-    am, af = (2 * rho - 1) / (rho + 1), rho / (rho + 1)
-    gamma = 0.5 + af - am
-    beta = 0.25 * (gamma + 0.5) ** 2
-    # unknowns at n+1: q, v, a (algorithmic acceleration), qdd (true acceleration); omega = 1
-    lhs = np.array([[1, 0, -h * h * beta, 0], [0, 1, -h * gamma, 0], [0, 0, 1 - am, -(1 - af)], [1, 0, 0, 1]], float)
-    rhs = np.array([[1, h, h * h * (0.5 - beta), 0], [0, 1, h * (1 - gamma), 0], [0, 0, -am, af], [0, 0, 0, 0]], float)
-    values = np.linalg.eigvals(np.linalg.solve(lhs, rhs))
-    values = values[np.abs(values.imag) > 1e-14]
-    principal = values[np.argmax(np.abs(values))]
-    return float(abs(np.angle(principal)) / h - 1.0)
 
 
 def omega_h_for_error(error: float, spectral_radius: float = 0.9) -> float:

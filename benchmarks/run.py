@@ -41,7 +41,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 RESULTS = HERE / "results.json"
-BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "linear", "sweep")
+BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "hbm", "linear", "sweep")
 
 
 def _child(name: str, quick: bool) -> dict[str, Any]:
@@ -58,6 +58,10 @@ def _child(name: str, quick: bool) -> dict[str, Any]:
         return measure_sweep(quick)
     from benchmarks import nonlinear
 
+    if name == "hbm":
+        from benchmarks import hbm
+
+        return hbm.measure(quick)
     if name == "step_cost":
         return nonlinear.step_cost(quick)
     if name == "sim_rate":
@@ -114,6 +118,20 @@ def _print(name: str, r: dict[str, Any]) -> None:
             used = ", ".join(f"{w:.3g}" for w in r.get("omega_h_used", []))
             print(f"  spec: {r['spec']}; omega h used per mode: {used}")
         print(f"  summed RSS of the process tree (sampled): {r['peak_total_rss_mb']:.0f} MB")
+    elif name == "hbm":
+        ok = lambda good: "met" if good else "MISSED"  # noqa: E731
+        print(f"hbm{q}: H = {r['harmonics']}, {r['coordinates']} coordinates, {r['contacts']} contacts (load {r['load_average_1min']:.1f})")
+        for b in r["branches"]:
+            print(f"  branch f{b['mode']} ({b['label']}) at {b['amplitude_n']:g} N: {b['wall_s']:.2f} s, {b['points']} points, "
+                  f"{b['folds']} folds, completed {b['completed']}")
+        for b in r["backbones"]:
+            print(f"  backbone f{b['mode']} ({b['label']}): {b['wall_s']:.2f} s, {b['points']} points")
+        print(f"  slowest branch {r['max_branch_wall_s']:.2f} s (target <= {r['target_branch_wall_s']:g} s: "
+              f"{ok(r['max_branch_wall_s'] <= r['target_branch_wall_s'])}); {r['cli_command']}: {r['cli_run_wall_s']:.1f} s "
+              f"(target <= {r['target_run_wall_s']:g} s: {ok(r['cli_run_wall_s'] <= r['target_run_wall_s'])})")
+        if r.get("ratio_to_frf_default") is not None:
+            print(f"  default prsa frf / default prsa hbm = {r['ratio_to_frf_default']:.1f} (same run; target >= "
+                  f"{r['target_ratio_to_frf_default']:g}: {ok(r['ratio_to_frf_default'] >= r['target_ratio_to_frf_default'])})")
     elif name == "linear":
         print(f"linear{q}: {r['dof']} DOF, eigen-solve median {r['eigen_solve_ms_median']:.1f} ms, "
               f"both parameter studies {r['both_studies_s']:.2f} s")
@@ -146,9 +164,14 @@ def main() -> None:
         parser.error(f"unknown benchmark(s) {unknown}; known: {', '.join(BENCHMARKS)}")
     out: Path = args.out
     results: dict[str, Any] = json.loads(out.read_text()) if (args.only and out.exists()) else {}
+    ran: set[str] = set()
     for name in names:
         print(f"running {name}{' (quick)' if args.quick else ''} ...", flush=True)
         results[name] = run_in_subprocess(name, args.quick)
+        ran.add(name)
+        if name == "hbm" and "frf_default" in ran and "error" not in results[name] and "error" not in results["frf_default"]:
+            # the ratio only from two measurements of this invocation
+            results[name]["ratio_to_frf_default"] = results["frf_default"]["wall_s"] / results[name]["cli_run_wall_s"]
         _print(name, results[name])
         out.write_text(json.dumps(results, indent=1, default=float) + "\n")
     print(f"wrote {out}")

@@ -6,9 +6,13 @@ sliding windows of a few cycles the response is fitted with the sweep's own phas
 sweep phase of :class:`comparisons.excitation.SweptSine`).  The first-harmonic
 amplitude ``sqrt(a^2 + b^2)`` against the instantaneous frequency is the envelope.
 Its maximum gives the peak frequency and response amplitude at that forcing level;
-peaks at several levels trace the backbone.  The sweep rate should respect
-``df/dt <= 2 (zeta f)^2`` (:func:`comparisons.excitation.sweep_rate_limit_hz_per_s`)
-so that the quasi-stationary evaluation is biased by less than 0.5 % in frequency.
+peaks at several levels trace the backbone.  The sweep rate of the runs,
+``df/dt = 2 (zeta f)^2`` (:func:`comparisons.excitation.sweep_rate_limit_hz_per_s`),
+still biases the envelope: measured against the harmonic balance's steady state on
+the default design, the up and down envelope peaks sit about +-1 % off in frequency
+(the up sweep late, the down sweep early) and 10-15 % low in amplitude, and past a
+fold the up sweep overshoots it (docs/frf.md; the report tabulates the bias of every
+run).  The steady state is :mod:`comparisons.hbm`'s.
 
 Backbone of a softening or hardening oscillator (Lindstedt-Poincare / harmonic
 balance): ``f / f0 = 1 - c (A / A_ref)^2`` for small A; :func:`fit_backbone` fits c

@@ -142,7 +142,7 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
                     continue
                 f, h = sweep.frf.frequency_hz, sweep.frf.response_per_force
                 style = "-" if sweep.direction == "up" else "--"
-                label = f"{job.amplitude_n:g} N {sweep.direction}" + (" (contact loss)" if sweep.contact_loss else "")
+                label = f"{job.amplitude_n:g} N {sweep.direction}" + (" (contacts opened: FFT ratio, not an FRF)" if sweep.contact_loss else "")
                 ax_m.semilogy(f, np.abs(h) * 1e6, style, color=f"C{k}", lw=1.1, label=label)
                 ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), style, color=f"C{k}", lw=1.1)
         if linear and plan.mode in linear:
@@ -167,7 +167,9 @@ def plot_backbones(run: "Any", path: str | Path) -> Path:
 
     Up- and down-sweep envelope peaks are shown separately; a finite sweep rate
     moves them in opposite directions, so their mean (black) is the backbone
-    estimate.  Crosses mark sweeps in which a thread contact opened.
+    estimate -- except where the up and down sweeps jumped onto different branches,
+    whose mean lies on neither (not averaged, said in the legend).  Crosses mark
+    sweeps in which a thread contact opened.
     """
     plans = list(run.plans)
     fig, axes = plt.subplots(1, len(plans), figsize=(5.4 * len(plans), 4.0), squeeze=False)
@@ -179,13 +181,16 @@ def plot_backbones(run: "Any", path: str | Path) -> Path:
             if pts:
                 ax.plot([s.response_amplitude_um for s in pts], [s.peak_frequency_hz for s in pts],
                         marker, color=color, alpha=0.7, label=f"{direction}-sweep peak")
+        jumped = {j["amplitude_n"] for j in run.jumps() if j["mode"] == plan.mode and j["detected"]}
         means = []
         for amplitude in sorted({s.amplitude_n for s in mine}):
             both = [s for s in mine if s.amplitude_n == amplitude]
-            if len(both) == 2:
+            if len(both) == 2 and amplitude not in jumped:  # never a point between two branches
                 means.append((np.mean([s.response_amplitude_um for s in both]), np.mean([s.peak_frequency_hz for s in both])))
         if means:
-            ax.plot(*zip(*means), "D-", color="k", label="backbone (mean of up and down)")
+            ax.plot(*zip(*means), "D-", color="k", label="backbone (mean of up and down, no jump)")
+        for amplitude in sorted(jumped):
+            ax.plot([], [], " ", label=f"{amplitude:g} N: jump, up and down on different branches (not averaged)")
         for s in mine:
             if s.contact_loss:
                 ax.plot(s.response_amplitude_um, s.peak_frequency_hz, "x", color="C3", ms=10, mew=2)

@@ -30,6 +30,8 @@ from typing import Any, Callable
 from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 
 from .crosscheck import CrossCheck, cross_check
+from .hbm import HBMSpec, run_hbm
+from .hbm_check import CheckSettings, run_check
 from .modes import ModesReport, modes_report
 from .runs import FRFRunResult, FRFRunSpec, linear_reference, run_frf
 from .stiffness import StiffnessSummary, stiffness_summary
@@ -42,6 +44,9 @@ logger = logging.getLogger(__name__)
 MODE_PRESETS = ("study", "study-calibrated", "study-calibrated-support")
 STUDY_PRESETS = ("study-calibrated", "study-calibrated-support")
 STUDY_PARAMETERS = ("contact-angle", "roller-radius")
+#: The report's time-domain check of the HB: the highest amplitude of each mode, stable
+#: and unstable starts (unstable ones for at most 80 periods).
+REPORT_CHECK = CheckSettings(max_unstable_periods=80.0)
 
 
 def quick_spec() -> FRFRunSpec:
@@ -80,14 +85,20 @@ def compute_report(
     workers: int | None = None,
     progress: bool = False,
     frf_dir: str | Path | None = None,
+    check_settings: CheckSettings | None = None,
 ) -> ReportData:
-    """Run every part of the report (the progress bar names the running part)."""
+    """Run every part of the report (the progress bar names the running part).
+
+    ``check_settings``: the Exudyn time-domain check of the HB branches at the
+    highest amplitude of each mode (None: no check).
+    """
     spec = quick_spec() if quick else FRFRunSpec()
     parts: list[tuple[str, Section]] = [
         ("contact stiffness", lambda: stiffness_summary(design)),
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
         ("parameter studies", lambda: {q: tuple(parameter_study(q, p, design) for p in STUDY_PRESETS) for q in STUDY_PARAMETERS}),
         ("Exudyn cross-check", lambda: cross_check(design, spec.preset, spec.lumped_contacts, user_function="vectorized")),
+        ("harmonic balance", lambda: run_hbm(design, HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts))),
         ("nonlinear FRFs (time domain)", lambda: run_frf(design, spec, frf_dir, progress=progress, workers=workers)),
     ]
     if not quick:
@@ -114,6 +125,15 @@ def compute_report(
         if bar is not None:
             bar.close()
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
+    hbm = results["harmonic balance"]
+    check = None
+    if check_settings is not None:
+        started = time.perf_counter()
+        if bar is not None:
+            bar.set_description("report: time-domain check of the HB")
+        check = run_check(design, hbm, check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
+                          workers=workers or os.cpu_count() or 1)
+        timings["time-domain check of the HB"] = time.perf_counter() - started
     return ReportData(
         design=design,
         quick=quick,
@@ -126,6 +146,8 @@ def compute_report(
         frf=frf,
         frf_reference=linear_reference(design, spec, frf.plans),
         verification=results.get("Hertz-oscillator verification"),
+        hbm=hbm,
+        hbm_check=check,
         timings_s=timings,
     )
 
@@ -157,7 +179,8 @@ def write_report(
     staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         started = time.perf_counter()
-        data = compute_report(design, quick, workers, progress, frf_dir=staging / "frf_run")
+        data = compute_report(design, quick, workers, progress, frf_dir=staging / "frf_run",
+                              check_settings=None if quick else REPORT_CHECK)
         data.timings_s["total"] = time.perf_counter() - started
         command = "prsa report" + (" --quick" if quick else "")
         render_report(data, staging, command)

@@ -345,12 +345,12 @@ def render(data: Any, out: Path, command: str) -> Path:
         modes_section(data, files),
         studies_section(data, files),
         crosscheck_section(data, files),
-        frf_section(data, files),
     ]
     if data.hbm is not None:
         from .hbm_report import hbm_section
 
         sections.append(hbm_section(data, files))
+    sections.append(frf_section(data, files))
     if data.verification is not None:
         sections.append(verification_section(data, files))
     timings = ", ".join(f"{k} {v:.0f} s" for k, v in data.timings_s.items() if k != "total")

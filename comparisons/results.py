@@ -89,6 +89,10 @@ class SweepResult:
     natural_frequency_hz, damping_ratio : float or None
         Single-mode fit of the FRF (JSON ``frequency_hz``, ``damping_ratio``);
         ``identification`` names the method or why it failed.
+    period_corrected_frequency_hz : float or None
+        ``natural_frequency_hz`` corrected for the integrator's period error at the
+        run's time step (:func:`mbs_models.integrator.period_corrected_frequency_hz`;
+        JSON ``frequency_corrected_hz``).
     peak_frequency_hz, response_amplitude_m : float or None
         Peak of the envelope (sweeps) or of the first-harmonic points (stepped):
         frequency and first-harmonic response amplitude.
@@ -125,6 +129,7 @@ class SweepResult:
     steady_state_points: int | None = None
     points: int | None = None
     caveats: tuple[str, ...] = ()
+    period_corrected_frequency_hz: float | None = None
 
     @property
     def response_amplitude_um(self) -> float | None:
@@ -138,6 +143,7 @@ class SweepResult:
             "mode": self.mode,
             "label": self.label,
             "frequency_hz": self.natural_frequency_hz,
+            "frequency_corrected_hz": self.period_corrected_frequency_hz,
             "damping_ratio": self.damping_ratio,
             "response_amplitude_um": self.response_amplitude_um,
             "contact_loss": self.contact_loss,
@@ -197,6 +203,7 @@ class SweepResult:
             steady_state_points=data.get("steady_state_points"),
             points=data.get("points"),
             caveats=tuple(data.get("caveats", ())),
+            period_corrected_frequency_hz=_opt(data.get("frequency_corrected_hz")),
         )
 
 

@@ -53,6 +53,7 @@ from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 
+from mbs_models.integrator import period_corrected_frequency_hz
 from mbs_models.linear import build_linear_model, modal_damping_ratios, solve_modes
 from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOptions
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
@@ -322,6 +323,7 @@ def _process_stepped(
     return SweepResult(
         **common,
         **identified,
+        caveats=_caveats(common),
         peak_frequency_hz=float(f_sorted[i]),
         response_amplitude_m=float(np.abs(h_sorted[i]) * amplitude),
         frf=FRFCurve(f_sorted, h_sorted, "first-harmonic"),
@@ -351,14 +353,29 @@ def _common_summary(plan: BandPlan, direction: Direction, amplitude: float, reco
     }
 
 
+#: Caveat of the sweeps of an amplitude at which the up and down sweeps jumped.
+JUMP_CAVEAT = ("the up and down sweeps followed different branches (a jump): the identified damping is an "
+               "equivalent-linear fit across the jump, and the mean of the two peaks is on neither branch")
+#: Caveat of a run in which thread contacts opened.
+CONTACT_LOSS_CAVEAT = ("contacts opened: the response is not linear in the force, so the whole-record FFT ratio "
+                       "is not an FRF and the single-mode fit is an equivalent-linear value (the HB describing-function "
+                       "FRF is the steady-state answer)")
+
+
 def _identify(frf: Any, plan: BandPlan) -> dict[str, Any]:
-    """Natural frequency and damping by the single-mode fit (narrow band, isolated mode)."""
+    """Natural frequency and damping by the single-mode fit (narrow band, isolated mode),
+    and the frequency corrected for the integrator's period error at the plan's step."""
     try:
         (estimate,) = identify_modes(frf, [plan.linear_hz], band_hz=(plan.low_hz, plan.high_hz), method="sdof-fit")
+        corrected = period_corrected_frequency_hz(estimate.frequency_hz, plan.time_step_s)
         return {"natural_frequency_hz": estimate.frequency_hz, "damping_ratio": estimate.damping_ratio,
-                "identification": estimate.method}
+                "identification": estimate.method, "period_corrected_frequency_hz": corrected}
     except ModeIdentificationError as error:
         return {"natural_frequency_hz": None, "damping_ratio": None, "identification": f"failed: {error}"}
+
+
+def _caveats(common: dict[str, Any]) -> tuple[str, ...]:
+    return (CONTACT_LOSS_CAVEAT,) if common["contact_loss"] else ()
 
 
 class _SignalHolder:
@@ -408,6 +425,7 @@ def _process_sweep(
     return SweepResult(
         **common,
         **identified,
+        caveats=_caveats(common),
         peak_frequency_hz=peak_f,
         response_amplitude_m=peak_a,
         frf=FRFCurve(frf.frequency_hz, frf.response_per_force, "fft-ratio"),
@@ -573,7 +591,14 @@ class FRFRunResult:
         return [p.linear_hz for p in self.plans]
 
     def sweeps(self, mode: int | None = None) -> list[SweepResult]:
-        return sweeps_of(self.jobs, mode)
+        """The sweeps, with the caveat of a detected jump added to those of its amplitude."""
+        jumped = {(j["mode"], j["amplitude_n"]) for j in self.jumps() if j["detected"]}
+        out = []
+        for s in sweeps_of(self.jobs, mode):
+            if (s.mode, s.amplitude_n) in jumped and JUMP_CAVEAT not in s.caveats:
+                s = replace(s, caveats=s.caveats + (JUMP_CAVEAT,))
+            out.append(s)
+        return out
 
     def peaks(self) -> list[dict[str, Any]]:
         return [s.peak_row() for s in self.sweeps()]

@@ -1,0 +1,79 @@
+"""Benchmark of the harmonic balance (``prsa hbm``), called by ``benchmarks/run.py``.
+
+* the wall time of every amplitude branch of the default run (over the default band at
+  the default fidelity, with Hill stability at every point) -- target <= 5 s each;
+* the wall time of the whole default ``prsa hbm --json`` through the command line --
+  target <= 30 s;
+* its ratio to the default ``prsa frf`` run measured in the same ``benchmarks/run.py``
+  invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- target >= 10.
+
+``--quick``: one mode (f2, the axial mode) only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from benchmarks.common import peak_rss_mb
+
+TARGET_BRANCH_S = 5.0
+TARGET_RUN_S = 30.0
+TARGET_RATIO = 10.0
+
+
+def _prsa() -> list[str]:
+    return [sys.executable, "-m", "comparisons.cli"]
+
+
+def measure(quick: bool = False) -> dict[str, Any]:
+    from comparisons.hbm import HBMSpec, run_hbm
+    from mbs_models.parameters import PRSADesign
+
+    import threadpoolctl
+
+    spec = HBMSpec(modes=2)
+    with threadpoolctl.threadpool_limits(1):
+        started = time.perf_counter()
+        result = run_hbm(PRSADesign(), spec)
+        library_s = time.perf_counter() - started
+    branches = [
+        {"mode": b.mode, "label": b.label, "amplitude_n": b.amplitude_n, "wall_s": b.wall_s, "points": int(b.frequency_hz.size),
+         "folds": len(b.branch.folds), "completed": bool(b.branch.completed)}
+        for b in result.branches if not quick or b.mode == 2
+    ]
+    backbones = [{"mode": b.mode, "label": b.label, "wall_s": b.wall_s, "points": int(b.frequency_hz.size),
+                  "completed": bool(b.backbone.completed)} for b in result.backbones]
+    argv = ["hbm", "--json"] + (["--modes", "1"] if quick else [])
+    started = time.perf_counter()
+    proc = subprocess.run(_prsa() + argv, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+    cli_s = time.perf_counter() - started
+    if proc.returncode != 0:
+        raise RuntimeError(f"prsa hbm failed ({proc.returncode}): {proc.stderr[-2000:]}")
+    json.loads(proc.stdout)  # exactly one JSON object
+    worst = max(b["wall_s"] for b in branches)
+    return {
+        "branches": branches,
+        "backbones": backbones,
+        "max_branch_wall_s": worst,
+        "target_branch_wall_s": TARGET_BRANCH_S,
+        "library_run_wall_s": library_s,
+        "cli_run_wall_s": cli_s,
+        "target_run_wall_s": TARGET_RUN_S,
+        "cli_command": "prsa " + " ".join(argv),
+        "ratio_to_frf_default": None,
+        "target_ratio_to_frf_default": TARGET_RATIO,
+        "harmonics": result.spec.harmonics,
+        "reduction": result.spec.reduction,
+        "coordinates": result.coordinates,
+        "contacts": result.contacts,
+        "cpu_count": os.cpu_count(),
+        "load_average_1min": os.getloadavg()[0],
+        "quick": quick,
+        "peak_rss_mb": peak_rss_mb(),
+    }
