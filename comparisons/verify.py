@@ -8,11 +8,26 @@ sweep / FFT / envelope pipeline as ``prsa frf``.  Closed forms it must reproduce
 * small-amplitude frequency ``f0 = sqrt(1.5 F0 / (m delta0)) / (2 pi)`` with
   ``delta0 = (F0 / k)^(2/3)`` (tangent stiffness ``1.5 F0 / delta0``);
 * the backbone ``f / f0 = 1 - (A / delta0)^2 / 24`` (Lindstedt-Poincare, see
-  :mod:`comparisons.nonlinear`): the fitted coefficient must be within 10 % of 1/24.
+  :mod:`comparisons.nonlinear`): the fitted coefficient must be within 10 % of 1/24 (the
+  harmonic balance, without sweep or integrator bias, within 3 %).
   The peaks are the means of the up- and down-sweep envelope peaks (the
   sweep-rate shift moves them in opposite directions), and f0 is the linearised
   frequency as the trapezoidal rule reproduces it, ``(2/h) atan(w0 h / 2)``;
 * above a forcing threshold the up and down sweeps part (a jump).
+
+It runs the production configuration of ``prsa frf``: the vectorized contacts, the
+generalised-alpha integrator with spectral radius 0.9, modified Newton with relative
+and absolute tolerances 1e-6 / 1e-4 N, contacts checked after every step, adaptive
+steps at Newton failures, omega h = 0.15 at the top of the band and the sweep rate
+``2 (zeta f)^2``.  Where it differs, and why: a narrower band (-6 % / +3 % around f0,
+the oscillator has one mode), output every 4th step, one degree of freedom instead of
+the PRSA, and the backbone reference ``f0 (1 + e(omega_0 h))``, the linear frequency
+as the integrator reproduces it (:func:`mbs_models.integrator.generalized_alpha_frequency_error`).
+
+The same oscillator is also solved by the harmonic balance (:mod:`mbs_models.steady_state`,
+H = ``harmonics``): its backbone (the nonlinear normal mode) gives the coefficient
+without any sweep or integrator bias, and its forced peaks at the backbone levels are
+compared with the sweeps' up/down means.
 
 Choice of the levels: with damping ratio zeta the resonant amplitude is about
 ``A / delta0 = F / (3 zeta F0)`` (linear estimate), and the backbone shift
@@ -30,11 +45,16 @@ from typing import Any
 
 import numpy as np
 
+from mbs_models.integrator import generalized_alpha_frequency_error
+
 from .excitation import SweptSine, sweep_rate_limit_hz_per_s
 from .frf import frf_from_records, identify_modes
 from .nonlinear import backbone_points, detect_jump, fit_backbone, sweep_envelope
+from .runs import FRFRunSpec
 
 BACKBONE_COEFFICIENT = 1.0 / 24.0
+#: The production configuration of the time-domain FRF runs (``prsa frf``).
+PRODUCTION = FRFRunSpec()
 
 
 @dataclass(frozen=True)
@@ -53,8 +73,13 @@ class HertzOscillatorSpec:
     linear_level: float = 0.001
     jump_level: float = 0.026
     band_fraction: float = 0.06
-    rate_factor: float = 0.5
-    omega_h: float = 0.07
+    rate_factor: float = PRODUCTION.rate_factor
+    omega_h: float = PRODUCTION.omega_h
+    user_function: str = "vectorized"
+    spectral_radius: float = 0.9
+    relative_tolerance: float = 1e-6
+    absolute_tolerance: float = 1e-4
+    harmonics: int = 5
 
     @property
     def preload_deflection_m(self) -> float:
@@ -80,6 +105,10 @@ class HertzOscillatorResult:
     jump_detected: bool
     linear_levels_jump: bool
     points: tuple[dict[str, Any], ...]
+    hb_backbone_coefficient: float = math.nan
+    hb_levels: tuple[dict[str, Any], ...] = ()
+    sweep_backbone_hz: tuple[float, ...] = ()
+    hb_jump_folds_hz: tuple[float, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON object of ``prsa verify hertz-oscillator --json`` (public keys first)."""
@@ -95,6 +124,14 @@ class HertzOscillatorResult:
             "jump_at_lowest_backbone_level": self.linear_levels_jump,
             "preload_deflection_um": self.spec.preload_deflection_m * 1e6,
             "points": list(self.points),
+            "hb_backbone_coefficient": self.hb_backbone_coefficient,
+            "hb_backbone_coefficient_error": self.hb_backbone_coefficient / BACKBONE_COEFFICIENT - 1.0,
+            "hb_levels": list(self.hb_levels),
+            "sweep_backbone_hz": list(self.sweep_backbone_hz),
+            "hb_jump_folds_hz": list(self.hb_jump_folds_hz),
+            "configuration": {"user_function": self.spec.user_function, "spectral_radius": self.spec.spectral_radius,
+                              "relative_tolerance": self.spec.relative_tolerance, "absolute_tolerance": self.spec.absolute_tolerance,
+                              "omega_h": self.spec.omega_h, "rate_factor": self.spec.rate_factor},
         }
 
     def to_text(self) -> str:
@@ -106,6 +143,9 @@ class HertzOscillatorResult:
             f"{d['f0_identified_hz']:.3f} Hz ({100 * d['f0_error']:+.3f} %)",
             f"  backbone f/f0 = 1 - c (A/delta0)^2: c = {d['backbone_coefficient']:.5f}, "
             f"expected 1/24 = {BACKBONE_COEFFICIENT:.5f} ({100 * d['backbone_coefficient_error']:+.1f} %)",
+            f"  harmonic balance (H = {self.spec.harmonics}): backbone c = {d['hb_backbone_coefficient']:.5f} "
+            f"({100 * d['hb_backbone_coefficient_error']:+.1f} %), folds at the jump level "
+            + (", ".join(f"{f:.2f}" for f in self.hb_jump_folds_hz) or "none") + " Hz",
             f"  jump (up and down sweeps part): {'yes' if d['jump_detected'] else 'no'} at the highest level, "
             f"{'yes' if d['jump_at_lowest_backbone_level'] else 'no'} at the lowest backbone level",
             "",
@@ -117,8 +157,14 @@ class HertzOscillatorResult:
 
 
 def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), progress: bool = False) -> HertzOscillatorResult:
-    """Run the verification (about 20 s on one core)."""
-    from mbs_models.exudyn import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
+    """Run the verification (about 60 s on one core: ten sweeps of ~25 000 steps)."""
+    from mbs_models.exudyn import (
+        Actuation,
+        build_hertz_oscillator,
+        linearized_modes,
+        simulate,
+        solve_preload,
+    )
 
     holder: dict[str, Any] = {"force": None}
 
@@ -132,6 +178,7 @@ def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), p
         spec.preload_n,
         spec.damping_n_s_per_m,
         Actuation(force, direction=(0.0, 0.0, 1.0)),
+        user_function=spec.user_function,  # type: ignore[arg-type]
     )
     solve_preload(model)
     f_lin = float(linearized_modes(model, 1).frequencies_hz[0])
@@ -147,8 +194,9 @@ def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), p
         sweep = SweptSine(start, end, (high - low) / rate, level * spec.preload_n, tail_s=tail, taper_fraction=0.02)
         holder["force"] = sweep.scalar_force_function()
         record = simulate(
-            model, sweep.total_duration_s, step, output_every=4, progress=progress, spectral_radius=1.0,
-            relative_tolerance=1e-9, absolute_tolerance=1e-8,
+            model, sweep.total_duration_s, step, output_every=4, progress=progress, spectral_radius=spec.spectral_radius,
+            relative_tolerance=spec.relative_tolerance, absolute_tolerance=spec.absolute_tolerance,
+            check_contacts_every_step=True, adaptive_step=True,
         )
         if not record.completed:
             raise RuntimeError(f"oscillator sweep at F/F0 = {level} ({direction}) stopped: {record.message}")
@@ -181,12 +229,49 @@ def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), p
         peaks = backbone_points([(level, pairs[(level, "up")]), (level, pairs[(level, "down")])])
         frequencies.append(np.mean([p.frequency_hz for p in peaks]))
         amplitudes.append(np.mean([p.amplitude for p in peaks]))
-    # reference: the linearised f0 as the integrator reproduces it (trapezoidal rule,
-    # spectral radius 1: w_num = (2/h) atan(w h / 2), a period error of (w h)^2 / 12)
-    x = math.pi * f_lin * step
-    f_ref = f_lin * math.atan(x) / x
+    # reference: the linearised f0 as the integrator reproduces it at this step
+    f_ref = f_lin * (1.0 + generalized_alpha_frequency_error(2.0 * math.pi * f_lin * step, spec.spectral_radius))
     coefficient = fit_backbone(frequencies, amplitudes, f_ref, delta0)
     baseline = detect_jump(pairs[(spec.linear_level, "up")], pairs[(spec.linear_level, "down")]).peak_shift
     jump = detect_jump(pairs[(spec.jump_level, "up")], pairs[(spec.jump_level, "down")], baseline_shift=baseline)
     low_jump = detect_jump(pairs[(spec.backbone_levels[0], "up")], pairs[(spec.backbone_levels[0], "down")], baseline_shift=baseline)
-    return HertzOscillatorResult(spec, estimate.frequency_hz, f_lin, coefficient, jump.detected, low_jump.detected, tuple(points))
+    hb = harmonic_balance_of(spec, low, high)
+    for row in points:
+        if row["direction"] == "up":
+            row["hb_peak_frequency_hz"] = hb["peaks_hz"].get(row["level"])
+    return HertzOscillatorResult(spec, estimate.frequency_hz, f_lin, coefficient, jump.detected, low_jump.detected, tuple(points),
+                                 hb["backbone_coefficient"], tuple(hb["levels"]), tuple(float(f) for f in frequencies), hb["jump_folds_hz"])
+
+
+def harmonic_balance_of(spec: HertzOscillatorSpec, low_hz: float, high_hz: float) -> dict[str, Any]:
+    """The oscillator by harmonic balance: the backbone coefficient from the nonlinear
+    normal mode (least squares of ``1 - f/f0 = c (A/delta0)^2`` over A/delta0 <= 0.3,
+    where the next term of the expansion is below 1 % of the shift), the forced peaks
+    at the backbone levels, and the folds at the jump level."""
+    from contact_laws import ContactLawSet
+    from mbs_models.steady_state import ContactSystem, backbone, frequency_response
+
+    delta0 = spec.preload_deflection_m
+    k, f0 = spec.stiffness_coefficient_n_per_m1p5, spec.preload_n
+
+    def system(damping: float) -> ContactSystem:
+        law = ContactLawSet([k], [damping], [f0], "viscous")
+        return ContactSystem([[spec.mass_kg]], [[0.0]], [[0.0]], [[1.0]], [delta0], [f0], [1.0], [1.0], law)
+
+    bb = backbone(system(0.0), 0, 0.5 * delta0, harmonics=spec.harmonics)
+    ratio = bb.response_amplitude / delta0
+    keep = (ratio > 0.0) & (ratio <= 0.3)
+    x, y = ratio[keep] ** 2, 1.0 - bb.omega_rad_s[keep] / bb.linear_omega_rad_s
+    coefficient = float(np.sum(x * y) / np.sum(x * x)) if np.any(keep) else math.nan
+    band = (2 * math.pi * low_hz, 2 * math.pi * high_hz)
+    damped = system(spec.damping_n_s_per_m)
+    peaks, levels = {}, []
+    for level in spec.backbone_levels:
+        branch = frequency_response(damped, level * f0, band, harmonics=spec.harmonics)
+        if branch.peak is not None:
+            peaks[level] = branch.peak.frequency_hz
+            levels.append({"level": level, "peak_frequency_hz": branch.peak.frequency_hz,
+                           "amplitude_ratio": branch.peak.response_amplitude / delta0, "completed": bool(branch.completed)})
+    jump = frequency_response(damped, spec.jump_level * f0, band, harmonics=spec.harmonics)
+    return {"backbone_coefficient": coefficient, "peaks_hz": peaks, "levels": levels,
+            "jump_folds_hz": tuple(e.frequency_hz for e in jump.folds)}

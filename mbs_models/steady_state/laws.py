@@ -25,6 +25,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from contact_laws import ContactLawSet
+
 from .validation import as_per_contact
 
 FloatArray = NDArray[np.float64]
@@ -117,17 +119,12 @@ class ViscousHertz:
         return int(self.stiffness_n_per_m1p5.size)
 
     def evaluate(self, delta: FloatArray, rate: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Force and the derivatives of the active branch (0 where open or clipped)."""
-        d = np.asarray(delta, dtype=float)
-        r = np.asarray(rate, dtype=float)
-        k, c = self.stiffness_n_per_m1p5, self.damping_n_s_per_m
-        root = np.sqrt(np.maximum(d, 0.0))
-        trial = k * root**3 + c * r
-        active = (d > 0.0) & (trial > 0.0)
-        force = np.where(active, trial, 0.0)
-        stiffness = np.where(active, 1.5 * k * root, 0.0)
-        damping = np.where(active, c * np.ones_like(r), 0.0)
-        return force, stiffness, damping
+        """Force and the derivatives of the active branch (0 where open or clipped):
+        the project's one implementation, :class:`contact_laws.ContactLawSet` (viscous)."""
+        law = ContactLawSet(self.stiffness_n_per_m1p5, self.damping_n_s_per_m, 1.0, "viscous")
+        force, stiffness, damping = law.evaluate(delta, np.asarray(rate, dtype=float))
+        shape = np.broadcast(np.asarray(delta), np.asarray(rate)).shape
+        return force, stiffness, np.broadcast_to(damping, shape).copy()
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,17 +174,13 @@ class HuntCrossleyHertz:
         return int(self.stiffness_n_per_m1p5.size)
 
     def evaluate(self, delta: FloatArray, rate: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Force and the derivatives of the active branch (0 where open or clipped)."""
-        d = np.asarray(delta, dtype=float)
-        r = np.asarray(rate, dtype=float)
-        k, alpha = self.stiffness_n_per_m1p5, self.alpha_s_per_m
-        root = np.sqrt(np.maximum(d, 0.0))
-        factor = 1.0 + alpha * r
-        active = (d > 0.0) & (factor > 0.0)
-        force = np.where(active, k * root**3 * factor, 0.0)
-        stiffness = np.where(active, 1.5 * k * root * factor, 0.0)
-        damping = np.where(active, k * root**3 * alpha, 0.0)
-        return force, stiffness, damping
+        """Force and the derivatives of the active branch (0 where open or clipped): the
+        project's one implementation, :class:`contact_laws.ContactLawSet` (Hunt-Crossley,
+        ``F_e (1 + c rate / F0)`` with ``c / F0 = alpha``)."""
+        law = ContactLawSet(self.stiffness_n_per_m1p5, self.alpha_s_per_m, 1.0, "hunt-crossley")
+        force, stiffness, damping = law.evaluate(delta, np.asarray(rate, dtype=float))
+        shape = np.broadcast(np.asarray(delta), np.asarray(rate)).shape
+        return force, stiffness, np.broadcast_to(damping, shape).copy()
 
 
 def hunt_crossley_alpha_s_per_m(damping_n_s_per_m: ArrayLike, stiffness_n_per_m1p5: ArrayLike,
