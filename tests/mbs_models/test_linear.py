@@ -107,7 +107,7 @@ def test_roller_form_close_to_study_form(design):
     study = solve_modes(build_linear_model(design, ModelOptions(form="study")), 6)
     roller = solve_modes(build_linear_model(design, ModelOptions(form="roller")), 6)
     # the roller form adds roller dynamics and moves roller mass off the screw: a few percent
-    assert roller.frequencies_hz[0] == pytest.approx(study.frequencies_hz[0], rel=0.05)
+    assert roller.frequencies_hz[0] == pytest.approx(study.frequencies_hz[0], rel=0.01)  # measured 0.2-0.6 % (docs/exudyn.md)
     assert default_added_mass_kg(design, ModelOptions(form="roller")) == pytest.approx(design.nut_mass_kg)
 
 
@@ -168,3 +168,34 @@ def test_user_thread_stiffness(design):
     assert model.contacts.series_tangent_n_per_m == pytest.approx(np.full(825, 2e6))
     roller = build_linear_model(design, ModelOptions(form="roller", thread_stiffness_n_per_m=2e6))
     assert roller.contacts.series_tangent_n_per_m == pytest.approx(np.full(825, 2e6))
+
+
+def test_contact_loss_force_against_the_single_mode_closed_form():
+    """``contact_loss_force_n`` at a resonance against an independent computation: the
+    single-mode (modal) closed form.  At the natural frequency w_r of a lightly damped,
+    well separated mode the response is ``x = phi (phi^T b) F / (i 2 zeta w_r^2)`` (mass-
+    normalised phi), so a contact j opens at ``F = delta0_j 2 zeta w_r^2 / |g_j phi| |phi^T b|``
+    (for a degenerate pair, the sum over the pair).  The other modes add a few per cent
+    off resonance (1 % allowed); a factor-two error (e.g. a doubled estimate) fails."""
+    from mbs_models.contact_system import preload_approach_m
+    from mbs_models.contacts import contact_law_set
+    from mbs_models.linear import contact_approach_maps, contact_loss_force_n, modal_damping_ratios
+    from mbs_models.presets import get_preset
+
+    options = get_preset("study-calibrated").options_for("roller").at_contact_fidelity(15)
+    model = build_linear_model(PRSADesign(), options)
+    modes = solve_modes(model, 16)
+    zeta = modal_damping_ratios(modes)
+    screw, nut = contact_approach_maps(model)
+    gaps = np.vstack([screw, nut])
+    delta0 = preload_approach_m(contact_law_set(model.contacts, options))
+    for index, direction in ((modes.first_of("axial"), [0.0, 0.0, 1.0]), (int(modes.elastic[0]), [1.0, 0.0, 0.0])):
+        f = float(modes.frequencies_hz[index])
+        pair = [i for i in modes.elastic if abs(modes.frequencies_hz[i] / f - 1.0) < 1e-6]
+        b = np.array(direction) @ model.point_map(0.0)
+        w = 2 * np.pi * f
+        x = sum(modes.shapes[:, i] * (modes.shapes[:, i] @ b) / (2 * zeta[i] * w**2) for i in pair)
+        closed_form = float(np.min(delta0 / np.abs(gaps @ x)))
+        estimate = contact_loss_force_n(model, f, b)
+        print(f"contact loss at {f:.2f} Hz: {estimate:.4g} N, single-mode closed form {closed_form:.4g} N")
+        assert estimate == pytest.approx(closed_form, rel=0.01)  # measured: equal to 4 digits

@@ -47,7 +47,9 @@ def test_study_preset_is_pure_hertz():
     assert options.stiffness_scale == 1.0 and options.extra_mass_kg == 0.0
     assert options.left_end.kind == "free" and options.right_end.kind == "free"
     f1, f2 = study_frequencies_hz(PRSADesign(), options)
-    assert f1 > 2 * STUDY_MODEL_HZ[0] and f2 > 5 * STUDY_MODEL_HZ[1]  # the described model does not give 182/781
+    # the described model does not give 182 / 781 Hz: by factors of more than 3 and 8 (581 / 6633 Hz;
+    # the rigid-screw closed forms of test_linear bound them from above)
+    assert f1 > 3 * STUDY_MODEL_HZ[0] and f2 > 8 * STUDY_MODEL_HZ[1]
 
 
 def test_unknown_preset():

@@ -1,0 +1,57 @@
+"""Full-size checks (minutes each): ``python -m pytest -m slow``.
+
+* the Exudyn cross-check of the full model (one contact per thread, study mesh);
+* the default ``prsa frf`` run's small-amplitude peaks against the Exudyn linearisation;
+* the headline: the harmonic balance against Exudyn time-domain steady states for every
+  mode and default amplitude (comparisons/hbm_check.py).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from comparisons.crosscheck import cross_check
+from comparisons.hbm import HBMSpec, run_hbm
+from comparisons.hbm_check import CheckSettings, run_check
+from comparisons.runs import FRFRunSpec, run_frf
+from mbs_models.parameters import PRSADesign
+
+pytestmark = pytest.mark.slow
+
+
+def test_full_model_crosscheck():
+    """Per-thread contacts (1650 springs): the first 8 elastic modes of the Exudyn
+    linearisation within 0.5 % of the Timoshenko linear model (Exudyn's linear beam
+    element converges as h^2; measured 0.17 %) and within 1e-6 of the linear model on
+    Exudyn's own element."""
+    check = cross_check(PRSADesign(), lumped_contacts=None, count=8, user_function="vectorized")
+    data = check.to_dict()
+    assert max(abs(x) for x in data["rel_diff"]) < 5e-3
+    assert max(abs(x) for x in data["same_element_rel_diff"]) < 1e-6
+    assert data["preload"]["negative_eigenvalues"] == 0
+
+
+def test_default_frf_run_small_amplitude(tmp_path):
+    """The default prsa frf run: at the smallest amplitude, the identified natural
+    frequency (corrected for the integrator's period error) within 0.5 % of the Exudyn
+    linearisation of the same model, for both modes."""
+    run = run_frf(PRSADesign(), FRFRunSpec(), tmp_path, workers=2)
+    assert not run.missing and not run.failures
+    for plan in run.plans:
+        job = next(j for j in run.jobs if j.mode == plan.mode and j.amplitude_n == min(plan.amplitudes_n))
+        f_exudyn = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial")
+        for sweep in job.sweeps:
+            assert not sweep.contact_loss
+            assert sweep.period_corrected_frequency_hz == pytest.approx(f_exudyn, rel=5e-3)
+
+
+def test_harmonic_balance_against_the_time_domain_on_the_default_design():
+    """The headline cross-check: every mode and default amplitude, 6 or more Exudyn
+    steady states per branch (both sides of each fold and inside the fold region from
+    each branch): stable starts within 2 % of the HB, unstable starts leave."""
+    result = run_hbm(PRSADesign(), HBMSpec(backbones=False))
+    check = run_check(PRSADesign(), result, CheckSettings(), workers=2)
+    assert len(check.points) >= 6 * len(result.branches)
+    bad = [p.to_dict() for p in check.points if p.verdict not in ("agrees", "left the unstable branch", "undecided")]
+    assert not bad, bad
+    assert check.max_stable_error < 0.02
