@@ -65,7 +65,10 @@ class HBMSpec:
     ``amplitudes_n``, ``band_hz``, ``modes`` and ``lumped_contacts`` mean what they mean
     for ``prsa frf`` (:class:`comparisons.runs.FRFRunSpec`); ``harmonics`` is H,
     ``reduction`` the number of normal modes kept, ``time_samples`` the AFT sampling
-    (None: the solver's default, a power of two >= 4 (2H + 1)).
+    (None: the solver's default, a power of two >= 4 (2H + 1)).  ``model_changes``:
+    ``(field, value)`` pairs applied to the preset's model options (e.g. the reading
+    ``(("compliance", "series"),)``); the bands and default amplitudes still come from
+    the preset's plan, so two readings are driven by the same forces.
     """
 
     preset: str = DEFAULT_PRESET
@@ -77,6 +80,7 @@ class HBMSpec:
     lumped_contacts: int | None = FRFRunSpec().lumped_contacts
     time_samples: int | None = None
     backbones: bool = True
+    model_changes: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         check_integer("harmonics", self.harmonics, 1, MAX_HARMONICS)
@@ -100,6 +104,7 @@ class HBMSpec:
             "reduction": self.reduction,
             "lumped_contacts": self.lumped_contacts,
             "time_samples": self.time_samples,
+            "model_changes": {k: v for k, v in self.model_changes},
         }
 
 
@@ -351,7 +356,10 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
     started = time.perf_counter()
     frf_spec = spec.frf_spec()
     plans, facts = plan_run(design, frf_spec)
-    model = build_linear_model(design, model_options(frf_spec))
+    options = model_options(frf_spec)
+    if spec.model_changes:
+        options = replace(options, **dict(spec.model_changes))
+    model = build_linear_model(design, options)
     branches: list[HBMBranch] = []
     backbones: list[HBMBackbone] = []
     systems: dict[int, ReducedContactSystem] = {}

@@ -111,3 +111,62 @@ def hbm_section(data: Any, files: Any) -> str:
             + f" {len(check.points)} runs in {check.wall_s:.0f} s.\n\n" + files.figure("hbm_check.png", "Exudyn against HB")
         )
     return text
+
+
+#: The compliance readings compared in the report (docs/model.md): the calibrated
+#: compliance inside the Hertz law, or physical Hertz in series with a linear spring.
+READINGS = (("in the Hertz law", ()), ("Hertz in series with a linear spring", (("compliance", "series"),)))
+
+
+def run_readings(design: Any, base: Any) -> list[tuple[str, Any, dict[int, float]]]:
+    """HB runs of the compliance readings at the base run's forces, with each reading's
+    linear contact-loss force estimate per mode."""
+    from dataclasses import replace
+
+    from mbs_models.linear import build_linear_model, contact_loss_force_n
+
+    from .hbm import run_hbm, sensor_rows
+    from .runs import model_options
+
+    out = []
+    frf_spec = base.spec.frf_spec()
+    for name, changes in READINGS:
+        if changes:
+            spec = replace(base.spec, backbones=False, model_changes=changes, amplitudes_n=None)
+            result = run_hbm(design, spec)
+        else:
+            result = base
+        options = replace(model_options(frf_spec), **dict(changes)) if changes else model_options(frf_spec)
+        model = build_linear_model(design, options)
+        losses = {p.mode: contact_loss_force_n(model, p.linear_hz, sensor_rows(model, p, frf_spec.force_z_m)[0]) for p in base.plans}
+        out.append((name, result, losses))
+    return out
+
+
+def readings_section(data: Any, files: Any) -> str:
+    """Where the compliance lives changes the amplitude dependence: each reading's peak
+    shift and contact loss at the same forces (the linear model is the same)."""
+    rows, csv_rows = [], []
+    for name, result, losses in data.readings:
+        for hb in result.branches:
+            br = hb.branch
+            plan = next(p for p in result.plans if p.mode == hb.mode)
+            shift = None if br.peak is None else br.peak.frequency_hz / plan.linear_hz - 1.0
+            rows.append([name, f"f{hb.mode} ({hb.label})", number(hb.amplitude_n), percent(shift),
+                         ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none", fixed(hb.contact_loss_onset_hz, 1),
+                         number(losses[hb.mode], 3), yes_no(br.completed) + ("" if br.completed else f" ({br.message})")])
+            csv_rows.append([name, hb.mode, hb.amplitude_n, shift, [e.frequency_hz for e in br.folds], hb.contact_loss_onset_hz,
+                             losses[hb.mode], br.completed])
+    files.csv("readings.csv", "peak shift and contact loss per compliance reading", ["reading", "mode", "amplitude_n", "peak_shift",
+              "folds_hz", "contact_loss_onset_hz", "contact_loss_force_estimate_n", "completed"], csv_rows)
+    return (
+        "## Where the compliance lives: the amplitude dependence of each reading\n\n"
+        "The calibrated thread compliance (stiffness scale κ) can sit inside the Hertz law (the preset: every contact's "
+        "Hertz coefficient scaled so its tangent is κ times Hertz) or be physical Hertz contacts in series with a linear "
+        "spring of stiffness κ k_H / (1 − κ) (housing, nut body, rig; `ModelOptions.compliance`). Both give the same linear "
+        "model and frequencies; their nonlinearity differs. HB runs of both at the same forces:\n\n"
+        + markdown_table(["reading", "mode", "F [N]", "peak shift", "folds [Hz]", "contact loss from [Hz]",
+                          "linear contact-loss force [N]", "completed"], rows)
+        + "\n\nA branch that turns back below the band's lower end is reported as not completed (the bistable region of "
+        "that reading reaches below the band)."
+    )

@@ -32,6 +32,7 @@ from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 from .crosscheck import CrossCheck, cross_check
 from .hbm import HBMSpec, run_hbm
 from .hbm_check import CheckSettings, run_check
+from .hbm_report import run_readings
 from .modes import ModesReport, modes_report
 from .runs import FRFRunResult, FRFRunSpec, linear_reference, run_frf
 from .stiffness import StiffnessSummary, stiffness_summary
@@ -73,6 +74,7 @@ class ReportData:
     verification: Any | None
     hbm: Any | None = None
     hbm_check: Any | None = None
+    readings: Any | None = None
     timings_s: dict[str, float] = field(default_factory=dict)
 
 
@@ -101,6 +103,13 @@ def compute_report(
         ("harmonic balance", lambda: run_hbm(design, HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts))),
         ("nonlinear FRFs (time domain)", lambda: run_frf(design, spec, frf_dir, progress=progress, workers=workers)),
     ]
+    results: dict[str, Any] = {}
+    if not quick:
+        parts.append(("compliance readings (HB)", lambda: run_readings(design, results["harmonic balance"])))
+    if check_settings is not None:
+        parts.append(("time-domain check of the HB", lambda: run_check(
+            design, results["harmonic balance"], check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
+            workers=workers or os.cpu_count() or 1)))
     if not quick:
         from .verify import verify_hertz_oscillator
 
@@ -110,7 +119,6 @@ def compute_report(
         from tqdm import tqdm
 
         bar = tqdm(total=len(parts), desc="report", unit="part")
-    results: dict[str, Any] = {}
     timings: dict[str, float] = {}
     try:
         for name, run in parts:
@@ -125,15 +133,6 @@ def compute_report(
         if bar is not None:
             bar.close()
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
-    hbm = results["harmonic balance"]
-    check = None
-    if check_settings is not None:
-        started = time.perf_counter()
-        if bar is not None:
-            bar.set_description("report: time-domain check of the HB")
-        check = run_check(design, hbm, check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
-                          workers=workers or os.cpu_count() or 1)
-        timings["time-domain check of the HB"] = time.perf_counter() - started
     return ReportData(
         design=design,
         quick=quick,
@@ -146,8 +145,9 @@ def compute_report(
         frf=frf,
         frf_reference=linear_reference(design, spec, frf.plans),
         verification=results.get("Hertz-oscillator verification"),
-        hbm=hbm,
-        hbm_check=check,
+        hbm=results["harmonic balance"],
+        hbm_check=results.get("time-domain check of the HB"),
+        readings=results.get("compliance readings (HB)"),
         timings_s=timings,
     )
 

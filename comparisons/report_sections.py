@@ -351,6 +351,10 @@ def render(data: Any, out: Path, command: str) -> Path:
 
         sections.append(hbm_section(data, files))
     sections.append(frf_section(data, files))
+    if data.readings is not None:
+        from .hbm_report import readings_section
+
+        sections.append(readings_section(data, files))
     if data.verification is not None:
         sections.append(verification_section(data, files))
     timings = ", ".join(f"{k} {v:.0f} s" for k, v in data.timings_s.items() if k != "total")
