@@ -34,6 +34,19 @@ import threadpoolctl
 from .checks import check_integer
 
 
+def _eigenvalue_scale(mass: np.ndarray, stiffness: np.ndarray) -> float:
+    """``tr K / tr M`` [1/s^2]: a typical eigenvalue of ``(K, M)`` (between the lowest
+    elastic and the highest one), the scale of the rigid-body test and of the
+    regularisation of :func:`_static_response`."""
+    return float(np.trace(stiffness) / np.trace(mass))
+
+
+#: A mode with ``omega^2 < RIGID_BODY_TOLERANCE tr K / tr M`` counts as a rigid-body mode
+#: (its eigenvalue is round-off: ~eps times the largest; e.g. the study mesh's steel
+#: screw: tr K / tr M ~ (2e7 rad/s)^2, so below ~(3 Hz)^2).
+RIGID_BODY_TOLERANCE = 1e-12
+
+
 @dataclass(frozen=True, eq=False)
 class Reduction:
     """A reduction basis and the reduced matrices.
@@ -162,12 +175,12 @@ def modal_reduction(
         statics = 0
         if static_loads is not None:
             loads = np.asarray(static_loads, dtype=float).reshape(n, -1)
-            rigid = omega2 < 1e-8 * max(float(np.abs(omega2).max()), 1.0)
+            rigid = omega2 < RIGID_BODY_TOLERANCE * _eigenvalue_scale(m, k)
             elastic = ~rigid
             # remove the rigid-body part of the loads (inertia relief) and the kept modes' static share
             phi_r = phi[:, rigid]
             loads_e = loads - m @ phi_r @ (phi_r.T @ loads) if phi_r.size else loads
-            response = _static_response(k, m, loads_e, phi_r)
+            response = _static_response(k, m, loads_e, phi_r, _eigenvalue_scale(m, k))
             response -= phi[:, elastic] @ ((phi[:, elastic].T @ loads_e) / omega2[elastic][:, None])
             norms = np.sqrt(np.einsum("ij,ij->j", response, m @ response))
             scale = np.where(norms > 0.0, norms, 1.0)
@@ -179,11 +192,18 @@ def modal_reduction(
     return Reduction(basis, m_r, k_r, c_r, "modal", modes, basis.shape[1] - modes if statics else 0, frequencies)
 
 
-def _static_response(stiffness: np.ndarray, mass: np.ndarray, loads: np.ndarray, rigid_modes: np.ndarray) -> np.ndarray:
+def _static_response(
+    stiffness: np.ndarray, mass: np.ndarray, loads: np.ndarray, rigid_modes: np.ndarray, scale: float = 1.0
+) -> np.ndarray:
     """``K^-1 f`` for self-equilibrated loads; with rigid-body modes, the solution
-    orthogonal (in M) to them, from the regularised ``(K + M Phi_r Phi_r^T M)``."""
+    orthogonal (in M) to them, from the regularised ``(K + s M Phi_r Phi_r^T M)``.
+
+    The regularised pencil has the eigenvalue ``s`` on the (M-normalised) rigid-body
+    modes and keeps the elastic ones, so ``s = tr K / tr M`` (a typical elastic
+    eigenvalue) keeps its condition that of the elastic spectrum; ``s = 1`` would
+    make it ~1e-20 for a steel beam in SI units."""
     if rigid_modes.size:
-        regular = stiffness + mass @ rigid_modes @ rigid_modes.T @ mass
+        regular = stiffness + scale * (mass @ rigid_modes) @ (mass @ rigid_modes).T
         x = scipy.linalg.solve(regular, loads, assume_a="sym")
         return x - rigid_modes @ (rigid_modes.T @ mass @ x)
     return scipy.linalg.solve(stiffness, loads, assume_a="sym")

@@ -8,6 +8,7 @@ import scipy.linalg
 
 from mbs_models.linear import build_linear_model, solve_modes
 from mbs_models.options import ModelOptions
+from mbs_models.parameters import PRSADesign
 from mbs_models.reduction import craig_bampton, modal_reduction
 from tests.reduced import REDUCED
 
@@ -111,3 +112,28 @@ def test_bad_arguments() -> None:
         modal_reduction(m, k[:4, :4], 2)
     with pytest.raises(ValueError, match="boundary"):
         craig_bampton(m, k, np.array([7]), 1)
+
+
+
+def test_inertia_relief_with_only_the_rigid_body_modes_of_the_free_screw() -> None:
+    """The free steel screw (SI units: K up to ~1e11 N/m, M down to ~1e-4 kg) with only
+    its 5 rigid-body modes kept (their round-off eigenvalues are ~0.1 1/s^2): they
+    must not pass as elastic and the regularised static solve must stay well
+    conditioned, so the corrected basis still gives the exact elastic response
+    (inertia relief) to a force at one end."""
+    model = build_linear_model(PRSADesign(), ModelOptions(bare=True))  # the study mesh, 490 DOF
+    m, k = model.reduced()
+    f = np.zeros(m.shape[0])
+    f[0], f[2] = 1.0, 0.5  # lateral and axial force at the screw end z = 0
+    red = modal_reduction(m, k, 5, static_loads=f[:, None])
+    rigid = scipy.linalg.eigh(k, m, subset_by_index=[0, 4])[1]
+    f_e = f - m @ rigid @ (rigid.T @ f)  # the self-equilibrated part
+    regular = k + 1e10 * (m @ rigid) @ (m @ rigid).T
+    exact = np.linalg.solve(regular, f_e)
+    exact -= rigid @ (rigid.T @ m @ exact)
+    f = f_e
+    elastic = red.frequencies_hz > 10.0
+    assert np.count_nonzero(~elastic) == 5
+    eta = np.zeros(red.size)
+    eta[elastic] = red.project_load(f)[elastic] / np.diag(red.stiffness)[elastic]
+    assert np.allclose(red.expand(eta), exact, rtol=1e-6, atol=1e-6 * np.abs(exact).max())
