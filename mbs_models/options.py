@@ -15,6 +15,7 @@ from typing import Literal, get_args
 from contact_laws import CONTACT_DAMPING_MODELS, ContactDampingModel
 
 from .beam import BeamTheory
+from .checks import check_integer
 from .mesh import MeshSpec
 
 #: Lumped contacts per roller and side of the nonlinear runs' default fidelity
@@ -22,7 +23,17 @@ from .mesh import MeshSpec
 #: model on the study mesh).  ``None`` would be one contact per thread.
 DEFAULT_LUMPED_CONTACTS = 15
 
+#: Normal modes of the reduced screw (``ModelOptions.screw = "reduced"``): the 5
+#: rigid-body modes of the free screw and the first two bending pairs (docs/performance.md,
+#: convergence study of the reduction size).
+DEFAULT_SCREW_MODES = 9
+#: Allowed ``ModelOptions.screw_modes`` (at least the free screw's 5 rigid-body modes;
+#: far fewer than the beam's coordinates on every mesh in use: 140 to 490).
+SCREW_MODES_RANGE = (5, 100)
+
 Form = Literal["study", "roller"]
+ScrewKind = Literal["beam", "reduced"]
+SCREW_KINDS: tuple[str, ...] = ("beam", "reduced")
 SupportKind = Literal["free", "pinned", "clamped", "elastic"]
 NutKind = Literal["ground", "rigid"]
 
@@ -159,6 +170,17 @@ class ModelOptions:
     bare : bool
         The bare screw: no thread springs, no added masses, no rollers, free ends
         (a verification case).
+    screw : {"beam", "reduced"}
+        Representation of the screw in the Exudyn model: ``beam``, the geometrically
+        exact beam elements (the reference), or ``reduced``, the linear beam of
+        ``beam_theory`` on ``mesh`` (with the added masses, supports and Rayleigh
+        damping) reduced by component-mode synthesis to ``screw_modes`` normal modes
+        plus static correction modes, as one ``ObjectGenericODE2`` on its modal
+        coordinates (:mod:`mbs_models.screw_reduction`, docs/exudyn.md).  The linear
+        FE model is always the full beam.
+    screw_modes : int
+        Normal modes of the reduced screw (including its rigid-body modes), in
+        :data:`SCREW_MODES_RANGE`; ignored for ``screw = "beam"``.
     """
 
     form: Form = "study"
@@ -178,6 +200,8 @@ class ModelOptions:
     lumped_contacts: int | None = None
     damping: DampingSpec = field(default_factory=DampingSpec)
     bare: bool = False
+    screw: ScrewKind = "beam"
+    screw_modes: int = DEFAULT_SCREW_MODES
 
     def __post_init__(self) -> None:
         if self.form not in ("study", "roller"):
@@ -196,6 +220,9 @@ class ModelOptions:
             raise ValueError(f"extra_mass_kg must be >= 0, got {self.extra_mass_kg}")
         if self.lumped_contacts is not None and (not isinstance(self.lumped_contacts, int) or self.lumped_contacts < 1):
             raise ValueError(f"lumped_contacts must be None or an integer >= 1, got {self.lumped_contacts!r}")
+        if self.screw not in SCREW_KINDS:
+            raise ValueError(f"screw = {self.screw!r} is unknown; allowed {', '.join(SCREW_KINDS)}")
+        check_integer("screw_modes", self.screw_modes, *SCREW_MODES_RANGE)
         for name in (
             "nut_mount_stiffness_n_per_m",
             "nut_mount_rotational_stiffness_n_m_per_rad",
