@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -11,6 +11,7 @@ from ..contacts import ContactSet, build_contacts, contact_law_set
 from ..mesh import ScrewMesh, screw_mesh
 from ..options import ModelOptions
 from ..parameters import PRSADesign
+from ..screw_reduction import ReducedScrew
 from .bodies import _add_nut, _add_rollers
 from .contacts import (
     _contact_coefficients,
@@ -21,6 +22,9 @@ from .contacts import (
 )
 from .context import _Context, _new_system
 from .kinematics import _body_end, _End, _ground_end, _screw_end
+from .reduced_screw import _add_modal_actuation, _add_reduced_screw, _ModalActuation
+
+
 from .screw import _add_screw
 from .system import (
     CONTACT_LAWS,
@@ -30,7 +34,7 @@ from .system import (
     _eii,
     _exu,
 )
-from .types import Actuation, ExudynModel, _ModelState
+from .types import Actuation, ExudynModel, _ModelState, _ResponseMap
 
 
 def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str, user_function: str) -> None:
@@ -39,6 +43,11 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
     if user_function not in USER_FUNCTION_KINDS:
         raise ValueError(f"user_function must be one of {USER_FUNCTION_KINDS}, got {user_function!r}")
     _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function)
+    if options.screw == "reduced" and contact_law == "hertz" and user_function != "vectorized" and not options.bare:
+        raise ValueError(
+            f"screw = 'reduced' needs user_function = 'vectorized' with the Hertz law, got {user_function!r} "
+            "(the reduced screw has no point markers for the connectors)"
+        )
 
 
 def _check_law_implementation(damping_model: str, contact_law: str, user_function: str) -> None:
@@ -147,13 +156,18 @@ def build_exudyn_model(
     sc, ctx = _new_system(mesh)
     mbs = ctx.mbs
     state = _ModelState()
-    _add_screw(ctx, design, options)
+    if options.screw == "reduced":
+        _add_reduced_screw(ctx, design, options, [z for z in (z_act, response_z_m) if z is not None])
+    else:
+        _add_screw(ctx, design, options)
 
     contacts = build_contacts(design, options)
     rollers: list[tuple[int, int]] = []
     nut: tuple[int, int] | None = None
     hertz_law = None if options.bare else contact_law_set(contacts, options)
     springs = _Springs(mbs, contact_law, user_function, hertz_law)
+    if ctx.reduced is not None:
+        springs.generic_sizes[int(ctx.screw_nodes[0])] = ctx.reduced.size
     parts = _ContactParts()
     if not options.bare:
         if options.form == "roller":
@@ -165,15 +179,26 @@ def build_exudyn_model(
     keep: list[Any] = [] if springs.user_function is None else [springs.user_function]
 
     actuation_load = None
-    if actuation is not None and z_act is not None:
+    if actuation is not None and z_act is not None and ctx.reduced is not None:
+        modal = _ModalActuation(ctx.reduced.point_map(z_act).T @ np.asarray(actuation.direction), actuation.force_n, state)
+        keep.append(modal)
+        if springs.vectorized is not None and contact_law == "hertz":
+            # in the contacts' force function: no further Python call per evaluation
+            springs.vectorized.add_load(springs.local_index(ctx.screw_nodes[0]), modal)
+            actuation_load = generic
+        else:
+            actuation_load = _add_modal_actuation(ctx, modal)
+    elif actuation is not None and z_act is not None:
         marker = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=ctx.screw_nodes[mesh.node_at(z_act)]))
         actuation_load, load_function = _actuation_load(mbs, marker, actuation, state)
         keep.append(load_function)
     response_nodes, response_weights = _axis_reader(mesh, response_z_m)
     sensor = mbs.AddSensor(
         eii.SensorNode(
-            nodeNumber=ctx.screw_nodes[int(response_nodes[np.argmax(response_weights)])],
-            outputVariableType=exu.OutputVariableType.Displacement,
+            nodeNumber=ctx.screw_nodes[0 if ctx.reduced is not None else int(response_nodes[np.argmax(response_weights)])],
+            outputVariableType=(
+                exu.OutputVariableType.Coordinates if ctx.reduced is not None else exu.OutputVariableType.Displacement
+            ),
             storeInternal=True,
             writeToFile=False,
         )
@@ -198,7 +223,7 @@ def build_exudyn_model(
         damping_n_s_per_m=np.array(parts.damping, dtype=float),
         hertz=hertz_law if contact_law == "hertz" else None,
     )
-    starts = np.array([mbs.GetNodeODE2Index(ctx.screw_nodes[int(j)]) for j in response_nodes], dtype=int)
+    response = _response_map(mbs, mesh, ctx.screw_nodes, ctx.reduced, response_z_m)
     state.interference_m = np.zeros(len(parts.point_a))
     return ExudynModel(
         system_container=sc,
@@ -231,10 +256,26 @@ def build_exudyn_model(
         _load_points=np.array(parts.load_points, dtype=int),
         _load_vectors=np.array(parts.load_vectors, dtype=float).reshape(-1, 3),
         _expected_displacement_m=expected_disp,
-        _default_response=(starts, response_weights, response_z_m),
+        _default_response=response,
         _state=state,
         _vectorized=springs.vectorized,
+        reduced_screw=ctx.reduced,
     )
+
+
+def _response_map(
+    mbs: Any, mesh: ScrewMesh, screw_nodes: Sequence[int], reduced: ReducedScrew | None, z_m: float
+) -> _ResponseMap:
+    """Displacement of the screw axis at ``z_m``: linear interpolation of the beam's
+    node translations, or the reduced screw's point map ``N(z) T`` on its modal
+    coordinates (exact for a point that had a static correction mode, else within
+    the basis)."""
+    if reduced is not None:
+        start = int(mbs.GetNodeODE2Index(screw_nodes[0]))
+        return _ResponseMap(start + np.arange(reduced.size), reduced.point_map(z_m), z_m)
+    nodes, weights = _axis_reader(mesh, z_m)
+    starts = np.array([mbs.GetNodeODE2Index(screw_nodes[int(j)]) for j in nodes], dtype=int)
+    return _ResponseMap.of_nodes(starts, weights, z_m)
 
 
 def _axis_reader(mesh: ScrewMesh, z_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -81,6 +81,11 @@ def _hertz_user_function(kind: UserFunctionKind) -> Callable[..., Any]:
 
 #: Exudyn Rxyz angle increments -> small global rotation vector at the reference rotation:
 
+#: A gap map with at least this fraction of non-zeros is kept dense (numpy) for the
+#: products of every call (the reduced screw's: ~40 %; the beam models': < 5 %).
+DENSE_GAP_MAP_FILL = 0.2
+
+
 class _VectorizedContacts:
     """All Hertz contacts of a model as one ``ObjectGenericODE2`` with a numpy force function.
 
@@ -117,19 +122,68 @@ class _VectorizedContacts:
         self.active = True
         self.size = self.preload_force.size
         self._zeros = np.zeros(self.size)
+        # the products with G in every call: a dense G (the reduced screw's rows are
+        # dense) as numpy arrays, which skips scipy's per-call dispatch
+        rows, cols = self.gap_map.shape
+        dense = self.gap_map.nnz >= DENSE_GAP_MAP_FILL * rows * cols
+        self._g = self.gap_map.toarray() if dense else self.gap_map
+        self._g_t = np.ascontiguousarray(self._g.T) if dense else self.gap_map_t
+        # the default law (viscous, no series compliance) in a few vector operations,
+        # equal to ContactLawSet.force_n (tested)
+        self._viscous_hertz = (
+            law == "hertz" and hertz is not None and hertz.series_stiffness_n_per_m is None
+            and hertz.damping_model == "viscous"
+        )
+        self._k = None if hertz is None else hertz.stiffness_coefficient_n_per_m1p5
+        self._c = None if hertz is None else hertz.damping_n_s_per_m
+        #: a time-dependent generalised load evaluated in the same call (the reduced
+        #: screw's actuation, :meth:`add_load`): (object coordinates, load object)
+        self.load: tuple[np.ndarray, Any] | None = None
+        #: the coordinates and forces of the last force-function call (:meth:`cached_forces_n`)
+        self._last_q = np.full(self.size, np.nan)
+        self._last_forces: np.ndarray | None = None
+
+    def add_load(self, index: np.ndarray, load: Any) -> None:
+        """Add ``load.force_function(mbs, t, item, q, q_t)`` (on the coordinates
+        ``index`` of this object) to the force function: one Python call per residual
+        evaluation for contacts and load together."""
+        self.load = (np.asarray(index, dtype=int), load)
 
     def approaches_m(self, q: np.ndarray) -> np.ndarray:
-        return self.interference_m + self.gap_map @ q
+        return self.interference_m + self._g @ q
 
     def forces_n(self, q: np.ndarray, v: np.ndarray | None) -> np.ndarray:
         """Normal force of every contact [N] from object coordinates and velocities
         (linear law: bilateral ``k_t delta + c d(delta)/dt``)."""
         delta = self.approaches_m(q)
+        rate = self._g @ v if (self.damped and v is not None) else None
         if self.law == "linear":
-            rate = self.gap_map @ v if (self.damped and v is not None) else 0.0
-            return self.coefficient * delta + self.damping * rate
+            return self.coefficient * delta + self.damping * (0.0 if rate is None else rate)
+        if self._viscous_hertz:  # <k <delta>_+^1.5 + c delta'>_+, zero where delta <= 0
+            closed = np.maximum(delta, 0.0)
+            force = self._k * closed * np.sqrt(closed)
+            if rate is not None:
+                force += self._c * rate
+                force *= delta > 0.0
+                np.maximum(force, 0.0, out=force)
+            return force
         assert self.hertz is not None
-        return self.hertz.force_n(delta, self.gap_map @ v if (self.damped and v is not None) else None)
+        return self.hertz.force_n(delta, rate)
+
+    def cached_forces_n(self, q: np.ndarray) -> np.ndarray | None:
+        """The forces of the last force-function call if it was at the system
+        coordinates ``q`` (bit for bit), else None.
+
+        After a time step the solver's last residual evaluation is at the accepted
+        state (Newton checks the residual after its last update), so the post-step
+        contact check reads the forces from there instead of evaluating them again
+        (tested against the recomputed forces, also with contact loss and step
+        reductions)."""
+        if self._last_forces is None or not self.active:
+            return None
+        if not np.array_equal(np.asarray(q)[self.system_index], self._last_q):
+            return None
+        return self._last_forces
 
     def system_forces_n(self, q: np.ndarray, v: np.ndarray | None) -> np.ndarray:
         """The same from the system's ODE2 coordinates and velocities."""
@@ -139,8 +193,15 @@ class _VectorizedContacts:
     def force_function(self, mbs: Any, t: float, item: int, q: Any, q_t: Any) -> np.ndarray:
         if not self.active:
             return self._zeros
-        force = self.forces_n(np.asarray(q), np.asarray(q_t) if self.damped else None)
-        return self.preload_force - self.gap_map_t @ force
+        q = np.asarray(q)
+        force = self.forces_n(q, np.asarray(q_t) if self.damped else None)
+        self._last_q[:] = q
+        self._last_forces = force
+        out = self.preload_force - self._g_t @ force
+        if self.load is not None:
+            index, load = self.load
+            out[index] += load.force_function(mbs, t, item, q, q_t)
+        return out
 
     def jacobian_matrix(self, q: np.ndarray, v: np.ndarray, f_ode2: float, f_ode2_t: float) -> Any:
         """``-(f_ODE2 df/dq + f_ODE2_t df/dq')`` of the force function (scipy CSR,
@@ -187,8 +248,10 @@ class _Springs:
         self.vectorized: _VectorizedContacts | None = None
         #: the linear kinematics (one generic object) serve the linear law and the vectorized Hertz law
         self.assembled = law == "linear" or kind == "vectorized"
-        #: nodes with 3 coordinates (NodePoint); all others have 6
+        #: nodes with 3 coordinates (NodePoint); all others have 6 ...
         self.point_nodes: set[int] = set()
+        #: ... except generic nodes with their own count (the reduced screw's modal node)
+        self.generic_sizes: dict[int, int] = {}
         if law == "hertz" and kind != "vectorized":
             function = _hertz_user_function(kind)
             if kind == "symbolic":
@@ -242,7 +305,7 @@ class _Springs:
         exu, eii = _exu(), _eii()
         nodes = {node for terms, _, _ in self.linear_terms for node, _ in terms}
         nodes = sorted(nodes | {node for node, _ in self.linear_loads})
-        sizes = [3 if node in self.point_nodes else 6 for node in nodes]
+        sizes = [self.generic_sizes.get(node, 3 if node in self.point_nodes else 6) for node in nodes]
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
         local = {node: (int(start), size) for node, start, size in zip(nodes, starts, sizes)}
         size = int(sum(sizes))
@@ -304,6 +367,12 @@ class _Springs:
             )
         )
         return self.generic
+
+    def local_index(self, node: int) -> np.ndarray:
+        """Coordinates of ``node`` in the generic object's coordinate vector (after :meth:`finish`)."""
+        position = self.nodes.index(int(node))
+        start = int(sum(self.node_sizes[:position]))
+        return start + np.arange(self.node_sizes[position])
 
     def bind(self, mbs: Any) -> None:
         """After ``Assemble``: map the generic object's coordinates to ODE2 indices."""

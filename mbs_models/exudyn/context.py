@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..mesh import ScrewMesh
+from ..screw_reduction import ReducedScrew
 from .kinematics import _Parts
 from .system import _eii, _exu
 
@@ -21,6 +22,9 @@ class _Context:
     mesh: ScrewMesh | None = None
     screw_nodes: list[int] = field(default_factory=list)
     elements: list[int] = field(default_factory=list)
+    #: the reduced screw (``ModelOptions.screw = "reduced"``): its reduction and its object
+    reduced: ReducedScrew | None = None
+    screw_object: int | None = None
 
 
 def _new_system(mesh: ScrewMesh | None) -> tuple[Any, _Context]:

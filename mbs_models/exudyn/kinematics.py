@@ -138,7 +138,11 @@ class _End:
         Linearised kinematics ``u(p) = sum w (u_node + phi x arm)`` with
         ``phi = map @ theta`` (empty for ground).
     body : int
-        Exudyn body number (beam element, rigid body or ground).
+        Exudyn body number (beam element, rigid body or ground; the reduced
+        screw's ``ObjectGenericODE2``).
+    rows : tuple of (node, ndarray (3, R))
+        Further linear terms ``u(p) += P q_node`` on nodes with R generic
+        coordinates (the reduced screw: ``P = N(z) T``, its point map).
     """
 
     marker: int
@@ -146,13 +150,15 @@ class _End:
     reference_m: np.ndarray
     linear: tuple[tuple[int, float, np.ndarray, np.ndarray], ...]
     body: int
+    rows: tuple[tuple[int, np.ndarray], ...] = ()
 
     def coefficients(self, direction: np.ndarray) -> list[tuple[int, np.ndarray]]:
-        """``(node, 6 coefficients)`` of ``direction . u(p)`` on the node coordinates."""
+        """``(node, coefficients)`` of ``direction . u(p)`` on the node coordinates
+        (6 per rigid-body or beam node, R per generic node)."""
         return [
             (int(node), weight * np.concatenate([direction, rot_map.T @ np.cross(arm, direction)]))
             for node, weight, arm, rot_map in self.linear
-        ]
+        ] + [(int(node), np.asarray(direction, dtype=float) @ rows) for node, rows in self.rows]
 
 def _screw_local(offset_global: np.ndarray, x_local: float) -> list[float]:
     """Element-local position of a cross-section offset (reference rotation x -> z)."""
@@ -168,6 +174,8 @@ def _screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> tuple[_E
     linear shape functions); kinematics and linear map interpolate the two node
     cross-sections linearly.  Returns (end, on_node).
     """
+    if ctx.reduced is not None:
+        return _reduced_screw_end(ctx, z_m, offset_global), True
     eii = _eii()
     mesh, mbs, parts = ctx.mesh, ctx.mbs, ctx.parts
     assert mesh is not None
@@ -196,6 +204,23 @@ def _screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> tuple[_E
     )
     reference = np.array([offset_global[0], offset_global[1], z_m])
     return _End(marker, point, reference, linear, ctx.elements[e]), node is not None
+
+
+def _reduced_screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> _End:
+    """Point of the reduced screw's cross-section at axial z with offset (x, y, 0):
+    ``u(p) = N(z) T eta`` on the modal node (:meth:`ReducedScrew.point_map`).
+
+    It has no Exudyn marker (``marker = -1``) and no exact kinematics: its point
+    in :class:`_Kinematics` is a ground placeholder, because the reduced screw is
+    built only with the laws that evaluate the contacts through the gap map (the
+    vectorized Hertz law and the linear law).
+    """
+    reduced = ctx.reduced
+    assert reduced is not None and ctx.screw_object is not None
+    rows = reduced.point_map(z_m, offset_global)
+    reference = np.array([offset_global[0], offset_global[1], z_m])
+    point = ctx.parts.point(-1, np.zeros(3))
+    return _End(-1, point, reference, (), ctx.screw_object, ((ctx.screw_nodes[0], rows),))
 
 
 def _body_end(ctx: _Context, node: int, body: int, centre_m: np.ndarray, point_m: np.ndarray) -> _End:

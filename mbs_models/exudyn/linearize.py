@@ -19,7 +19,9 @@ def _difference_steps(model: ExudynModel, free: np.ndarray) -> np.ndarray:
     Translations: ``1e-4`` of the smallest expected contact approach (the Hertz
     law's third-order truncation error is then ~1e-8, the round-off of
     positions ~0.1 m is ~1e-17 m); rotations: the same point displacement at a
-    lever of the screw radius (1 cm for the oscillator).
+    lever of the screw radius (1 cm for the oscillator); the reduced screw's
+    modal coordinates: the same largest point displacement (translation, or
+    rotation times the lever) of the screw in the mode.
     """
     approach = model._expected_approach_m
     translation = 1e-4 * float(np.min(approach)) if approach.size else 1e-10
@@ -28,12 +30,18 @@ def _difference_steps(model: ExudynModel, free: np.ndarray) -> np.ndarray:
     steps = np.full(free.size, translation)
     rotating = np.zeros(model.ode2_size, dtype=bool)
     mbs = model.mbs
-    for node in list(model.screw_nodes if model.mesh is not None else ()) + list(model.roller_nodes) + (
-        [model.nut_node] if model.nut_node is not None else []
-    ):
+    beam_nodes = model.screw_nodes if model.mesh is not None and model.reduced_screw is None else ()
+    for node in list(beam_nodes) + list(model.roller_nodes) + ([model.nut_node] if model.nut_node is not None else []):
         start = mbs.GetNodeODE2Index(node)
         rotating[start + 3 : start + 6] = True
     steps[rotating[free]] = translation / lever
+    if model.reduced_screw is not None:
+        by_node = np.abs(model.reduced_screw.basis).reshape(-1, 5, model.reduced_screw.size)
+        reach = np.maximum(by_node[:, :3].max(axis=(0, 1)), lever * by_node[:, 3:].max(axis=(0, 1)))
+        per_coordinate = np.full(model.ode2_size, np.nan)
+        per_coordinate[model.screw_modal_index()] = translation / reach
+        modal = ~np.isnan(per_coordinate[free])
+        steps[modal] = per_coordinate[free][modal]
     return steps
 
 
@@ -166,13 +174,22 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray)
         return "unstable" if freq <= -RIGID_BODY_LIMIT_HZ else ("rigid-body" if freq < RIGID_BODY_LIMIT_HZ else "oscillator")
     energy = shape * (mass @ shape)
     mbs = model.mbs
-    starts = np.array([mbs.GetNodeODE2Index(n) for n in model.screw_nodes], dtype=int)
     groups = {
-        "lateral": float(np.sum(energy[starts] + energy[starts + 1] + energy[starts + 3] + energy[starts + 5])),
-        "axial": float(np.sum(energy[starts + 2])),
         "roller": float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes)),
         "nut": 0.0 if model.nut_node is None else float(np.sum(energy[mbs.GetNodeODE2Index(model.nut_node) + np.arange(6)])),
     }
-    deflection = np.stack([shape[starts], shape[starts + 1]], axis=1)
-    node_mass = mass[np.ix_(starts, starts)].sum(axis=1)
+    if model.reduced_screw is not None:  # the screw's DOF are T eta: its energy split on them
+        reduced = model.reduced_screw
+        u = model.screw_displacements_m(shape).ravel()
+        screw_energy = (u * (reduced.dof_mass @ u)).reshape(-1, 5)
+        ux = 5 * np.arange(reduced.mesh.node_count)
+        node_mass = reduced.dof_mass[np.ix_(ux, ux)].sum(axis=1)
+        deflection = u.reshape(-1, 5)[:, :2]
+    else:
+        starts = np.array([mbs.GetNodeODE2Index(n) for n in model.screw_nodes], dtype=int)
+        screw_energy = np.stack([energy[starts + k] for k in (0, 1, 2, 3, 5)], axis=1)
+        node_mass = mass[np.ix_(starts, starts)].sum(axis=1)
+        deflection = np.stack([shape[starts], shape[starts + 1]], axis=1)
+    groups["lateral"] = float(np.sum(screw_energy[:, [0, 1, 3, 4]]))
+    groups["axial"] = float(np.sum(screw_energy[:, 2]))
     return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m)

@@ -14,7 +14,7 @@ from .contacts import _ContactForces, _ContactParts, _Springs
 from .context import _lock, _new_system
 from .kinematics import _End, _ground_end
 from .system import UserFunctionKind, _check_positive, _eii, _exu
-from .types import Actuation, ExudynModel, _ModelState
+from .types import Actuation, ExudynModel, _ModelState, _ResponseMap
 
 
 def build_hertz_oscillator(
@@ -128,7 +128,7 @@ def build_hertz_oscillator(
         _load_points=np.array(parts.load_points, dtype=int),
         _load_vectors=np.array(parts.load_vectors, dtype=float).reshape(-1, 3),
         _expected_displacement_m=delta0,
-        _default_response=(np.array([start]), np.array([1.0]), None),
+        _default_response=_ResponseMap.of_nodes(np.array([start]), np.array([1.0]), None),
         _state=state,
         _vectorized=springs.vectorized,
     )

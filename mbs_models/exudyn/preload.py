@@ -126,5 +126,5 @@ def _preload_displacement(model: ExudynModel, q: np.ndarray) -> float:
     if model.mesh is None:
         return float(q[mbs.GetNodeODE2Index(model.screw_nodes[0]) + 2])
     nodes = [model.mesh.node_at(float(z)) for z in model.mesh.thread_z_m]
-    nodes = [n for n in nodes if n is not None] or list(range(len(model.screw_nodes)))
-    return float(np.mean([q[mbs.GetNodeODE2Index(model.screw_nodes[n]) + 2] for n in nodes]))
+    nodes = [n for n in nodes if n is not None] or list(range(model.mesh.node_count))
+    return float(np.mean(model.screw_displacements_m(q)[nodes, 2]))

@@ -8,10 +8,10 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 
-from .builder import _axis_reader
+from .builder import _response_map
 from .preload import solve_preload
 from .system import _check_int, _check_positive, _dynamic_settings, _exu
-from .types import ExudynModel, StepSample, TimeResult, _state_vectors
+from .types import ExudynModel, StepSample, TimeResult, _ResponseMap, _state_vectors
 
 StopRule = Literal["contact-loss"]
 
@@ -128,19 +128,17 @@ def simulate(
         if bar is not None:
             bar.close()
     del exu
-    return recorder.result(completed, message, wall, reader[2])
+    return recorder.result(completed, message, wall, reader.z_m)
 
 
-def _response_reader(model: ExudynModel, z_m: float | None) -> tuple[np.ndarray, np.ndarray, float | None]:
+def _response_reader(model: ExudynModel, z_m: float | None) -> _ResponseMap:
     if z_m is None:
         return model._default_response
     if model.mesh is None:
         raise ValueError("response_z_m applies to the screw model only")
     if not 0.0 <= z_m <= model.mesh.node_z_m[-1]:
         raise ValueError(f"response_z_m = {z_m!r} is out of range; allowed [0, {model.mesh.node_z_m[-1]:g}] m")
-    nodes, weights = _axis_reader(model.mesh, float(z_m))
-    starts = np.array([model.mbs.GetNodeODE2Index(model.screw_nodes[int(j)]) for j in nodes], dtype=int)
-    return starts, weights, float(z_m)
+    return _response_map(model.mbs, model.mesh, model.screw_nodes, model.reduced_screw, float(z_m))
 
 
 def _progress_bar(steps: int, progress: bool) -> Any:
@@ -157,14 +155,14 @@ class _Recorder:
     def __init__(
         self,
         model: ExudynModel,
-        reader: tuple[np.ndarray, np.ndarray, float | None],
+        reader: _ResponseMap,
         capacity: int,
         output_every: int,
         stop_on: StopRule | Callable[[StepSample], bool] | None,
         every_step: bool,
     ) -> None:
         self.model = model
-        self.starts, self.weights = reader[0], reader[1]
+        self.reader = reader
         self.time = np.empty(capacity)
         self.force = np.empty(capacity)
         self.disp = np.empty((capacity, 3))
@@ -189,17 +187,23 @@ class _Recorder:
         q0 = np.asarray(self.data.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial))
         self.origin = self.displacement(q0)
 
-    def min_force(self, q: np.ndarray, v: np.ndarray) -> float:
+    def min_force(self, q: np.ndarray, v: np.ndarray | None) -> float:
+        """Smallest contact force at ``(q, v)``; ``v = None``: the current state, whose
+        forces the vectorized contacts' last evaluation usually holds already
+        (:meth:`_VectorizedContacts.cached_forces_n`), else read and evaluated."""
         if not self.has_contacts:
             return math.inf
+        if v is None:
+            vectorized = self.model._vectorized
+            cached = None if vectorized is None else vectorized.cached_forces_n(q)
+            if cached is not None:
+                return float(cached.min())
+            v = np.asarray(self.data.GetODE2Coordinates_t(configuration=self.current))
         return float(np.min(self.model._contact_forces(q, v)))
 
     def displacement(self, q: np.ndarray) -> np.ndarray:
         """Displacement of the response point from the preloaded state."""
-        out = -self.origin
-        for s, w in zip(self.starts, self.weights):
-            out = out + w * q[s : s + 3]
-        return out
+        return self.reader.displacement(q) - self.origin
 
     def actuation(self, t: float) -> float:
         act = self.model.actuation
@@ -212,7 +216,7 @@ class _Recorder:
         self.time[i] = t
         self.force[i] = self.actuation(t)
         self.disp[i] = self.displacement(q)
-        self.vel[i] = sum(w * v[s : s + 3] for s, w in zip(self.starts, self.weights))
+        self.vel[i] = self.reader.displacement(v)
         self.fmin[i] = force_min
         self.count += 1
 
@@ -230,10 +234,10 @@ class _Recorder:
             if not (output or self.every_step):
                 return True  # nothing to read: skip fetching the state
             q = np.asarray(self.data.GetODE2Coordinates(configuration=self.current))
-            v = np.asarray(self.data.GetODE2Coordinates_t(configuration=self.current))
-            f = self.min_force(q, v)
+            f = self.min_force(q, None)
             self.running_min = min(self.running_min, f)
             if output:
+                v = np.asarray(self.data.GetODE2Coordinates_t(configuration=self.current))
                 self.record(t, q, v, self.running_min)
                 self.running_min = math.inf
             return self._continue(t, q, f)

@@ -12,6 +12,7 @@ from ..contacts import ContactSet
 from ..mesh import ScrewMesh
 from ..options import ModelOptions
 from ..parameters import PRSADesign
+from ..screw_reduction import ReducedScrew
 from .contacts import _ContactForces, _VectorizedContacts
 from .kinematics import _Kinematics
 from .system import ContactLaw, _exu
@@ -67,6 +68,30 @@ class EnergyTerms:
         return self.kinetic + self.structural + self.contact + self.load
 
 
+@dataclass(frozen=True, eq=False)
+class _ResponseMap:
+    """A point's displacement as a linear map of ODE2 coordinates: ``u = matrix @ q[index]``.
+
+    Beam screw: the weighted translations of one or two nodes (linear
+    interpolation on the axis); reduced screw: its point map on the modal
+    coordinates; oscillator: the mass.
+    """
+
+    index: np.ndarray  # ODE2 indices
+    matrix: np.ndarray  # (3, index.size)
+    z_m: float | None
+
+    @classmethod
+    def of_nodes(cls, starts: np.ndarray, weights: np.ndarray, z_m: float | None) -> "_ResponseMap":
+        """``u = sum w_j q[s_j : s_j + 3]``."""
+        index = (np.asarray(starts, dtype=int)[:, None] + np.arange(3)[None, :]).ravel()
+        matrix = np.hstack([w * np.eye(3) for w in np.asarray(weights, dtype=float)])
+        return cls(index, matrix, z_m)
+
+    def displacement(self, q: np.ndarray) -> np.ndarray:
+        return self.matrix @ np.asarray(q)[self.index]
+
+
 @dataclass
 class _ModelState:
     """The mutable part of a model: the contacts' g0, the preload result, and
@@ -95,7 +120,8 @@ class ExudynModel:
     contacts : ContactSet or None
         The contact springs in the order of ``screw_side_contacts``.
     screw_nodes, screw_elements : tuple of Exudyn indices
-        Node and beam-object numbers in mesh order (the oscillator: its mass node).
+        Node and beam-object numbers in mesh order (the oscillator: its mass node;
+        the reduced screw: its modal ``NodeGenericODE2`` and its ``ObjectGenericODE2``).
     roller_nodes, roller_bodies : tuple of Exudyn indices
     nut_node, nut_body : Exudyn index or None
     screw_side_contacts, nut_side_contacts : tuple of Exudyn indices
@@ -103,15 +129,19 @@ class ExudynModel:
         no nut side).  Linear law: all springs are one ``ObjectGenericODE2``,
         whose number is repeated.
     markers : dict of str to tuple
-        ``screw_points`` (flank points, ContactSet order), ``roller_points``
-        (profile-arc centres, shared by both sides), ``nut_points``.
+        ``screw_points`` (flank points, ContactSet order; -1 on the reduced
+        screw, which has no point markers), ``roller_points`` (profile-arc
+        centres, shared by both sides), ``nut_points``.
     sensors : dict of str to Exudyn index
         ``response``: displacement of the screw node nearest the response point
-        (stored internally during :func:`simulate`).
+        (the reduced screw: its modal coordinates), stored internally during
+        :func:`simulate`.
     preload_loads : tuple
         Dead preload loads (screw flank points, then rigid-nut points); linear
         law: the ``ObjectGenericODE2`` that holds them as a force vector.
     actuation_load : Exudyn index or None
+        The load (beam screw) or the ``ObjectGenericODE2`` of the generalised
+        actuation force ``T^T N(z)^T d F(t)`` (reduced screw).
     actuation : Actuation or None
     locked_coordinates : ndarray of int
         ODE2 indices fixed to ground by coordinate constraints (torsion, supports).
@@ -119,6 +149,8 @@ class ExudynModel:
         Screw-side contact points that lie inside an element.
     keep_alive : tuple
         User-function objects referenced by the system.
+    reduced_screw : ReducedScrew or None
+        The reduction of the screw (``ModelOptions.screw = "reduced"``).
     """
 
     system_container: Any
@@ -151,9 +183,10 @@ class ExudynModel:
     _load_points: np.ndarray
     _load_vectors: np.ndarray
     _expected_displacement_m: float
-    _default_response: tuple[np.ndarray, np.ndarray, float | None]
+    _default_response: _ResponseMap
     _state: _ModelState
     _vectorized: _VectorizedContacts | None = None
+    reduced_screw: ReducedScrew | None = None
 
     @property
     def is_preloaded(self) -> bool:
@@ -184,14 +217,36 @@ class ExudynModel:
             v = np.zeros_like(q)
         return self._forces.forces_n(self._kinematics, q, v, self._state.interference_m)
 
+    def screw_modal_index(self) -> np.ndarray:
+        """ODE2 indices of the reduced screw's modal coordinates (empty for the beam)."""
+        if self.reduced_screw is None:
+            return np.zeros(0, dtype=int)
+        start = int(self.mbs.GetNodeODE2Index(self.screw_nodes[0]))
+        return start + np.arange(self.reduced_screw.size)
+
+    def screw_displacements_m(self, q: np.ndarray) -> np.ndarray:
+        """(nodes, 5): ``[ux, uy, uz, rx, ry]`` of the screw mesh nodes from the ODE2
+        coordinates (the beam's node coordinates at small rotations, see
+        :meth:`linear_dof_map`; the reduced screw's ``T eta``)."""
+        if self.mesh is None:
+            raise ValueError("screw_displacements_m applies to the screw model only")
+        q = np.asarray(q, dtype=float)
+        if self.reduced_screw is not None:
+            return self.reduced_screw.node_displacements(q[self.screw_modal_index()])
+        starts = np.array([self.mbs.GetNodeODE2Index(n) for n in self.screw_nodes], dtype=int)
+        return np.stack([q[starts], q[starts + 1], q[starts + 2], q[starts + 3], -q[starts + 5]], axis=1)
+
     def linear_dof_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Map to the linear model's DOF: ``(exudyn_index, linear_index, sign)``.
 
         Screw node i: ``ux, uy, uz, rx, ry = q0, q1, q2, q3, -q5`` (Rxyz with the
         reference rotation ``[pi/2, 0, pi/2]``, at small rotations); rollers and
         nut (zero reference rotation): ``u, theta = q0..q5``.  In the linear
-        model's DOF order (screw nodes, rollers, rigid nut).
+        model's DOF order (screw nodes, rollers, rigid nut).  Not for the reduced
+        screw, whose node DOF are ``T eta`` (:meth:`screw_displacements_m`).
         """
+        if self.reduced_screw is not None:
+            raise ValueError("the reduced screw has no node coordinates; use screw_displacements_m")
         mbs = self.mbs
         ex, lin, sign = [], [], []
         for i, node in enumerate(self.screw_nodes):

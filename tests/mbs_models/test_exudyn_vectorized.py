@@ -127,3 +127,29 @@ def test_zone_mesh_with_lumped_contacts_has_no_contact_inside_an_element() -> No
 def test_bad_user_function() -> None:
     with pytest.raises(ValueError, match="user_function"):
         em.build_exudyn_model(REDUCED, ModelOptions(), user_function="numba")
+
+
+@pytest.mark.parametrize("screw", ["beam", "reduced"])
+def test_fast_viscous_law_equals_the_contact_law_set(screw: str) -> None:
+    """The vectorized contacts' own evaluation of the default law (viscous, no series
+    compliance; sparse G for the beam, dense for the reduced screw) equals
+    ContactLawSet.force_n, also for open contacts and pulling damping forces."""
+    spec = DampingSpec(contact_damping_ratio=0.05)
+    model = em.build_exudyn_model(REDUCED, ModelOptions(form="roller", damping=spec, screw=screw), user_function="vectorized")
+    em.solve_preload(model, check_eigenvalues=False)
+    vc = model._vectorized
+    assert vc._viscous_hertz and isinstance(vc._g, np.ndarray) == (screw == "reduced")
+    q, _ = em.types._state_vectors(model, "initial")
+    q = q[vc.system_index]
+    rng = np.random.default_rng(2)
+    delta0 = vc.approaches_m(q)
+    for scale in (0.1, 3.0):  # mostly closed; many contacts open
+        dq = rng.standard_normal(q.size)
+        dq *= scale * float(np.max(delta0)) / float(np.max(np.abs(vc.gap_map @ dq)))
+        v = rng.standard_normal(q.size)  # approach rates up to 20 delta0 omega_ref: damping forces ~ F0
+        v *= 20.0 * 2.0 * np.pi * 500.0 * float(np.max(delta0)) / float(np.max(np.abs(vc.gap_map @ v)))
+        delta, rate = vc.interference_m + vc.gap_map @ (q + dq), vc.gap_map @ v
+        expected = vc.hertz.force_n(delta, rate)
+        assert np.any((delta > 0.0) & (expected == 0.0))  # pulling damping forces are clipped
+        assert np.any(delta <= 0.0) or scale < 1.0
+        assert np.allclose(vc.forces_n(q + dq, v), expected, rtol=1e-12, atol=1e-12 * float(np.max(expected)))
