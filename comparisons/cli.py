@@ -184,12 +184,46 @@ def _contacts(text: str) -> int | None:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _screw(text: str) -> tuple[str, int | None]:
+    from .crosscheck import parse_screw
+
+    try:
+        return parse_screw(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _screw_choice(args: argparse.Namespace, default: str, default_modes: int) -> tuple[str, int]:
+    """(screw, screw_modes) from ``--screw beam|reduced[:R]`` and ``--screw-modes R``."""
+    kind, modes = args.screw if args.screw is not None else (default, None)
+    if args.screw_modes is not None:
+        if kind != "reduced":
+            raise UsageError("--screw-modes applies to --screw reduced only")
+        if modes is not None and modes != args.screw_modes:
+            raise UsageError(f"--screw reduced:{modes} and --screw-modes {args.screw_modes} disagree")
+        modes = args.screw_modes
+    return kind, default_modes if modes is None else modes
+
+
+def _add_screw_options(parser: argparse.ArgumentParser, default: str) -> None:
+    from mbs_models.options import DEFAULT_SCREW_MODES, SCREW_MODES_RANGE
+
+    low, high = SCREW_MODES_RANGE
+    parser.add_argument("--screw", type=_screw, default=None, metavar="beam|reduced[:R]",
+                        help=f"screw of the Exudyn model: the beam elements or the reduced screw with R normal modes (default {default})")
+    parser.add_argument("--screw-modes", type=_count("--screw-modes", low, high), default=None, metavar="R",
+                        help=f"normal modes of the reduced screw, [{low}, {high}] (default {DEFAULT_SCREW_MODES})")
+
+
 def _cmd_crosscheck(args: argparse.Namespace) -> None:
+    from mbs_models.options import DEFAULT_SCREW_MODES
+
     from .crosscheck import cross_check
 
+    screw, modes = _screw_choice(args, "beam", DEFAULT_SCREW_MODES)
     design = _design(args)
     _geometry_notes(design, args)
-    _emit(args, cross_check(design, args.preset, args.contacts, args.n))
+    _emit(args, cross_check(design, args.preset, args.contacts, args.n, screw=screw, screw_modes=modes))
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
@@ -201,6 +235,8 @@ def _cmd_verify(args: argparse.Namespace) -> None:
 def _cmd_frf(args: argparse.Namespace) -> None:
     from .runs import FRFRunSpec, linear_reference, run_frf
 
+    default = FRFRunSpec()
+    screw, modes = _screw_choice(args, default.screw, default.screw_modes)
     design = _design(args)
     _geometry_notes(design, args)
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
@@ -213,6 +249,8 @@ def _cmd_frf(args: argparse.Namespace) -> None:
             directions=directions,  # type: ignore[arg-type]
             modes=args.modes,
             lumped_contacts=args.contacts if args.contacts_given else FRFRunSpec().lumped_contacts,
+            screw=screw,  # type: ignore[arg-type]
+            screw_modes=modes,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -239,6 +277,13 @@ def _cmd_report(args: argparse.Namespace) -> None:
     design = _design(args)
     path = write_report(design, args.out, quick=args.quick, workers=args.workers)
     print(f"report written to {path}")
+
+
+def _frf_default_screw() -> str:
+    from .runs import FRFRunSpec
+
+    spec = FRFRunSpec()
+    return spec.screw if spec.screw == "beam" else f"reduced:{spec.screw_modes}"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -282,6 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", type=_preset_name, default="study-calibrated", help="modelling preset (default study-calibrated)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N", help="contact fidelity (default per-thread)")
     p.add_argument("--n", type=_count("--n", 1, 100), default=8, help="number of elastic modes (default 8)")
+    _add_screw_options(p, "beam")
     _add_common(p)
     p.set_defaults(handler=_cmd_crosscheck)
 
@@ -300,6 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--modes", type=int, choices=(1, 2), default=2, help="analyse f1 only (1) or f1 and f2 (2, default)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
                    help="contact fidelity of the Exudyn model (default: the benchmarked default fidelity)")
+    _add_screw_options(p, _frf_default_screw())
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
     p.add_argument("--out", metavar="DIR", help="write every finished amplitude, frf.json and figures here")
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")

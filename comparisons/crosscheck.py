@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from mbs_models.linear import build_linear_model, solve_modes
-from mbs_models.options import ModelOptions
+from mbs_models.options import DEFAULT_SCREW_MODES, SCREW_KINDS, SCREW_MODES_RANGE, ModelOptions
 from mbs_models.parameters import PRSADesign
 from mbs_models.presets import get_preset
 
@@ -39,6 +39,23 @@ def parse_contacts(text: str) -> int | None:
         if n >= 1:
             return n
     raise ValueError(f"--contacts must be 'per-thread' or 'lumped:N' with N >= 1, got {text!r}")
+
+
+def parse_screw(text: str) -> tuple[str, int | None]:
+    """``beam`` -> ("beam", None), ``reduced`` -> ("reduced", None), ``reduced:R`` ->
+    ("reduced", R) with R in :data:`mbs_models.options.SCREW_MODES_RANGE` (ValueError otherwise)."""
+    low, high = SCREW_MODES_RANGE
+    if text in SCREW_KINDS:
+        return text, None
+    if text.startswith("reduced:"):
+        try:
+            modes = int(text.split(":", 1)[1])
+        except ValueError:
+            modes = None
+        if modes is not None and low <= modes <= high:
+            return "reduced", modes
+        raise ValueError(f"--screw {text} is out of range; allowed reduced:R with R in [{low}, {high}]")
+    raise ValueError(f"--screw must be 'beam', 'reduced' or 'reduced:R' with R in [{low}, {high}], got {text!r}")
 
 
 def _elastic(result: Any, count: int) -> tuple[np.ndarray, list[str]]:
@@ -63,6 +80,8 @@ class CrossCheck:
     study_form_hz: tuple[float, ...]
     per_thread_hz: tuple[float, ...] | None
     preload: dict[str, Any]
+    screw: str = "beam"
+    screw_coordinates: int | None = None
 
     @property
     def rel_diff(self) -> list[float]:
@@ -75,7 +94,9 @@ class CrossCheck:
             "contacts": self.contacts,
             "rollers": self.rollers,
             "contact_elements": self.contact_elements,
-            "beam_element": "ObjectBeamGeometricallyExact",
+            "beam_element": "ObjectBeamGeometricallyExact" if self.screw == "beam" else "ObjectGenericODE2 (reduced screw)",
+            "screw": self.screw,
+            "screw_coordinates": self.screw_coordinates,
             "dof": self.dof,
             "linear_hz": list(self.linear_hz),
             "exudyn_hz": list(self.exudyn_hz),
@@ -99,7 +120,9 @@ class CrossCheck:
         lines = [
             f"Cross-check: Exudyn linearisation vs linear FE model, preset {self.preset}, contacts {self.contacts}",
             f"  Exudyn: {self.rollers} rollers, {self.contact_elements} contact springs, {self.dof} coordinates, "
-            f"beam {d['beam_element']}; linear model: roller form, {self.linear_dof} DOF",
+            f"screw {self.screw}: {d['beam_element']}"
+            + (f", {self.screw_coordinates} modal coordinates" if self.screw_coordinates else "")
+            + f"; linear model: roller form, {self.linear_dof} DOF",
             f"  preload: static axial displacement {d['preload']['displacement_um']:.4f} um "
             f"(contact laws {d['preload']['expected_displacement_um']:.4f} um), "
             f"negative eigenvalues: {d['preload']['negative_eigenvalues']}",
@@ -113,12 +136,17 @@ class CrossCheck:
                 f"{100 * d['rel_diff'][i]:>9.4f}%{100 * d['same_element_rel_diff'][i]:>11.2e}%"
                 f"{self.study_form_hz[i]:>12.3f}"
             )
-        lines += [
-            "",
-            "  diff: Exudyn vs the cubic Timoshenko element (discretisation of Exudyn's linear element);",
-            "  same elem.: vs the linear model on Exudyn's element ('exudyn-linear'): round-off;",
-            "  study form: rollers as point masses on the screw instead of bodies.",
-        ]
+        if self.screw == "beam":
+            notes = [
+                "  diff: Exudyn vs the cubic Timoshenko element (discretisation of Exudyn's linear element);",
+                "  same elem.: vs the linear model on Exudyn's element ('exudyn-linear'): round-off;",
+            ]
+        else:
+            notes = [
+                "  diff: the reduced screw (reduced from the Timoshenko element) vs the linear model: the reduction's error;",
+                "  same elem.: vs the linear model on the full-beam Exudyn model's element ('exudyn-linear');",
+            ]
+        lines += ["", *notes, "  study form: rollers as point masses on the screw instead of bodies."]
         if self.per_thread_hz is not None:
             lines.append(
                 "  lumping vs per-thread (linear model): "
@@ -133,17 +161,26 @@ def cross_check(
     lumped_contacts: int | None = None,
     count: int = 8,
     user_function: str = "symbolic",
+    screw: str = "beam",
+    screw_modes: int = DEFAULT_SCREW_MODES,
 ) -> CrossCheck:
     """Compare the first ``count`` elastic modes of the Exudyn and linear models.
 
     Lumped contacts use the zone mesh with nodes at the lumped positions
     (``MeshSpec(zone_groups=N)``), as the FRF runs do.  ``user_function`` selects
     the Exudyn contact implementation (``"symbolic"`` connectors, or
-    ``"vectorized"``, the FRF runs' default; docs/performance.md).
+    ``"vectorized"``, the FRF runs' default; docs/performance.md).  ``screw =
+    "reduced"`` checks the reduced screw (``ModelOptions.screw``, always with the
+    vectorized contacts) against the same linear models: the difference to the
+    Timoshenko column is then the reduction's error, since the reduced screw
+    starts from that element.
     """
     from mbs_models.exudyn import build_exudyn_model, linearized_modes, solve_preload
 
     options: ModelOptions = get_preset(preset).options_for("roller").at_contact_fidelity(lumped_contacts)
+    options = replace(options, screw=screw, screw_modes=screw_modes)  # type: ignore[arg-type]
+    if screw == "reduced":
+        user_function = "vectorized"
     linear_model = build_linear_model(design, options)
     linear = solve_modes(linear_model, count + 12)
     linear_hz, labels = _elastic(linear, count)
@@ -175,4 +212,6 @@ def cross_check(
         study_form_hz=tuple(float(f) for f in study_hz),
         per_thread_hz=per_thread,
         preload=preload.to_dict(),
+        screw=screw if screw == "beam" else f"reduced:{screw_modes}",
+        screw_coordinates=None if model.reduced_screw is None else model.reduced_screw.size,
     )

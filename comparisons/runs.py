@@ -52,7 +52,7 @@ from typing import Any, Callable, Literal, Sequence
 import numpy as np
 
 from mbs_models.linear import build_linear_model, modal_damping_ratios, solve_modes
-from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOptions
+from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DEFAULT_SCREW_MODES, DampingSpec, ModelOptions, ScrewKind
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
 from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
@@ -65,6 +65,10 @@ Direction = Literal["up", "down"]
 
 #: Default amplitudes as fractions of each mode's linear contact-loss force estimate.
 AMPLITUDE_FRACTIONS = (0.05, 0.4, 1.0)
+#: Relative Newton tolerance of the runs with the reduced screw (docs/performance.md: at
+#: the axial mode's contact loss, 300 N, it moves the first-harmonic amplitude by < 0.1 %
+#: and the onset not at all, against 1e-6; the beam runs keep 1e-6).
+REDUCED_SCREW_NEWTON_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)
@@ -104,6 +108,17 @@ class FRFRunSpec:
         Frequencies per band for ``method="stepped"``.
     damping : DampingSpec or None
         Damping of the models; ``None`` = the preset's (docs/frf.md).
+    screw : {"beam", "reduced"}
+        Screw of the Exudyn model (``ModelOptions.screw``): the reduced screw by default
+        (within the accuracy targets of the per-thread full beam and about 3 x faster
+        than the beam at the same contact fidelity, docs/performance.md); ``beam`` is
+        the reference.
+    screw_modes : int
+        Normal modes of the reduced screw (``ModelOptions.screw_modes``).
+    newton_relative_tolerance : float or None
+        Relative Newton tolerance of the time integration (:func:`mbs_models.exudyn.simulate`);
+        ``None`` = :data:`REDUCED_SCREW_NEWTON_TOLERANCE` for the reduced screw, 1e-6 (the
+        ``simulate`` default) for the beam (docs/performance.md).
     """
 
     preset: str = "study-calibrated"
@@ -122,9 +137,13 @@ class FRFRunSpec:
     force_direction: tuple[float, float, float] | None = None
     stepped_points: int = 21
     damping: DampingSpec | None = None
+    screw: ScrewKind = "reduced"
+    screw_modes: int = DEFAULT_SCREW_MODES
+    newton_relative_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         get_preset(self.preset)
+        ModelOptions(screw=self.screw, screw_modes=self.screw_modes)  # their checks
         if self.amplitudes_n is not None:
             amplitudes = tuple(float(a) for a in self.amplitudes_n)
             if not amplitudes or any(not (a > 0.0 and math.isfinite(a)) for a in amplitudes):
@@ -156,8 +175,19 @@ class FRFRunSpec:
             direction = np.asarray(self.force_direction, dtype=float)
             if direction.shape != (3,) or abs(np.linalg.norm(direction) - 1.0) > 1e-9:
                 raise ValueError(f"force_direction must be a unit 3-vector, got {self.force_direction!r}")
+        if self.newton_relative_tolerance is not None and not (0.0 < self.newton_relative_tolerance <= 1e-2):
+            raise ValueError(
+                f"newton_relative_tolerance = {self.newton_relative_tolerance!r} is out of range; allowed (0, 0.01]"
+            )
         if self.stepped_points < 3:
             raise ValueError(f"stepped_points = {self.stepped_points!r} is out of range; allowed [3, inf)")
+
+    @property
+    def relative_tolerance(self) -> float:
+        """The relative Newton tolerance the runs use (``newton_relative_tolerance`` resolved)."""
+        if self.newton_relative_tolerance is not None:
+            return self.newton_relative_tolerance
+        return REDUCED_SCREW_NEWTON_TOLERANCE if self.screw == "reduced" else 1e-6
 
     def to_dict(self) -> dict[str, Any]:
         return json.loads(json.dumps(asdict(self)))
@@ -208,6 +238,7 @@ def model_options(spec: FRFRunSpec) -> ModelOptions:
     the small-amplitude peaks within 0.5 % of the per-thread, study-mesh model).
     """
     options = get_preset(spec.preset).options_for("roller").at_contact_fidelity(spec.lumped_contacts)
+    options = replace(options, screw=spec.screw, screw_modes=spec.screw_modes)
     return options if spec.damping is None else replace(options, damping=spec.damping)
 
 
@@ -464,6 +495,7 @@ def run_job(
             check_contacts_every_step=True,
             on_step=report,
             adaptive_step=True,
+            relative_tolerance=spec.relative_tolerance,
         )
         if progress is not None:
             progress.put(max(0, _steps(plan, spec) - 250 * (record.steps // 250)))
