@@ -30,7 +30,7 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
     sys.path.insert(0, str(ROOT))
 
 from mbs_models.mesh import MeshSpec  # noqa: E402
-from mbs_models.options import DEFAULT_LUMPED_CONTACTS, ModelOptions  # noqa: E402
+from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DEFAULT_SCREW_MODES, ModelOptions  # noqa: E402
 from comparisons.runs import FRFRunSpec  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
@@ -51,6 +51,8 @@ class Fidelity:
     omega_h: float
     user_function: str = "vectorized"
     coarse_refinement: int = 1
+    screw: str = "beam"
+    screw_modes: int = DEFAULT_SCREW_MODES
 
     @property
     def mesh(self) -> MeshSpec:
@@ -65,7 +67,8 @@ class Fidelity:
         mesh = "study mesh" if self.zone_groups is None else f"zone nodes at {self.zone_groups} groups"
         if self.coarse_refinement != 1:
             mesh += f", coarse x{self.coarse_refinement}"
-        return f"{contacts}, {mesh}"
+        screw = "" if self.screw == "beam" else f", reduced screw ({self.screw_modes} modes)"
+        return f"{contacts}, {mesh}{screw}"
 
 
 #: The default fidelity chosen by the convergence study (docs/performance.md).
@@ -77,7 +80,8 @@ REFERENCE_FIDELITY = Fidelity(lumped_contacts=None, zone_groups=None, omega_h=FR
 def exudyn_options(fidelity: Fidelity, **changes: Any) -> ModelOptions:
     """The FRF runs' model options (preset in roller form) at ``fidelity``."""
     return get_preset(PRESET).options_for(
-        "roller", lumped_contacts=fidelity.lumped_contacts, mesh=fidelity.mesh, **changes
+        "roller", lumped_contacts=fidelity.lumped_contacts, mesh=fidelity.mesh, screw=fidelity.screw,
+        screw_modes=fidelity.screw_modes, **changes
     )
 
 

@@ -7,7 +7,8 @@ Each function returns one JSON object (see docs/performance.md for the keys).
   Hertz springs, and the default fidelity with the Hertz springs.
 * :func:`sim_rate`: wall seconds per simulated second at the time step that
   keeps peaks within 0.5 % up to 1 kHz, per-thread and default fidelity.
-* :func:`frf_default`: wall time of the default ``prsa frf`` run.
+* :func:`frf_default`: wall time of the default ``prsa frf`` run, and of the run
+  with the beam screw (the default before the reduced screw) in the same benchmark.
 """
 
 from __future__ import annotations
@@ -206,7 +207,11 @@ def _summarise_run(out_dir: Path, data: dict[str, Any] | None) -> dict[str, Any]
         summary["workers"] = data.get("workers")
         summary["run_wall_s"] = data.get("wall_s")
         spec = data.get("spec", {})
-        summary["spec"] = {k: spec.get(k) for k in ("lumped_contacts", "omega_h", "amplitudes_n", "directions", "modes")}
+        summary["spec"] = {
+            k: spec.get(k)
+            for k in ("lumped_contacts", "omega_h", "amplitudes_n", "directions", "modes", "screw", "screw_modes",
+                      "newton_relative_tolerance")
+        }
         bands = data.get("bands") or []
         summary["omega_h_used"] = [2 * math.pi * b["high_hz"] * b["time_step_s"] for b in bands if "time_step_s" in b]
     return summary
@@ -214,8 +219,22 @@ def _summarise_run(out_dir: Path, data: dict[str, Any] | None) -> dict[str, Any]
 
 def frf_default(quick: bool = False) -> dict[str, Any]:
     """Wall time of ``prsa frf --out DIR --json`` (the default run: three
-    amplitudes, two modes, up and down; ``--quick``: one 1 N amplitude, up)."""
+    amplitudes, two modes, up and down; ``--quick``: one 1 N amplitude, up), and in
+    the same benchmark the run as it was before the reduced screw became the
+    default (``--screw beam``: the beam screw, relative Newton tolerance 1e-6)
+    under ``before``."""
     extra = ["--direction", "up", "--amplitudes", "1"] if quick else []
+    before = _frf_run(extra + ["--screw", "beam"], quick)
+    after = _frf_run(extra, quick)
+    after["before"] = before
+    after["wall_s_screw_beam"] = before["wall_s"]
+    after["speedup_vs_screw_beam"] = before["wall_s"] / after["wall_s"]
+    after["peak_rss_mb"] = peak_rss_mb()
+    return after
+
+
+def _frf_run(extra: list[str], quick: bool) -> dict[str, Any]:
+    """One ``prsa frf --out DIR --json [extra]`` run, timed."""
     out_dir = Path(tempfile.mkdtemp(prefix="prsa-frf-bench-"))
     try:
         via = "prsa frf (CLI)"

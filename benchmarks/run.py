@@ -13,8 +13,12 @@ resident set of the benchmark process and of any process it waited for):
   peak accuracy up to 1 kHz, per-thread and default fidelity (target: default
   >= 10 x faster);
 * ``frf_default``: wall time of the default ``prsa frf --out DIR --json``
-  (target: < 5 min on 2 cores);
-* ``linear``: the linear FE model (``benchmarks/linear.py``).
+  (target: < 5 min on 2 cores), and of ``--screw beam`` (the default before the
+  reduced screw) in the same benchmark;
+* ``linear``: the linear FE model (``benchmarks/linear.py``);
+* ``reduced_screw``: the reduced screw against the per-thread full-beam model and
+  the default fidelity: speed, frequencies, small-amplitude peaks, contact loss
+  (``benchmarks/reduced_screw.py``).
 
 ``--quick`` shortens every benchmark (fewer steps; ``prsa frf`` with one
 amplitude of 1 N, up sweeps only) and is marked in the output.  The full set
@@ -38,7 +42,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 RESULTS = HERE / "results.json"
-BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "linear")
+BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "linear", "reduced_screw")
 
 
 def _child(name: str, quick: bool) -> dict[str, Any]:
@@ -49,6 +53,10 @@ def _child(name: str, quick: bool) -> dict[str, Any]:
         from benchmarks.linear import measure
 
         return {**measure(5 if quick else 20), "quick": quick, "peak_rss_mb": peak_rss_mb()}
+    if name == "reduced_screw":
+        from benchmarks.reduced_screw import reduced_screw
+
+        return reduced_screw(quick)
     from benchmarks import nonlinear
 
     if name == "step_cost":
@@ -107,6 +115,41 @@ def _print(name: str, r: dict[str, Any]) -> None:
             used = ", ".join(f"{w:.3g}" for w in r.get("omega_h_used", []))
             print(f"  spec: {r['spec']}; omega h used per mode: {used}")
         print(f"  summed RSS of the process tree (sampled): {r['peak_total_rss_mb']:.0f} MB")
+        before = r.get("before")
+        if before:
+            print(f"  before (same benchmark run): {before['wall_s']:.0f} s wall ({before['command']}; {before['steps']} steps, "
+                  f"{before['ms_per_step'] or float('nan'):.2f} ms/step; all completed: {before['all_completed']}); "
+                  f"speed-up {r['speedup_vs_screw_beam']:.2f}x")
+    elif name == "reduced_screw":
+        rates = r["details"]["sim_rate"]
+        print(f"reduced_screw{q}: wall s per simulated s (h = {rates['time_step_s']:.3g} s; fastest of the interleaved repetitions)")
+        for tol in ("1e-06", "1e-04", "1e-03"):
+            at = rates.get(tol)
+            if at is None:
+                continue
+            print(f"  Newton relative tolerance {tol}:")
+            for key in ("reduced", "full", "default"):
+                print(f"    {key:8s} {at['wall_s_per_sim_s'][key]:8.2f} wall, {at['cpu_s_per_sim_s'][key]:8.2f} CPU "
+                      f"({rates['ode2_coordinates'][key]} coordinates, {rates['contacts'][key]} contacts, "
+                      f"{at['newton_iterations_per_step'][key]:.2f} Newton it./step)")
+            for key, label in (("vs_full", "full"), ("vs_default", "default")):
+                value, target = at[f"speedup_{key}"], rates["targets"][key]
+                print(f"    speed-up vs {label}: {value:.1f}x wall, {at['cpu_speedup_' + key]:.1f}x CPU "
+                      f"(target >= {target:g}x: {'met' if value >= target else 'MISSED'})")
+        for key, target in (("max_frequency_error_pct", 0.5), ("small_amplitude_peak_error_pct", 0.5),
+                            ("contact_loss_amplitude_error_pct", 2.0), ("contact_loss_onset_error_pct", 0.5)):
+            value = r[key]
+            ok = "n/a" if value is None else ("met" if abs(value) <= target else "MISSED")
+            print(f"  {key:34s} {'-' if value is None else format(value, '.4f')} (target <= {target}: {ok})")
+        loose = r["details"]["sweeps"]["newton_tolerance"]
+        for tol, key, errors in ((loose["relative_tolerance"], "reduced", loose["reduced"]),
+                                 (loose["relative_tolerance"], "default", loose["default"]),
+                                 (loose["looser"]["relative_tolerance"], "reduced", loose["looser"]["reduced"])):
+            print(f"  Newton rel. tol. {tol:g}, {key}: contact-loss amplitude error "
+                  f"{errors['max_amplitude_error_pct']}, onset error {errors['max_onset_error_pct']} %")
+        looser = loose["looser"]["small_amplitude_peaks"]
+        print(f"  Newton rel. tol. {loose['looser']['relative_tolerance']:g}, reduced: small-amplitude peak errors "
+              + ", ".join(f"mode {m}: {p['error_pct']}" for m, p in looser.items()) + " %")
     elif name == "linear":
         print(f"linear{q}: {r['dof']} DOF, eigen-solve median {r['eigen_solve_ms_median']:.1f} ms, "
               f"both parameter studies {r['both_studies_s']:.2f} s")
