@@ -65,10 +65,11 @@ Direction = Literal["up", "down"]
 
 #: Default amplitudes as fractions of each mode's linear contact-loss force estimate.
 AMPLITUDE_FRACTIONS = (0.05, 0.4, 1.0)
-#: Relative Newton tolerance of the runs with the reduced screw (docs/performance.md: at
-#: the axial mode's contact loss, 300 N, it moves the first-harmonic amplitude by < 0.1 %
-#: and the onset not at all, against 1e-6; the beam runs keep 1e-6).
-REDUCED_SCREW_NEWTON_TOLERANCE = 1e-4
+#: Relative Newton tolerance of the runs with the reduced screw (docs/performance.md:
+#: with it the reduced screw's 300 N contact-loss response and small-amplitude peaks stay
+#: within the targets of the per-thread full beam, and a step takes one Newton iteration;
+#: the beam runs keep the simulate default 1e-6, the reference).
+REDUCED_SCREW_NEWTON_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
