@@ -8,6 +8,8 @@ beam        beam element matrices (Timoshenko, Euler-Bernoulli, Exudyn's lineari
 options     how a design is modelled (form, mesh, supports, stiffness, masses, damping, fidelity)
 contacts    the thread-contact springs (positions, normals, preloads, stiffness, laws)
 linear      linear FE model and eigen-solver, receptances
+reduction   modal and component-mode reduction (shared building block)
+screw_reduction  the screw beam reduced by component modes (the reduced Exudyn screw)
 labels      the one mode labeller of both models
 presets     named, documented modelling presets
 exudyn      the Exudyn multibody model (the one package that imports exudyn)

@@ -3,6 +3,7 @@
 Modules: ``system`` (imports, settings, rotations, checks), ``context`` (builder state),
 ``kinematics`` (contact-point kinematics), ``contacts`` (contact laws, connectors, the
 vectorized contacts), ``screw`` (beam elements, supports, damping, added masses),
+``reduced_screw`` (the reduced screw: one ``ObjectGenericODE2`` on modal coordinates),
 ``bodies`` (rollers, nut), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
 (:func:`build_hertz_oscillator`), ``preload`` (:func:`solve_preload`), ``linearize``
 (:func:`linearized_modes`), ``energy`` (:func:`mechanical_energy_j`), ``simulate``
@@ -34,6 +35,12 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
   O(h^2) in bending; on the study mesh the full model's first ten frequencies
   lie 1e-5 (contact-dominated rocking) to 0.9 % (bending, 5.4 kHz) above those
   with the end-load-exact IIE Timoshenko element.
+* **Reduced screw** (``ModelOptions.screw = "reduced"``): instead of the beam elements,
+  the component-mode reduction ``u = T eta`` of the linear beam
+  (:mod:`mbs_models.screw_reduction`) as one ``ObjectGenericODE2`` with constant
+  ``M_r, C_r, K_r`` on a ``NodeGenericODE2``; the contacts see it through the rows
+  ``n . N(z) T`` of the vectorized gap map, the preload and the actuation act on eta
+  as generalised forces (:mod:`mbs_models.exudyn.reduced_screw`, docs/exudyn.md).
 * **Rollers:** ``ObjectRigidBody`` at ``ContactSet.roller_centres_m`` with
   ``design.roller_mass_kg`` and ``design.roller_inertia_kg_m2``.  The carrier and
   ring gear are the four springs of :func:`mbs_models.linear._carrier_springs`
