@@ -23,8 +23,6 @@ from .contacts import (
 from .context import _Context, _new_system
 from .kinematics import _body_end, _End, _ground_end, _screw_end
 from .reduced_screw import _add_modal_actuation, _add_reduced_screw, _ModalActuation
-
-
 from .screw import _add_screw
 from .system import (
     CONTACT_LAWS,
@@ -116,7 +114,9 @@ def build_exudyn_model(
     options : ModelOptions
         Both forms are supported (``study``: series springs from the screw flank
         points to ground; ``roller``: the reference topology, see the module
-        docstring); ``bare`` gives the free screw alone.
+        docstring); ``bare`` gives the free screw alone; ``screw = "reduced"`` the
+        reduced screw (with the vectorized Hertz law or the linear law; the force
+        point and the response point get static correction modes).
     contact_law : {"hertz", "linear"}
         Unilateral Hertz law through a user function, or built-in linear springs
         of the contacts' tangent stiffness (one ``ObjectGenericODE2``).

@@ -182,18 +182,21 @@ def test_full_size_frequencies_within_half_a_percent_of_the_per_thread_beam() ->
 
 @pytest.mark.slow
 def test_full_size_contact_loss_sweep_within_the_targets() -> None:
-    """The axial mode at 300 N (contact loss), up sweep at 4 x the default rate for both
-    models: first-harmonic amplitude within 2 %, contact-loss onset within 0.5 %."""
+    """The axial mode at 300 N (contact loss), down sweep at twice the default rate for
+    both models, as prsa frf runs them (the reduced screw at its Newton tolerance, the
+    beam at 1e-6): first-harmonic amplitude within 2 %, contact-loss onset within 0.5 %
+    (benchmark, full rate: 0.13 % and 0)."""
     from comparisons.runs import FRFRunSpec, plan_run, run_job
     from mbs_models.parameters import design_to_toml
 
     design = PRSADesign()
-    reference = FRFRunSpec(lumped_contacts=None, directions=("up",), rate_factor=4.0)
+    common = {"directions": ("down",), "rate_factor": 2.0}
+    reference = FRFRunSpec(lumped_contacts=None, screw="beam", **common)
     plan = plan_run(design, reference)[0][1]
     amplitude = max(plan.amplitudes_n)
     results = [
         run_job(design_to_toml(design), spec, plan, amplitude, None)["sweeps"][0]
-        for spec in (reference, FRFRunSpec(screw="reduced", directions=("up",), rate_factor=4.0))
+        for spec in (reference, FRFRunSpec(screw="reduced", **common))
     ]
     full, reduced = results
     assert full["contact_loss"] and reduced["contact_loss"]
