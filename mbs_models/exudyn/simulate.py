@@ -313,13 +313,31 @@ def _apply_initial_offset(model: ExudynModel, offset: tuple[np.ndarray, np.ndarr
 def ode2_offset_from_linear(model: ExudynModel, displacement: np.ndarray, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exudyn ODE2 offsets of a state given on the linear model's full DOF vector.
 
-    Uses :meth:`ExudynModel.linear_dof_map` (screw ``ux, uy, uz, rx, ry`` = Exudyn
-    ``q0, q1, q2, q3, -q5`` at small rotations; rollers and nut one to one); the
-    locked torsion coordinates stay 0.
+    Beam screw: :meth:`ExudynModel.linear_dof_map` (screw ``ux, uy, uz, rx, ry`` =
+    Exudyn ``q0, q1, q2, q3, -q5`` at small rotations; rollers and nut one to one;
+    the locked torsion coordinates stay 0).  Reduced screw: the screw's modal
+    coordinates by the mass-weighted projection ``eta = T^T M_s u_screw`` (``T^T M_s T
+    = I``: exact for a state in the span of ``T``), rollers and nut one to one.
     """
-    ex, lin, sign = model.linear_dof_map()
+    u = np.asarray(displacement, dtype=float)
+    v = np.asarray(velocity, dtype=float)
     dq = np.zeros(model.ode2_size)
     dv = np.zeros(model.ode2_size)
-    dq[ex] = sign * np.asarray(displacement, dtype=float)[lin]
-    dv[ex] = sign * np.asarray(velocity, dtype=float)[lin]
+    screw = model.reduced_screw
+    if screw is None:
+        ex, lin, sign = model.linear_dof_map()
+        dq[ex] = sign * u[lin]
+        dv[ex] = sign * v[lin]
+        return dq, dv
+    n_screw = screw.basis.shape[0]
+    project = screw.basis.T @ screw.dof_mass
+    modal = model.screw_modal_index()
+    dq[modal] = project @ u[:n_screw]
+    dv[modal] = project @ v[:n_screw]
+    mbs = model.mbs
+    bodies = list(model.roller_nodes) + ([model.nut_node] if model.nut_node is not None else [])
+    for j, node in enumerate(bodies):
+        start = int(mbs.GetNodeODE2Index(node))
+        dq[start : start + 6] = u[n_screw + 6 * j : n_screw + 6 * j + 6]
+        dv[start : start + 6] = v[n_screw + 6 * j : n_screw + 6 * j + 6]
     return dq, dv

@@ -407,13 +407,15 @@ def test_hunt_crossley_needs_the_vectorized_contacts() -> None:
     assert preload.force_error < 1e-6
 
 
-def test_initial_offset_from_a_linear_mode_is_a_free_vibration_of_that_mode() -> None:
-    """A linear mode shape mapped to Exudyn's coordinates (ode2_offset_from_linear) and
-    released without damping vibrates at the mode's frequency with the mode's amplitude
-    at the sensor: the mapping of DOF and signs is right."""
+@pytest.mark.parametrize("screw", ["beam", "reduced"])
+def test_initial_offset_from_a_linear_mode_is_a_free_vibration_of_that_mode(screw: str) -> None:
+    """A linear mode shape mapped to Exudyn's coordinates (ode2_offset_from_linear: the
+    beam's node coordinates, or the reduced screw's modal projection) and released
+    without damping vibrates at the mode's frequency with the mode's amplitude at the
+    sensor: the mapping of DOF and signs is right."""
     from mbs_models.linear import build_linear_model, solve_modes
 
-    options = ModelOptions(form="roller", beam_theory="exudyn-linear")
+    options = ModelOptions(form="roller", beam_theory="exudyn-linear" if screw == "beam" else "timoshenko", screw=screw)
     linear = solve_modes(build_linear_model(REDUCED, options), 20)
     axial = linear.first_of("axial")
     f = float(linear.frequencies_hz[axial])
@@ -428,7 +430,7 @@ def test_initial_offset_from_a_linear_mode_is_a_free_vibration_of_that_mode() ->
     record = em.simulate(model, periods / f, 1.0 / (f * 200), progress=False, spectral_radius=1.0, initial_offset=offset)
     z = record.displacement_m[:, 2]
     assert record.completed
-    assert z[0] == pytest.approx(scale * (sensor @ shape), rel=1e-6)
+    assert z[0] == pytest.approx(scale * (sensor @ shape), rel=1e-6 if screw == "beam" else 1e-3)
     assert np.max(np.abs(z)) == pytest.approx(abs(z[0]), rel=0.01)
     # period from the zero crossings
     t = record.time_s
