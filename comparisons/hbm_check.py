@@ -68,6 +68,7 @@ class CheckSettings:
     seed: float = 0.02
     max_unstable_periods: float = 200.0
     include_unstable: bool = True
+    few_points: bool = False
 
     def unstable_periods_for(self, growth_rate_per_s: float, frequency_hz: float) -> float:
         """Periods for a perturbation of ``seed`` to grow to half the response at ``growth_rate``."""
@@ -222,8 +223,13 @@ def _nearest(indices: np.ndarray, f: np.ndarray, target: float) -> int:
     return int(indices[np.argmin(np.abs(f[indices] - target))])
 
 
-def check_points(branch: HBMBranch, damping_ratio: float) -> list[int]:
-    """Indices of branch points to check (module docstring), distinct, in path order."""
+def check_points(branch: HBMBranch, damping_ratio: float, few: bool = False) -> list[int]:
+    """Indices of branch points to check (module docstring), distinct, in path order.
+
+    ``few``: the report's shorter set -- without folds the peak and one half-power
+    width either side (3), with folds one point below and one above the region and,
+    inside it, one point on each branch at its middle (5).
+    """
     b = branch.branch
     f = branch.frequency_hz
     if f.size == 0:
@@ -236,14 +242,15 @@ def check_points(branch: HBMBranch, damping_ratio: float) -> list[int]:
         f_low, f_high = folds[0], folds[-1]
         chosen.append(_nearest(all_idx, f, f_low - width))
         chosen.append(_nearest(all_idx, f, f_high + width))
-        for target in (0.5 * (f_low + f_high), f_low + 0.25 * (f_high - f_low)):
+        targets = (0.5 * (f_low + f_high),) if few else (0.5 * (f_low + f_high), f_low + 0.25 * (f_high - f_low))
+        for target in targets:
             for segment in _segments(branch):
                 lo, hi = f[segment].min(), f[segment].max()
                 if lo <= target <= hi:
                     chosen.append(_nearest(segment, f, target))
     else:
         peak = b.peak.frequency_hz if b.peak else float(f[int(np.argmax(b.response_amplitude))])
-        for offset in (-3.0, -1.0, 0.0, 0.5, 1.0, 3.0):
+        for offset in ((-1.0, 0.0, 1.0) if few else (-3.0, -1.0, 0.0, 0.5, 1.0, 3.0)):
             chosen.append(_nearest(all_idx, f, peak + offset * width))
     return sorted(set(chosen))
 
@@ -391,7 +398,7 @@ def run_check(
         for branch in result.branches_of(plan.mode):
             if wanted is not None and branch.amplitude_n not in wanted:
                 continue
-            for index in check_points(branch, plan.damping_ratio):
+            for index in check_points(branch, plan.damping_ratio, settings.few_points):
                 stable = bool(branch.branch.stable[index])
                 if not stable and not settings.include_unstable:
                     continue

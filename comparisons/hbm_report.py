@@ -19,10 +19,18 @@ def _unstable_ranges(branch: Any) -> str:
             start = i
         if (stable[i] or i == f.size - 1) and start is not None:
             stop = i if not stable[i] else i - 1
-            lo, hi = sorted((f[start], f[stop]))
+            lo, hi = float(np.min(f[start : stop + 1])), float(np.max(f[start : stop + 1]))
             ranges.append(f"{fixed(lo, 1)}–{fixed(hi, 1)}")
             start = None
     return ", ".join(ranges) if ranges else "none"
+
+
+def _exudyn_model_text(data: Any) -> str:
+    spec = data.frf_spec
+    screw = getattr(spec, "screw", "beam")
+    if screw == "reduced":
+        return f"the screw reduced by component modes ({getattr(spec, 'screw_modes', '')} normal modes plus static corrections) as one ObjectGenericODE2"
+    return "the screw as geometrically exact beam elements"
 
 
 def sweep_bias_rows(hbm: Any, frf: Any) -> list[list[Any]]:
@@ -100,7 +108,8 @@ def hbm_section(data: Any, files: Any) -> str:
         worst = check.max_stable_error
         text += (
             "\n\n### The independent check: Exudyn steady states\n\n"
-            "Each point starts the Exudyn model (beam screw, rigid rollers, the unilateral Hertz spring-dampers, no reduction) "
+            f"Each point starts the Exudyn model at the time-domain runs' fidelity ({_exudyn_model_text(data)}, rigid rollers "
+            "as Exudyn bodies, the unilateral Hertz spring-dampers; independent of the HB's modal reduction of the whole system) "
             f"on an HB solution and integrates {check.settings.steps_per_period} steps per period: a point started on a stable "
             f"branch must stay within ±{100 * check.tolerance:g} % of it; one started on an unstable branch is seeded with a "
             f"{100 * check.settings.seed:g} % random perturbation over all reduced modes and must leave it "

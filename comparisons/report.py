@@ -45,9 +45,10 @@ logger = logging.getLogger(__name__)
 MODE_PRESETS = ("study", "study-calibrated", "study-calibrated-support")
 STUDY_PRESETS = ("study-calibrated", "study-calibrated-support")
 STUDY_PARAMETERS = ("contact-angle", "roller-radius")
-#: The report's time-domain check of the HB: the highest amplitude of each mode, stable
-#: and unstable starts (unstable ones for at most 80 periods).
-REPORT_CHECK = CheckSettings(max_unstable_periods=80.0)
+#: The report's time-domain check of the HB: the highest amplitude of each mode, the
+#: shorter point set (3 per branch without folds, 5 with), 24 periods to settle from an HB
+#: start, unstable starts for at most 80 periods (the full check: tests/comparisons/test_slow.py).
+REPORT_CHECK = CheckSettings(max_unstable_periods=80.0, settle_periods=24.0, few_points=True)
 
 
 def quick_spec() -> FRFRunSpec:

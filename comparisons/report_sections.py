@@ -237,14 +237,17 @@ def frf_section(data: Any, files: Files) -> str:
         files.datum("frf_run/", "checkpoints and time records of every job (JSON + NPZ)")
     plot_frf_run(run, files.path("frf.png"), data.frf_reference)
     plot_backbones(run, files.path("backbones.png"))
+    from .runs import CONTACT_LOSS_CAVEAT, JUMP_CAVEAT
+
+    short = {CONTACT_LOSS_CAVEAT: "contacts opened (a)", JUMP_CAVEAT: "jump (b)"}
     peak_rows, csv_rows = [], []
     for s in sorted(run.sweeps(), key=lambda s: (s.mode, s.amplitude_n, s.direction != "up")):
         note = "" if s.completed else f"stopped: {s.message}"
         if s.caveats:
-            note = "; ".join((note,) + s.caveats if note else s.caveats)
+            note = "; ".join(((note,) if note else ()) + tuple(short.get(c, c) for c in s.caveats))
         peak_rows.append([f"f{s.mode} ({s.label})", number(s.amplitude_n), s.direction, fixed(s.natural_frequency_hz, 2),
-                          number(s.damping_ratio), fixed(s.peak_frequency_hz, 2), number(s.response_amplitude_um),
-                          yes_no(s.contact_loss), note or "–"])
+                          fixed(s.period_corrected_frequency_hz, 2), number(s.damping_ratio), fixed(s.peak_frequency_hz, 2),
+                          number(s.response_amplitude_um), yes_no(s.contact_loss), note or "–"])
         csv_rows.append([s.mode, s.label, s.amplitude_n, s.direction, s.natural_frequency_hz, s.damping_ratio,
                          s.peak_frequency_hz, s.response_amplitude_um, s.contact_loss, s.contact_loss_onset_hz, note])
     files.csv("peaks.csv", "identified and peak frequencies of every sweep",
@@ -272,9 +275,14 @@ def frf_section(data: Any, files: Files) -> str:
         f"2 (ζ f)², ω h = {number(spec.omega_h)}, free decay of {number(spec.tail_time_constants)} time constants recorded. "
         "Per sweep: the whole-record FFT-ratio FRF with a single-mode fit (natural frequency, damping), the tracking-filter "
         "envelope (peak frequency and first-harmonic response amplitude), and contact loss (any thread contact force "
-        f"reaching 0). Amplitudes: {amplitudes}. Response on the screw axis at the last engaged thread.\n\n"
+        f"reaching 0). Amplitudes: {amplitudes}. Response on the screw axis at the last engaged thread. Screw: "
+        + (f"reduced by component modes ({spec.screw_modes} normal modes + static corrections, docs/exudyn.md)"
+           if getattr(spec, "screw", "beam") == "reduced" else "geometrically exact beam elements") + ".\n\n"
         + plans + "\n\n"
-        + markdown_table(["mode", "F [N]", "sweep", "f identified [Hz]", "ζ", "f peak [Hz]", "A [µm]", "contact loss", "note"], peak_rows)
+        + markdown_table(["mode", "F [N]", "sweep", "f identified [Hz]", "corrected [Hz]", "ζ", "f peak [Hz]", "A [µm]",
+                          "contact loss", "note"], peak_rows)
+        + f"\n\n'corrected': the identified natural frequency corrected for the integrator's period error at the run's step "
+        "(mbs_models.integrator). (a) " + CONTACT_LOSS_CAVEAT + ". (b) " + JUMP_CAVEAT + "."
         + "\n\nJumps (up and down sweeps part beyond the small-amplitude split): "
         + (", ".join(f"f{j['mode']} at {number(j['amplitude_n'])} N (peaks {fixed(j['up_peak_hz'], 1)} / {fixed(j['down_peak_hz'], 1)} Hz)"
                      for j in jumps) if jumps else "none")
@@ -322,11 +330,19 @@ def verification_section(data: Any, files: Files) -> str:
         ["f0 from the sweep FRF [Hz]", fixed(d["f0_identified_hz"], 3), fixed(d["f0_expected_hz"], 3), percent(d["f0_error"], 3)],
         ["f0, Exudyn linearisation [Hz]", fixed(d["exudyn_linear_hz"], 3), fixed(d["f0_expected_hz"], 3),
          percent(d["exudyn_linear_hz"] / d["f0_expected_hz"] - 1, 4)],
-        ["backbone c in f/f0 = 1 − c (A/δ0)²", number(d["backbone_coefficient"]), number(1 / 24), percent(d["backbone_coefficient_error"], 1)],
+        ["backbone c in f/f0 = 1 − c (A/δ0)², sweeps", number(d["backbone_coefficient"]), number(1 / 24), percent(d["backbone_coefficient_error"], 1)],
+        ["backbone c, harmonic balance (NNM)", number(d["hb_backbone_coefficient"]), number(1 / 24), percent(d["hb_backbone_coefficient_error"], 1)],
         ["jump at the highest level", yes_no(d["jump_detected"]), "yes", "–"],
+        ["HB folds at the jump level [Hz]", ", ".join(fixed(f, 1) for f in d["hb_jump_folds_hz"]) or "none", "two", "–"],
     ]
+    c = d["configuration"]
     return (
-        "## Analytic verification: a mass on one preloaded Hertz contact (Exudyn, the sweep pipeline)\n\n"
+        "## Analytic verification: a mass on one preloaded Hertz contact\n\n"
+        f"The sweep/FFT pipeline in the production configuration of `prsa frf` ({c['user_function']} contacts, spectral radius "
+        f"{number(c['spectral_radius'])}, Newton {number(c['relative_tolerance'])} / {number(c['absolute_tolerance'])} N, "
+        f"ω h = {number(c['omega_h'])}, the rate 2 (ζ f)² × {number(c['rate_factor'])}; it differs in its narrower band and one "
+        "degree of freedom, comparisons/verify.py), and the same oscillator by harmonic balance. The sweep's f0 carries the "
+        "integrator's period error at ω h; the sweeps' backbone coefficient their rate bias, which the HB does not have.\n\n"
         + markdown_table(["quantity", "computed", "closed form", "error"], rows)
     )
 
