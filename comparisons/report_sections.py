@@ -281,7 +281,7 @@ def frf_section(data: Any, files: Files) -> str:
         + plans + "\n\n"
         + markdown_table(["mode", "F [N]", "sweep", "f identified [Hz]", "corrected [Hz]", "ζ", "f peak [Hz]", "A [µm]",
                           "contact loss", "note"], peak_rows)
-        + f"\n\n'corrected': the identified natural frequency corrected for the integrator's period error at the run's step "
+        + "\n\n'corrected': the identified natural frequency corrected for the integrator's period error at the run's step "
         "(mbs_models.integrator). (a) " + CONTACT_LOSS_CAVEAT + ". (b) " + JUMP_CAVEAT + "."
         + "\n\nJumps (up and down sweeps part beyond the small-amplitude split): "
         + (", ".join(f"f{j['mode']} at {number(j['amplitude_n'])} N (peaks {fixed(j['up_peak_hz'], 1)} / {fixed(j['down_peak_hz'], 1)} Hz)"
