@@ -29,7 +29,7 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
     unstable one) and the sweep envelopes of a time-domain FRF run (up and down dotted,
     thin)."""
     plans = list(result.plans)
-    fig, axes = plt.subplots(1, len(plans), figsize=(6.2 * len(plans), 4.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(plans), figsize=(6.4 * len(plans), 6.0), squeeze=False)
     for col, plan in enumerate(plans):
         ax = axes[0, col]
         branches = result.branches_of(plan.mode)
@@ -48,8 +48,10 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
                 for sweep in frf_run.sweeps(plan.mode):
                     if sweep.amplitude_n == hb.amplitude_n and sweep.envelope is not None:
                         env = sweep.envelope
-                        style = (0, (1, 1)) if sweep.direction == "up" else (0, (4, 2))
-                        ax.plot(env.frequency_hz, 1e6 * env.amplitude, ls=style, color=color, lw=0.9, alpha=0.8)
+                        lo, hi = sweep.band_hz
+                        inner = (env.frequency_hz > lo + 0.03 * (hi - lo)) & (env.frequency_hz < hi - 0.03 * (hi - lo))
+                        style = (0, (1, 1)) if sweep.direction == "up" else (0, (4, 2))  # (the force tapers at the band ends)
+                        ax.plot(env.frequency_hz[inner], 1e6 * env.amplitude[inner], ls=style, color=color, lw=0.9, alpha=0.8)
         for bb in result.backbones:
             if bb.mode == plan.mode and bb.frequency_hz.size:
                 ax.plot(bb.frequency_hz, 1e6 * bb.backbone.response_amplitude, "-", color="k", lw=1.1, label="backbone")
@@ -71,7 +73,7 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
         ax.set_ylabel(f"first-harmonic response, {plan.channel} [µm]")
         ax.set_title(f"f{plan.mode} ({plan.label}): linear {plan.linear_hz:.1f} Hz", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7, loc="upper left", ncol=2)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, frameon=False)
     fig.suptitle(f"Harmonic balance (H = {result.spec.harmonics}, {result.coordinates} coordinates), preset {result.spec.preset}",
                  fontsize=10)
     fig.tight_layout()

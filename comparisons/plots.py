@@ -149,7 +149,7 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
             f, h = linear[plan.mode]
             ax_m.semilogy(f, np.abs(h) * 1e6, ":", color="k", lw=1.4, label="linear model")
             ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), ":", color="k", lw=1.4)
-        ax_m.set_title(f"mode {plan.mode}: {plan.label}, {plan.channel} response (linear {plan.linear_hz:.1f} Hz)", fontsize=9)
+        ax_m.set_title(f"f{plan.mode} ({plan.label}), {plan.channel} response (linear {plan.linear_hz:.1f} Hz)", fontsize=9)
         ax_m.set_ylabel("|H| [µm/N]")
         ax_p.set_ylabel("phase [deg]")
         ax_p.set_xlabel("frequency [Hz]")
@@ -162,7 +162,7 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
     return _save(fig, path)
 
 
-def plot_backbones(run: "Any", path: str | Path) -> Path:
+def plot_backbones(run: "Any", path: str | Path, hbm: "Any | None" = None) -> Path:
     """Peak frequency against the response amplitude (the backbone) for each analysed mode.
 
     Up- and down-sweep envelope peaks are shown separately; a finite sweep rate
@@ -194,11 +194,16 @@ def plot_backbones(run: "Any", path: str | Path) -> Path:
         for s in mine:
             if s.contact_loss:
                 ax.plot(s.response_amplitude_um, s.peak_frequency_hz, "x", color="C3", ms=10, mew=2)
+        if hbm is not None:
+            for bb in hbm.backbones:
+                if bb.mode == plan.mode and bb.frequency_hz.size:
+                    ax.plot(1e6 * bb.backbone.response_amplitude, bb.frequency_hz, "-", color="C2", lw=1.5,
+                            label="backbone by harmonic balance (NNM)")
         ax.axhline(plan.linear_hz, color="0.4", ls=":", label=f"linear {plan.linear_hz:.1f} Hz")
         ax.plot([], [], "x", color="C3", ms=8, mew=2, label="contact loss")
         ax.set_xlabel(f"response amplitude at the peak ({plan.channel}) [µm]")
         ax.set_ylabel("peak frequency [Hz]")
-        ax.set_title(f"mode {plan.mode}: {plan.label}", fontsize=9)
+        ax.set_title(f"f{plan.mode} ({plan.label})", fontsize=9)
         ax.set_xlim(left=0.0)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)

@@ -236,7 +236,7 @@ def frf_section(data: Any, files: Files) -> str:
     if any(job for job in run.jobs):
         files.datum("frf_run/", "checkpoints and time records of every job (JSON + NPZ)")
     plot_frf_run(run, files.path("frf.png"), data.frf_reference)
-    plot_backbones(run, files.path("backbones.png"))
+    plot_backbones(run, files.path("backbones.png"), data.hbm)
     from .runs import CONTACT_LOSS_CAVEAT, JUMP_CAVEAT
 
     short = {CONTACT_LOSS_CAVEAT: "contacts opened (a)", JUMP_CAVEAT: "jump (b)"}
