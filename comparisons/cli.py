@@ -475,9 +475,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--form", choices=("study", "roller"), default=None, help="model form (default: the preset's, study)")
     p.add_argument(
         "--thread-stiffness",
-        type=_positive("--thread-stiffness", "N/um"),
+        type=_positive("--thread-stiffness", "N/µm"),
         metavar="N_PER_UM",
-        help="series tangent stiffness per thread [N/um] instead of Hertz at the preload",
+        help="series tangent stiffness per thread [N/µm] instead of Hertz at the preload",
     )
     p.add_argument("--bare", action="store_true", help="bare screw: no springs, no added masses, free ends")
     p.add_argument("--n", type=_count("--n", 1, 400), default=12, help="number of modes (default 12)")

@@ -123,8 +123,8 @@ class CrossCheck:
             f"screw {self.screw}: {d['beam_element']}"
             + (f", {self.screw_coordinates} modal coordinates" if self.screw_coordinates else "")
             + f"; linear model: roller form, {self.linear_dof} DOF",
-            f"  preload: static axial displacement {d['preload']['displacement_um']:.4f} um "
-            f"(contact laws {d['preload']['expected_displacement_um']:.4f} um), "
+            f"  preload: static axial displacement {d['preload']['displacement_um']:.4f} µm "
+            f"(contact laws {d['preload']['expected_displacement_um']:.4f} µm), "
             f"negative eigenvalues: {d['preload']['negative_eigenvalues']}",
             "",
             f"  {'mode':>4} {'label':<22}{'linear [Hz]':>12}{'Exudyn [Hz]':>12}{'diff':>10}"

@@ -52,10 +52,11 @@ REPORT_CHECK = CheckSettings(max_unstable_periods=80.0, settle_periods=24.0, few
 
 
 def quick_spec() -> FRFRunSpec:
-    """The ``--quick`` FRF run: the default run with sweeps 3x faster, half the time
-    resolution (omega h = 0.3) and a shorter free decay; same model, same amplitudes
-    (its measured error against the full run is in the README)."""
-    return replace(FRFRunSpec(), rate_factor=3.0, omega_h=0.3, tail_time_constants=4.0)
+    """The ``--quick`` time-domain run: only the highest default amplitude of each mode
+    (the contact-loss estimate), sweeps 3x faster, half the time resolution (omega h =
+    0.3) and a shorter free decay; the same model.  The harmonic balance still covers
+    every amplitude.  (Its measured error against the full run is in the README.)"""
+    return replace(FRFRunSpec(), amplitude_fractions=(1.0,), rate_factor=3.0, omega_h=0.3, tail_time_constants=4.0)
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,7 +21,6 @@ import numpy as np
 from mbs_models.parameters import PRSADesign, design_to_toml
 from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
-from .runs import AMPLITUDE_FRACTIONS
 from .tables import fixed, markdown_table, number, percent, scientific_percent, write_csv, yes_no
 
 
@@ -255,7 +254,7 @@ def frf_section(data: Any, files: Files) -> str:
                "response_amplitude_um", "contact_loss", "contact_loss_onset_hz", "note"], csv_rows)
     amplitudes = ("the given amplitudes " + ", ".join(number(a) for a in spec.amplitudes_n) + " N"
                   if spec.amplitudes_n else
-                  "per mode " + ", ".join(number(f) for f in AMPLITUDE_FRACTIONS) + " × the linear estimate of the force at which "
+                  "per mode " + ", ".join(number(f) for f in spec.amplitude_fractions) + " × the linear estimate of the force at which "
                   "the first thread contact opens")
     plans = "\n".join(
         f"- f{p.mode} ({p.label}): linear {fixed(p.linear_hz, 2)} Hz, ζ {number(p.damping_ratio)}, band "

@@ -89,7 +89,10 @@ class FRFRunSpec:
     preset : str
     amplitudes_n : tuple of float or None
         Force amplitudes [N], each > 0, used for every mode; ``None`` = per mode
-        ``AMPLITUDE_FRACTIONS`` of its contact-loss force estimate.
+        ``amplitude_fractions`` of its contact-loss force estimate.
+    amplitude_fractions : tuple of float
+        The default amplitudes as fractions of each mode's contact-loss force
+        estimate (``AMPLITUDE_FRACTIONS``; ``prsa report --quick`` runs ``(1.0,)``).
     band_hz : (float, float) or None
         One band for all modes [Hz]; ``None`` = a band around each analysed mode.
     method : {"sweep", "stepped"}
@@ -133,6 +136,7 @@ class FRFRunSpec:
     preset: str = DEFAULT_PRESET
     amplitudes_n: tuple[float, ...] | None = None
     band_hz: tuple[float, float] | None = None
+    amplitude_fractions: tuple[float, ...] = AMPLITUDE_FRACTIONS
     method: Method = "sweep"
     directions: tuple[Direction, ...] = ("up", "down")
     modes: int = 2
@@ -152,6 +156,10 @@ class FRFRunSpec:
 
     def __post_init__(self) -> None:
         get_preset(self.preset)
+        fractions = tuple(float(f) for f in self.amplitude_fractions)
+        if not fractions or any(not (0.0 < f <= 100.0) for f in fractions):
+            raise ValueError(f"amplitude_fractions = {self.amplitude_fractions!r} is out of range; allowed one or more in (0, 100]")
+        object.__setattr__(self, "amplitude_fractions", fractions)
         ModelOptions(screw=self.screw, screw_modes=self.screw_modes)  # their checks
         if self.amplitudes_n is not None:
             amplitudes = tuple(float(a) for a in self.amplitudes_n)
@@ -297,7 +305,7 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
         if spec.amplitudes_n is not None:
             amplitudes = tuple(spec.amplitudes_n)
         else:
-            amplitudes = tuple(_round2(fraction * loss) for fraction in AMPLITUDE_FRACTIONS)
+            amplitudes = tuple(_round2(fraction * loss) for fraction in spec.amplitude_fractions)
         plans.append(
             BandPlan(
                 number, label, channel, f, z, low, high, duration, tail, step, output_every,

@@ -82,12 +82,12 @@ class StiffnessSummary:
         """Readable table."""
         d = self.to_dict()
         rows = [
-            ("deflection", "um", "deflection_um"),
-            ("semi-axis a", "um", None),
-            ("semi-axis b", "um", None),
+            ("deflection", "µm", "deflection_um"),
+            ("semi-axis a", "µm", None),
+            ("semi-axis b", "µm", None),
             ("max pressure", "MPa", "max_pressure_mpa"),
-            ("secant stiffness", "N/um", "secant_stiffness_n_per_um"),
-            ("tangent stiffness", "N/um", "tangent_stiffness_n_per_um"),
+            ("secant stiffness", "N/µm", "secant_stiffness_n_per_um"),
+            ("tangent stiffness", "N/µm", "tangent_stiffness_n_per_um"),
             ("curvature ratio B/A", "-", "curvature_ratio"),
         ]
         lines = [
@@ -107,11 +107,11 @@ class StiffnessSummary:
         a = d["assembly"]
         lines += [
             "",
-            f"  series tangent stiffness per thread  {d['series_tangent_stiffness_n_per_um']:.4g} N/um",
+            f"  series tangent stiffness per thread  {d['series_tangent_stiffness_n_per_um']:.4g} N/µm",
             f"  assembly ({a['rollers']} rollers x {a['threads_per_roller']} threads, axial load {a['axial_load_n']:.4g} N):",
-            f"    axial stiffness    {a['axial_stiffness_n_per_um']:.4g} N/um",
-            f"    radial stiffness   {a['radial_stiffness_n_per_um']:.4g} N/um",
-            f"    tilting stiffness  {a['tilting_stiffness_n_m_per_urad']:.4g} N m/urad",
+            f"    axial stiffness    {a['axial_stiffness_n_per_um']:.4g} N/µm",
+            f"    radial stiffness   {a['radial_stiffness_n_per_um']:.4g} N/µm",
+            f"    tilting stiffness  {a['tilting_stiffness_n_m_per_urad']:.4g} N m/µrad",
             f"  load share {d['load_share']}"
             + (f" ({d['loading']} loading)" if d["load_share"] == "elastic" else "")
             + f", {d['arrangement']}: thread loads {min(d['thread_loads_n']):.4g} .. {max(d['thread_loads_n']):.4g} N "

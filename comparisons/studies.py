@@ -105,7 +105,7 @@ class StudyTable:
             f"load share {self.load_share}" + (f" ({self.loading})" if self.load_share == "elastic" else "") + "\n"
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
             f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness\n\n"
-            f"  {'value':>6} {'Q [N]':>7} {'K_H [N/um]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/um]':>12}"
+            f"  {'value':>6} {'Q [N]':>7} {'K_H [N/µm]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/µm]':>12}"
             f" {'f1 [Hz]':>9} {'f2 [Hz]':>9}  mode 1 / mode of f2"
         )
         lines = [header]

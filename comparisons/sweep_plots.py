@@ -26,8 +26,8 @@ log = logging.getLogger(__name__)
 _LABELS = {
     "f1_hz": "f1, lowest elastic mode [Hz]",
     "f2_hz": "f2, lowest axial mode [Hz]",
-    "axial_stiffness_n_per_um": "Hertz axial stiffness [N/um]",
-    "series_tangent_stiffness_n_per_um": "series stiffness per thread [N/um]",
+    "axial_stiffness_n_per_um": "Hertz axial stiffness [N/µm]",
+    "series_tangent_stiffness_n_per_um": "series stiffness per thread [N/µm]",
 }
 _UNITS = (("_deg", "deg"), ("_rad", "rad"), ("_mm", "mm"), ("_m", "m"), ("_n", "N"))
 

@@ -145,8 +145,8 @@ class ThreadMeshing:
             )
             if extent > flank_length_m:
                 out.append(
-                    f"{side}-side contact ellipse spans {extent * 1e6:.0f} um along the flank, "
-                    f"more than the flank length {flank_length_m * 1e6:.0f} um at Q = {load_n:.3g} N: "
+                    f"{side}-side contact ellipse spans {extent * 1e6:.0f} µm along the flank, "
+                    f"more than the flank length {flank_length_m * 1e6:.0f} µm at Q = {load_n:.3g} N: "
                     "the ellipse is truncated and half-space Hertz theory does not hold"
                 )
             p0 = float(contact.max_pressure_pa(load_n))
