@@ -82,7 +82,10 @@ def main() -> None:
         for row in table[key]:
             folds = ", ".join(f"{f:.2f}" for f in row["folds_hz"]) or "–"
             onset = "–" if row["onset_hz"] is None else f"{row['onset_hz']:.2f}"
-            print(f"| f{row['mode']} | {row['amplitude_n']:g} | {row[key]} | {row['peak_hz']:.3f} | {row['peak_um']:.3f} | {folds} | "
+            peak = "–" if row["peak_hz"] is None else f"{row['peak_hz']:.3f}"
+            amp = "–" if row["peak_um"] is None else f"{row['peak_um']:.3f}"
+            done = "" if row["completed"] else " (did not complete)"
+            print(f"| f{row['mode']} | {row['amplitude_n']:g} | {row[key]} | {peak}{done} | {amp} | {folds} | "
                   f"{onset} | {row['points']} | {row['wall_s']:.1f} |")
     print(f"wrote {OUT}")
 
