@@ -44,15 +44,77 @@ class ParameterError(ValueError):
     Attributes
     ----------
     key : str
-        The offending key (``screw_material.poisson_ratio`` for nested keys).
+        The offending key as the user gave it (``screw_material.poisson_ratio`` for
+        nested keys; the alias ``roller_radius_mm`` when the file used it).
     allowed : str
-        Human-readable allowed range or type.
+        Human-readable allowed range or type (the derived range where the limit
+        follows from other parameters, e.g. the roller radius that fits between
+        screw and nut).
+    field : str
+        The design field the key sets (``roller_radius_m``); equals ``key`` unless
+        the error was renamed (:meth:`named`).
+    value_text : str or None
+        The offending value as shown in the message (range errors only).
+    reason : str
+        Why the range is what it is (derived ranges), appended to the message.
     """
 
-    def __init__(self, key: str, message: str, allowed: str = "") -> None:
+    def __init__(
+        self,
+        key: str,
+        message: str,
+        allowed: str = "",
+        *,
+        value_text: str | None = None,
+        reason: str = "",
+        related: tuple[str, ...] = (),
+        alternative: Any = None,
+    ) -> None:
         super().__init__(message)
         self.key = key
         self.allowed = allowed
+        self.field = key
+        self.value_text = value_text
+        self.reason = reason
+        #: other fields that take part in a derived limit (the user may have given one of them)
+        self.related = related
+        self._alternative = alternative
+
+    @classmethod
+    def out_of_range(
+        cls, key: str, value_text: str, allowed: str, reason: str = "", *, related: tuple[str, ...] = (),
+        alternative: Any = None,
+    ) -> "ParameterError":
+        """``key = value is out of range; allowed RANGE[: reason]``."""
+        return cls(key, range_message(key, value_text, allowed, reason), allowed, value_text=value_text,
+                   reason=reason, related=related, alternative=alternative)
+
+    def named(self, name: str, separator: str = " = ", value_text: str | None = None) -> "ParameterError":
+        """The same error under the name the user gave (a TOML alias key, a CLI option),
+        optionally with the value as the user wrote it."""
+        if self.value_text is not None:
+            message = range_message(name, value_text or self.value_text, self.allowed, self.reason, separator)
+        else:
+            message = str(self).replace(self.key, name, 1)
+        error = ParameterError(name, message, self.allowed, value_text=self.value_text, reason=self.reason,
+                               related=self.related, alternative=self._alternative)
+        error.field = self.field
+        return error
+
+    def for_field(self, field_name: str) -> "ParameterError | None":
+        """The error of a derived limit stated for another field that takes part in it
+        (``related``), e.g. the nut radius instead of the roller radius when the user
+        gave the nut radius; ``None`` if there is no such statement."""
+        if field_name == self.field:
+            return self
+        if self._alternative is None or field_name not in self.related:
+            return None
+        return self._alternative(field_name)
+
+
+def range_message(name: str, value_text: str, allowed: str, reason: str = "", separator: str = " = ") -> str:
+    """The one wording of a range error (parameters, CLI options)."""
+    return f"{name}{separator}{value_text} is out of range; allowed {allowed}" + (f": {reason}" if reason else "")
 
 
 class GeometryWarning(UserWarning):
@@ -108,7 +170,8 @@ RANGES: dict[str, _Range] = {
     "roller_starts": _COUNT,
     "roller_helix_angle_rad": _HELIX,
     "contact_angle_rad": _Range(0.0, math.pi / 2, high_open=True, scale=_DEG, unit="deg"),
-    "axial_preload_n": _Range(0.0, 1e8, unit="N"),
+    # below 1 mN the thread contacts (stiffness ~ F^(1/3)) no longer hold the rollers
+    "axial_preload_n": _Range(1e-3, 1e8, low_open=False, unit="N"),
     "nut_centre_m": _LENGTH,
     "first_roller_angle_rad": _Range(-2 * math.pi, 2 * math.pi, low_open=False, scale=_DEG, unit="deg"),
     "roller_profile_radius_m": _LENGTH,
@@ -116,7 +179,8 @@ RANGES: dict[str, _Range] = {
 }
 
 MATERIAL_RANGES: dict[str, _Range] = {
-    "youngs_modulus_pa": _Range(0.0, 2e12, scale=1e-9, unit="GPa"),
+    # from stiff polymers (0.1 GPa) to diamond; softer bodies are no thread contacts
+    "youngs_modulus_pa": _Range(1e8, 2e12, low_open=False, scale=1e-9, unit="GPa"),
     "poisson_ratio": _Range(-1.0, 0.5, high_open=True),
     "density_kg_per_m3": _Range(0.0, 1e5, unit="kg/m^3"),
 }
@@ -297,6 +361,19 @@ class PRSADesign:
         ``tan(alpha) = N P / (2 pi r)`` (same pitch).  Roller mass and inertia
         follow from the radius, the nut (thinner wall) gets lighter.
         """
+        from .validation import roller_radius_limit_m
+
+        limit = roller_radius_limit_m(self, nut_follows=True)
+        # the roller helix angle atan(N_r P / (2 pi r_r)) follows too and must stay within its range
+        low = self.roller_starts * self.thread_pitch_m / (2.0 * math.pi * math.tan(RANGES["roller_helix_angle_rad"].high))
+        if not (math.isfinite(roller_radius_m) and low <= roller_radius_m < limit):
+            raise ParameterError.out_of_range(
+                "roller_radius_m", f"{_fmt(roller_radius_m * 1e3)} mm", f"[{_fmt(low * 1e3)}, {_fmt(limit * 1e3)}) mm",
+                f"the nut pitch radius r_s + 2 r_r follows the roller radius and must stay inside the nut's "
+                f"outer radius nut_outer_radius = {_fmt(self.nut_outer_radius_m * 1e3)} mm "
+                f"(screw_radius = {_fmt(self.screw_radius_m * 1e3)} mm), and the roller helix angle, which follows "
+                f"from the pitch {_fmt(self.thread_pitch_m * 1e3)} mm, must stay at most 45 deg",
+            )
         pitch = self.thread_pitch_m
         nut_radius = self.screw_radius_m + 2.0 * roller_radius_m
         return replace(
@@ -309,11 +386,17 @@ class PRSADesign:
 
 
 def validate_design(design: PRSADesign) -> None:
-    """Check types and ranges of every field; raise :class:`ParameterError`.
+    """Check types and ranges of every field, then the derived limits; raise
+    :class:`ParameterError`.
 
-    Also rejects impossible combinations: nut bore outside the nut, engaged zone
-    off the screw, roller longer than the nut.
+    The derived limits (:func:`mbs_models.validation.validate_design_physics`)
+    reject impossible combinations: a nut bore outside the nut or inside the screw,
+    rollers that do not fit between screw and nut, rollers longer than the screw,
+    an engaged zone off the screw, and contact geometries whose relative curvature
+    is not positive definite.
     """
+    from .validation import validate_design_physics
+
     for f in fields(design):
         value = getattr(design, f.name)
         if f.name.endswith("_material"):
@@ -326,28 +409,7 @@ def validate_design(design: PRSADesign) -> None:
             continue
         kind = int if f.type in ("int", int) else float
         _check_value(f.name, value, kind, RANGES[f.name])
-    if design.nut_outer_radius_m <= design.nut_radius_m:
-        raise ParameterError(
-            "nut_outer_radius_m",
-            f"nut_outer_radius_m = {design.nut_outer_radius_m * 1e3:.6g} mm must exceed "
-            f"nut_radius_m = {design.nut_radius_m * 1e3:.6g} mm",
-            f"> {design.nut_radius_m * 1e3:.6g} mm",
-        )
-    if design.nut_radius_m <= design.screw_radius_m:
-        raise ParameterError(
-            "nut_radius_m",
-            f"nut_radius_m = {design.nut_radius_m * 1e3:.6g} mm must exceed screw_radius_m",
-            f"> {design.screw_radius_m * 1e3:.6g} mm",
-        )
-    half = 0.5 * design.roller_length_m
-    low, high = half, design.screw_length_m - half
-    if not (low <= design.nut_centre_m <= high):
-        raise ParameterError(
-            "nut_centre_m",
-            f"nut_centre_m = {design.nut_centre_m * 1e3:.6g} mm puts the engaged zone off the screw; "
-            f"allowed [{low * 1e3:.6g}, {high * 1e3:.6g}] mm",
-            f"[{low * 1e3:.6g}, {high * 1e3:.6g}] mm",
-        )
+    validate_design_physics(design)
 
 
 def _check_value(key: str, value: Any, kind: type, allowed: _Range) -> None:
@@ -358,14 +420,10 @@ def _check_value(key: str, value: Any, kind: type, allowed: _Range) -> None:
         ok_type = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
         type_name = "a number"
     if not ok_type:
-        raise ParameterError(key, f"{key} must be {type_name}, got {value!r}", type_name)
+        raise ParameterError(key, f"{key} must be {type_name}, got {_short(value)}", type_name)
     if not allowed.contains(float(value)):
-        raise ParameterError(
-            key,
-            f"{key} = {_fmt(float(value) * allowed.scale)}{' ' + allowed.unit if allowed.unit else ''} "
-            f"is out of range; allowed {allowed.text()}",
-            allowed.text(),
-        )
+        shown = f"{_fmt(float(value) * allowed.scale)}{' ' + allowed.unit if allowed.unit else ''}"
+        raise ParameterError.out_of_range(key, shown, allowed.text())
 
 
 def geometry_inconsistencies(design: PRSADesign, rel_tol: float = 0.01) -> list[str]:
@@ -436,7 +494,9 @@ def warn_geometry(design: PRSADesign, rel_tol: float = 0.01) -> list[str]:
 _ALIASES = (("_deg", "_rad", math.radians), ("_mm", "_m", lambda v: v * 1e-3))
 
 
-def _resolve_keys(table: dict[str, Any], known: set[str], prefix: str) -> dict[str, Any]:
+def _resolve_keys(table: dict[str, Any], known: set[str], prefix: str,
+                  names: dict[str, str] | None = None) -> dict[str, Any]:
+    """Field name -> SI value; ``names`` (if given) receives field -> the key as written."""
     out: dict[str, Any] = {}
     for key, value in table.items():
         target, converted = key, value
@@ -445,7 +505,7 @@ def _resolve_keys(table: dict[str, Any], known: set[str], prefix: str) -> dict[s
                 if key.endswith(suffix) and key[: -len(suffix)] + si_suffix in known:
                     target = key[: -len(suffix)] + si_suffix
                     if isinstance(value, bool) or not isinstance(value, (int, float)):
-                        raise ParameterError(prefix + key, f"{prefix + key} must be a number, got {value!r}", "a number")
+                        raise ParameterError(prefix + key, f"{prefix + key} must be a number, got {_short(value)}", "a number")
                     converted = convert(value)
                     break
             else:
@@ -455,23 +515,64 @@ def _resolve_keys(table: dict[str, Any], known: set[str], prefix: str) -> dict[s
                     "a known key",
                 )
         if target in out:
-            raise ParameterError(prefix + key, f"{prefix + target} given twice (with two units)", "one unit")
+            first = (names or {}).get(prefix + target, prefix + target)
+            raise ParameterError(prefix + key, f"{prefix + target} given twice (with two units: as {first} and as "
+                                 f"{prefix + key})", "one unit")
         out[target] = converted
+        if names is not None:
+            names[prefix + target] = prefix + key
     return out
 
 
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr`` of a value, cut to one short line for messages."""
+    text = repr(value)
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def design_from_dict(data: dict[str, Any], base: PRSADesign | None = None) -> PRSADesign:
-    """Design from a (TOML-like) mapping; missing keys keep the ``base`` values."""
+    """Design from a (TOML-like) mapping; missing keys keep the ``base`` values.
+
+    Errors name the key as written (``roller_radius_mm`` if the file used the
+    alias); a derived limit that several fields take part in is stated for the
+    field the mapping gave (e.g. the nut radius rather than the roller radius).
+    """
     base = PRSADesign() if base is None else base
-    names = {f.name for f in fields(PRSADesign)}
-    resolved = _resolve_keys(data, names, "")
+    if not isinstance(data, dict):
+        raise ParameterError("params", f"a design must be a table of parameters, got {type(data).__name__}", "a table")
+    names: dict[str, str] = {}
+    try:
+        return _design_from_dict(data, base, names)
+    except ParameterError as error:
+        raise _as_given(error, names) from None
+
+
+def _as_given(error: ParameterError, names: dict[str, str]) -> ParameterError:
+    """``error`` restated for a field the user gave, under the key as written."""
+    if error.field not in names:
+        for other in error.related:
+            if other in names:
+                restated = error.for_field(other)
+                if restated is not None:
+                    error = restated
+                    break
+    name = names.get(error.field)
+    if error.value_text is None:  # type and key errors name the key as written already
+        return error
+    return error.named(name) if name is not None and name != error.key else error
+
+
+def _design_from_dict(data: dict[str, Any], base: PRSADesign, names: dict[str, str]) -> PRSADesign:
+    fields_ = {f.name for f in fields(PRSADesign)}
+    resolved = _resolve_keys(data, fields_, "", names)
     changes: dict[str, Any] = {}
     for key, value in resolved.items():
         if key.endswith("_material"):
             if not isinstance(value, dict):
-                raise ParameterError(key, f"{key} must be a table of material properties", "a table")
+                raise ParameterError(key, f"{key} must be a table of material properties, got {_short(value)}", "a table")
             material_names = {f.name for f in fields(Material)}
-            props = _resolve_keys(value, material_names, key + ".")
+            props = _resolve_keys(value, material_names, key + ".", names)
             for mkey, mval in props.items():
                 _check_value(f"{key}.{mkey}", mval, float, MATERIAL_RANGES[mkey])
             changes[key] = replace(getattr(base, key), **props)
@@ -481,16 +582,49 @@ def design_from_dict(data: dict[str, Any], base: PRSADesign | None = None) -> PR
 
 
 def load_design(path: str | Path) -> PRSADesign:
-    """Read a design from a TOML file (see the module docstring for keys and units)."""
+    """Read a design from a TOML file (see the module docstring for keys and units).
+
+    Every problem with the file (missing, a directory, unreadable, not UTF-8, not
+    TOML, nested too deeply, too large) raises :class:`ParameterError` with the key
+    ``params`` and a one-line message.
+    """
+    if str(path).strip() == "":
+        raise ParameterError("params", "the parameter file name is empty", "a TOML file")
     path = Path(path)
+
+    def fail(what: str, allowed: str = "a readable TOML file") -> ParameterError:
+        return ParameterError("params", f"{path}: {what}", allowed)
+
     try:
+        if path.is_dir():
+            raise fail("is a directory, not a TOML file")
         with path.open("rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_DESIGN_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ParameterError("params", f"parameter file not found: {path}", "an existing TOML file") from None
+    except PermissionError:
+        raise fail("permission denied (cannot read it)") from None
+    except OSError as exc:
+        raise fail(f"cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if len(raw) > MAX_DESIGN_FILE_BYTES:
+        raise fail(f"is larger than {MAX_DESIGN_FILE_BYTES // 1024} KiB; a design file is a short list of keys")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise fail(f"is not UTF-8 text (byte {exc.start}); is it a binary file?", "a UTF-8 TOML file") from None
+    if "\x00" in text:
+        raise fail("holds NUL bytes; is it a binary file?", "a UTF-8 TOML file")
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("params", f"{path} is not valid TOML: {exc}", "valid TOML") from None
+        raise fail(f"is not valid TOML: {' '.join(str(exc).split())}", "valid TOML") from None
+    except RecursionError:
+        raise fail("is nested too deeply to be a design file", "valid TOML") from None
     return design_from_dict(data)
+
+
+#: A design file is a few dozen keys; anything much larger is not one.
+MAX_DESIGN_FILE_BYTES = 1 << 20
 
 
 def design_to_toml(design: PRSADesign) -> str:
