@@ -55,6 +55,7 @@ class ModesReport:
             "f2_hz": self.f2_hz,
             "study_model_hz": list(STUDY_MODEL_HZ),
             "study_experiment_hz": list(STUDY_EXPERIMENT_HZ),
+            "rigid_body_limit_hz": self.result.rigid_body_limit_hz,
             "stiffness_scale": model.options.stiffness_scale,
             "thread_normal_preload_n": model.design.thread_normal_preload_n,
         }
@@ -73,6 +74,12 @@ class ModesReport:
                 f"  {i + 1:>4} {f:>10.2f}  {label:<22}{e['lateral'][i]:>8.2f}{e['axial'][i]:>7.2f}"
                 f"{e['rotation'][i]:>6.2f}{e['rollers'][i]:>7.2f}"
             )
+        lines.append(
+            f"  rigid-body: modes below {self.result.rigid_body_limit_hz:.3g} Hz, the round-off level of this "
+            "model's eigenvalues (frequency 0)"
+        )
+        if not self.bare and self.f1_hz is None:
+            lines.append("  no elastic mode among these modes (raise --n)")
         if not self.bare and self.f1_hz is not None:
             lines += [
                 "",

@@ -44,6 +44,7 @@ class StudyRow:
     labels: tuple[str, ...]
     frequencies_hz: tuple[float, ...]
     warnings: tuple[str, ...]
+    rigid_body_limit_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,7 @@ class StudyTable:
                     "model_axial_stiffness_n_per_um": r.model_axial_stiffness_n_per_m * 1e-6,
                     "frequencies_hz": list(r.frequencies_hz),
                     "warnings": list(r.warnings),
+                    "rigid_body_limit_hz": r.rigid_body_limit_hz,
                 }
                 for r in self.rows
             ],
@@ -85,7 +87,9 @@ class StudyTable:
         header = (
             f"PRSA parameter study: {self.parameter} [{self.unit}], preset {self.preset}\n"
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
-            f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness\n\n"
+            f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness; "
+            f"f1: lowest mode above the rigid-body limit (round-off level, "
+            f"{max((r.rigid_body_limit_hz or 0.0) for r in self.rows) if self.rows else 0.0:.3g} Hz)\n\n"
             f"  {'value':>6} {'Q [N]':>7} {'K_H [N/um]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/um]':>12}"
             f" {'f1 [Hz]':>9} {'f2 [Hz]':>9}  mode 1 / mode of f2"
         )
@@ -146,6 +150,11 @@ def parameter_study(
         totals = assembly_stiffness(meshing, d.contact_layout(), d.axial_preload_n)
         result = solve_modes(build_linear_model(d, options), mode_count)
         elastic = result.elastic
+        if elastic.size == 0:
+            raise RuntimeError(
+                f"{parameter} = {value:g}: no elastic mode among the lowest {mode_count} modes "
+                f"(all below the rigid-body limit {result.rigid_body_limit_hz:.3g} Hz)"
+            )
         axial = result.first_of("axial")
         rows.append(
             StudyRow(
@@ -160,6 +169,7 @@ def parameter_study(
                 labels=tuple(result.labels[i] for i in elastic),
                 frequencies_hz=tuple(float(result.frequencies_hz[i]) for i in elastic),
                 warnings=tuple(messages),
+                rigid_body_limit_hz=result.rigid_body_limit_hz,
             )
         )
     unit = "deg" if parameter == "contact-angle" else "mm"

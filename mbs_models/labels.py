@@ -3,7 +3,9 @@
 A mode is named from the split of its kinetic energy into groups and, for
 lateral modes, from the shape of the screw's lateral deflection:
 
-* ``rigid-body`` below :data:`RIGID_BODY_LIMIT_HZ`;
+* ``rigid-body`` below the model's rigid-body limit (:func:`rigid_body_limit_hz`:
+  the round-off level of its eigenvalues, scaled by the model's stiffest
+  element, 0.27 Hz for the study mesh);
 * otherwise the group with the largest kinetic-energy share: ``axial`` (screw
   axial displacement), ``roller`` (the roller bodies), ``nut`` (a rigid nut), or
   lateral (screw lateral displacement and bending rotations);
@@ -20,15 +22,43 @@ The names are the project's vocabulary in every file and table (``MODE_NAMES``).
 
 from __future__ import annotations
 
+import math
 from typing import Mapping
 
 import numpy as np
 
-#: Modes below this frequency are reported as rigid-body modes (frequency 0) [Hz].
-#: The study mesh mixes 0.4 mm and 10 mm elements; the resulting condition number
-#: puts the numerical rigid-body eigenvalues of a free screw at up to ~8 Hz
-#: (round-off of order eps * |K|).  Supported models have no mode this low.
+#: Former absolute rigid-body limit [Hz]; the default of :func:`mode_label` where a
+#: caller knows no model scale.  The models compute their limit with
+#: :func:`rigid_body_limit_hz` (a 10 m screw has real swing modes below 1 Hz).
 RIGID_BODY_LIMIT_HZ = 10.0
+
+#: Rigid-body modes are eigenvalues ``|w^2| < RIGID_BODY_ROUNDOFF_FACTOR * eps * max_i K_ii / M_ii``.
+#: The eigen-solvers' round-off is ``~ eps * lambda_max`` and ``max K_ii / M_ii`` is
+#: within a factor 4 below ``lambda_max`` for these models.  Measured: the free
+#: study-mesh screw's rigid-body eigenvalues are at most 2 eps max K_ii/M_ii
+#: (|f| <= 0.074 Hz in the linear model, 0.059 Hz in the Exudyn linearisation),
+#: the lowest real mode of a 10 m screw on its threads 126 eps max K_ii/M_ii
+#: (0.595 Hz); 25 leaves a factor 12 and 5 (in w^2) to either side.
+RIGID_BODY_ROUNDOFF_FACTOR = 25.0
+
+
+def rigid_body_limit_hz(stiffness_diagonal: np.ndarray, mass_diagonal: np.ndarray) -> float:
+    """Frequency below which a mode of a model is a rigid-body (null-space) mode [Hz]:
+    ``sqrt(RIGID_BODY_ROUNDOFF_FACTOR * eps * max_i K_ii / M_ii) / 2 pi`` over the DOF
+    with mass (the round-off level of the generalised eigenvalues).
+
+    Relative to the model, so that a long or softly supported screw keeps its real
+    low modes (0.27 Hz for the study mesh, whose 0.4 mm thread elements set the
+    scale; the same for the modes and study commands, which use the same mesh).
+    """
+    k = np.abs(np.asarray(stiffness_diagonal, dtype=float))
+    m = np.asarray(mass_diagonal, dtype=float)
+    has_mass = m > 0.0
+    if not np.any(has_mass):
+        return 0.0
+    scale = float(np.max(k[has_mass] / m[has_mass]))
+    return math.sqrt(RIGID_BODY_ROUNDOFF_FACTOR * np.finfo(float).eps * scale) / (2.0 * math.pi)
+
 
 #: Every label a mode can get (``bending (k nodes)`` for any k >= 2).
 MODE_NAMES = ("rigid-body", "swing", "lateral", "axial", "roller", "nut", "bending (k nodes)")
@@ -71,6 +101,7 @@ def mode_label(
     node_mass_kg: np.ndarray,
     node_z_m: np.ndarray,
     pivot_z_m: float,
+    rigid_body_limit: float = RIGID_BODY_LIMIT_HZ,
 ) -> str:
     """Label of one mode (module docstring).
 
@@ -78,15 +109,17 @@ def mode_label(
     ----------
     frequency_hz : float
         Negative for an unstable (negative-eigenvalue) mode: ``unstable``.
+    rigid_body_limit : float
+        The model's rigid-body limit [Hz] (:func:`rigid_body_limit_hz`).
     energy : mapping
         Kinetic-energy shares ``axial``, ``lateral`` (screw lateral translations and
         bending rotations), ``roller`` and ``nut`` (any scale).
     deflection_xy, node_mass_kg, node_z_m, pivot_z_m
         See :func:`lateral_shape_label`.
     """
-    if frequency_hz <= -RIGID_BODY_LIMIT_HZ:
+    if frequency_hz <= -rigid_body_limit:
         return "unstable"
-    if frequency_hz < RIGID_BODY_LIMIT_HZ:
+    if frequency_hz < rigid_body_limit:
         return "rigid-body"
     groups = {name: float(energy.get(name, 0.0)) for name in ("axial", "roller", "nut", "lateral")}
     dominant = max(groups, key=groups.__getitem__)

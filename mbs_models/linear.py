@@ -26,7 +26,7 @@ import threadpoolctl
 
 from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix
 from .contacts import ContactSet, build_contacts
-from .labels import RIGID_BODY_LIMIT_HZ, mode_label
+from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz
 from .mesh import ScrewMesh, screw_mesh
 from .options import ModelOptions
 from .parameters import PRSADesign
@@ -351,6 +351,9 @@ class ModalResult:
     energy : dict of ndarray
         Kinetic-energy fractions per mode: ``lateral``, ``axial``, ``rotation``
         (screw bending rotations), ``rollers``, ``nut``.
+    rigid_body_limit_hz : float
+        Modes below it are rigid-body modes (frequency 0): the round-off level of
+        this model's eigenvalues (:func:`mbs_models.labels.rigid_body_limit_hz`).
     """
 
     model: LinearModel
@@ -358,11 +361,12 @@ class ModalResult:
     shapes: np.ndarray
     labels: list[str]
     energy: dict[str, np.ndarray]
+    rigid_body_limit_hz: float = RIGID_BODY_LIMIT_HZ
 
     @property
     def elastic(self) -> np.ndarray:
-        """Indices of the modes above :data:`RIGID_BODY_LIMIT_HZ`."""
-        return np.flatnonzero(self.frequencies_hz >= RIGID_BODY_LIMIT_HZ)
+        """Indices of the modes above :attr:`rigid_body_limit_hz`."""
+        return np.flatnonzero(self.frequencies_hz >= self.rigid_body_limit_hz)
 
     def first_of(self, label_start: str) -> int | None:
         """Index of the lowest mode whose label starts with ``label_start``."""
@@ -387,7 +391,10 @@ def solve_modes(model: LinearModel, count: int = 12) -> ModalResult:
         eigenvalues, vectors = scipy.linalg.eigh(
             k_red, m_red, subset_by_index=[0, count - 1], driver="gvx", check_finite=False
         )
-    limit = (2.0 * math.pi * RIGID_BODY_LIMIT_HZ) ** 2
+    limit_hz = rigid_body_limit_hz(np.diag(k_red), np.diag(m_red))
+    limit = (2.0 * math.pi * limit_hz) ** 2
+    if not np.all(np.isfinite(eigenvalues)):
+        raise RuntimeError("the eigen-solver returned non-finite eigenvalues: the model's matrices are not finite")
     if np.any(eigenvalues < -limit):
         raise RuntimeError(f"negative eigenvalue {eigenvalues.min():.3g}: the stiffness matrix is not positive semi-definite")
     eigenvalues = np.where(np.abs(eigenvalues) < limit, 0.0, eigenvalues)
@@ -395,8 +402,8 @@ def solve_modes(model: LinearModel, count: int = 12) -> ModalResult:
     shapes = np.zeros((model.layout.total, count))
     shapes[model.free] = vectors
     energy = _energy_fractions(model, shapes)
-    labels = [_label(model, shapes[:, i], freqs[i], {k: v[i] for k, v in energy.items()}) for i in range(count)]
-    return ModalResult(model, freqs, shapes, labels, energy)
+    labels = [_label(model, shapes[:, i], freqs[i], {k: v[i] for k, v in energy.items()}, limit_hz) for i in range(count)]
+    return ModalResult(model, freqs, shapes, labels, energy, limit_hz)
 
 
 def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.ndarray]:
@@ -415,7 +422,8 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
     return {k: v / np.where(np.abs(total) > 0, total, 1.0) for k, v in out.items()}
 
 
-def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str, float]) -> str:
+def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str, float],
+           rigid_limit_hz: float = RIGID_BODY_LIMIT_HZ) -> str:
     """Mode label (:func:`mbs_models.labels.mode_label`) from the energy split and the shape."""
     nodes = model.layout.screw_nodes
     w = shape[: DOF_PER_NODE * nodes].reshape(nodes, DOF_PER_NODE)[:, :2]
@@ -427,7 +435,7 @@ def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str,
         "nut": energy["nut"],
         "lateral": energy["lateral"] + energy["rotation"],
     }
-    return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m)
+    return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz)
 
 
 # -- modal frequency response -----------------------------------------------------------

@@ -8,7 +8,7 @@ from typing import Any, Literal
 import numpy as np
 import scipy.linalg
 
-from ..labels import RIGID_BODY_LIMIT_HZ, mode_label
+from ..labels import mode_label, rigid_body_limit_hz
 from .system import _check_int, _exu, _static_settings
 from .types import ExudynModel, ExudynModes
 
@@ -125,7 +125,8 @@ def linearized_modes(
     count : int
         Number of modes returned (after dropping rigid-body modes).
     drop_rigid_body_modes : bool
-        Leave out modes below :data:`mbs_models.labels.RIGID_BODY_LIMIT_HZ`
+        Leave out modes below the model's rigid-body limit
+        (:func:`mbs_models.labels.rigid_body_limit_hz`)
         (otherwise they are reported with frequency 0).
     method : {"central", "exudyn"}
         ``"central"``: central differences (~1e-8, 3.4 s for the full model);
@@ -142,7 +143,8 @@ def linearized_modes(
         solve_preload(model, check_eigenvalues=False)
     m, k, free = _linearize(model, method=method)
     n_free = free.size
-    limit = (2.0 * math.pi * RIGID_BODY_LIMIT_HZ) ** 2
+    limit_hz = rigid_body_limit_hz(np.diag(k), np.diag(m))
+    limit = (2.0 * math.pi * limit_hz) ** 2
     want = min(n_free, count + (12 if drop_rigid_body_modes else 0))
     values, vectors = scipy.linalg.eigh(k, m, subset_by_index=[0, want - 1], driver="gvx", check_finite=False)
     rigid = np.abs(values) < limit
@@ -155,15 +157,15 @@ def linearized_modes(
     shapes[free] = vectors[:, keep]
     m_full = np.zeros((shapes.shape[0], shapes.shape[0]))
     m_full[np.ix_(free, free)] = m
-    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full) for i in range(keep.size)]
+    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full, limit_hz) for i in range(keep.size)]
     return ExudynModes(freqs, labels, shapes, int(np.count_nonzero(rigid)))
 
 
-def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray) -> str:
+def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray, rigid_limit_hz: float) -> str:
     """Mode label (:func:`mbs_models.labels.mode_label`, the linear model's labeller)
     from the kinetic-energy split on Exudyn's coordinates and the screw's deflection."""
     if model.mesh is None:  # the Hertz oscillator: one mode
-        return "unstable" if freq <= -RIGID_BODY_LIMIT_HZ else ("rigid-body" if freq < RIGID_BODY_LIMIT_HZ else "oscillator")
+        return "unstable" if freq <= -rigid_limit_hz else ("rigid-body" if freq < rigid_limit_hz else "oscillator")
     energy = shape * (mass @ shape)
     mbs = model.mbs
     starts = np.array([mbs.GetNodeODE2Index(n) for n in model.screw_nodes], dtype=int)
@@ -175,4 +177,4 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray)
     }
     deflection = np.stack([shape[starts], shape[starts + 1]], axis=1)
     node_mass = mass[np.ix_(starts, starts)].sum(axis=1)
-    return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m)
+    return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz)
