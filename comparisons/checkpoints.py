@@ -31,6 +31,8 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from .errors import InputError
+
 FORMAT = "prsa-checkpoint/1"
 
 
@@ -43,11 +45,19 @@ def sha256_text(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def default_file_mode() -> int:
+    """``0o666`` less the umask: the mode ``open()`` gives new files (``mkstemp`` gives 0o600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, default_file_mode())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -133,24 +143,63 @@ def read_checkpoint(directory: str | Path, tag: str, key: dict[str, Any]) -> tup
     return payload, None
 
 
-class DirectoryLockedError(RuntimeError):
-    """Another run holds the lock of an output directory."""
+class DirectoryLockedError(InputError, RuntimeError):
+    """Another run holds the lock of an output directory (exit status 2)."""
+
+
+#: Locks this process holds: lock file -> (fd, depth), so that a command that
+#: holds a directory's lock can call a function that takes it again.
+_HELD: dict[str, list[int]] = {}
+
+LOCK_NAME = ".prsa-lock"
+
+
+def lock_owner(directory: str | Path, name: str = LOCK_NAME) -> str | None:
+    """The pid (as text) of another process holding the lock of ``directory``, or None."""
+    import fcntl
+
+    path = Path(directory) / name
+    if str(path.resolve()) in _HELD or not path.exists():
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
 
 
 @contextlib.contextmanager
-def directory_lock(directory: str | Path) -> Iterator[Path]:
+def directory_lock(directory: str | Path, name: str = LOCK_NAME, what: str = "--out") -> Iterator[Path]:
     """Hold an exclusive lock on ``directory`` (created if needed) while the block runs.
 
-    The lock is ``fcntl.flock`` on ``directory/.prsa-lock`` (released by the kernel
+    The lock is ``fcntl.flock`` on ``directory/<name>`` (released by the kernel
     when the process ends, also on SIGKILL, so a stale lock file never blocks a
     later run); the file holds the owner's pid for the message.  A second run
-    into the same directory raises :class:`DirectoryLockedError` at once.
+    into the same directory raises :class:`DirectoryLockedError` at once.  The
+    lock is re-entrant within one process (a command holding it may call
+    :func:`comparisons.runs.run_frf`, which takes it too).
     """
     import fcntl
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / ".prsa-lock"
+    path = directory / name
+    held = str(path.resolve())
+    if held in _HELD:
+        _HELD[held][1] += 1
+        try:
+            yield directory
+        finally:
+            _HELD[held][1] -= 1
+        return
     fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:
@@ -161,10 +210,15 @@ def directory_lock(directory: str | Path) -> Iterator[Path]:
             except OSError:
                 owner = "unknown"
             raise DirectoryLockedError(
-                f"{directory} is being written by another prsa run (pid {owner}); wait for it or choose another --out"
+                f"{what} {directory} is being written by another prsa run (pid {owner}); wait for it or choose "
+                f"another {what}"
             ) from None
         os.ftruncate(fd, 0)
         os.write(fd, str(os.getpid()).encode())
-        yield directory
+        _HELD[held] = [fd, 1]
+        try:
+            yield directory
+        finally:
+            del _HELD[held]
     finally:
         os.close(fd)

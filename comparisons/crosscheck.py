@@ -163,7 +163,10 @@ def cross_check(
     exudyn_hz = modes.frequencies_hz[:count]
     return CrossCheck(
         preset=preset,
-        contacts="per-thread" if lumped_contacts is None else f"lumped:{lumped_contacts}",
+        contacts="per-thread" if lumped_contacts is None else (
+            f"lumped:{lumped_contacts}" if lumped_contacts < design.threads_per_roller
+            else f"lumped:{design.threads_per_roller} (one per thread)"
+        ),
         rollers=design.roller_count,
         contact_elements=len(model.screw_side_contacts) + len(model.nut_side_contacts),
         dof=model.ode2_size,

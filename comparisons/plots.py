@@ -109,11 +109,34 @@ def plot_study(tables: Sequence[StudyTable] | StudyTable, path: str | Path) -> P
     return _save(fig, path)
 
 
+#: File extensions a figure can be written as (matplotlib's Agg formats).
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+
+
 def _save(fig: "plt.Figure", path: str | Path) -> Path:
+    """Write the figure atomically (a temporary file renamed into place: a full disk
+    or an interrupt never leaves a truncated figure under the final name)."""
+    import os
+    import tempfile
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from .checkpoints import default_file_mode
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.fchmod(fd, default_file_mode())
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -299,7 +299,7 @@ def _small_amplitude_rows(data: Any) -> list[list[Any]]:
         if not sweeps:
             continue
         f_id = float(np.mean([s.natural_frequency_hz for s in sweeps]))
-        f_exu = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial")
+        f_exu = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial", near_hz=plan.linear_hz)
         ratio = None
         first = sweeps[0]
         if first.frf is not None and plan.mode in data.frf_reference:

@@ -130,6 +130,25 @@ class SweepResult:
     def response_amplitude_um(self) -> float | None:
         return None if self.response_amplitude_m is None else 1e6 * self.response_amplitude_m
 
+    @property
+    def status(self) -> str:
+        """What this sweep's numbers are worth (JSON ``status``, marked in the text):
+
+        * ``ok``: completed, identified;
+        * ``aborted``: the integration stopped early (``message`` says where and
+          why); no FRF, and ``contact_loss`` covers only the simulated part;
+        * ``no result``: completed, but neither a fit nor an envelope peak came out;
+        * ``unidentified``: completed, the single-mode fit failed
+          (``identification`` says why), the envelope peak stands.
+        """
+        if not self.completed:
+            return "aborted"
+        if self.natural_frequency_hz is None and self.peak_frequency_hz is None:
+            return "no result"
+        if self.natural_frequency_hz is None:
+            return "unidentified"
+        return "ok"
+
     def peak_row(self) -> dict[str, Any]:
         """The ``prsa frf --json`` entry of ``peaks`` (public keys)."""
         return {
@@ -146,6 +165,7 @@ class SweepResult:
             "contact_loss_onset_hz": self.contact_loss_onset_hz,
             "min_contact_force_n": self.min_contact_force_n,
             "completed": self.completed,
+            "status": self.status,
             "message": self.message,
             "caveats": list(self.caveats),
         }
@@ -247,15 +267,19 @@ class JobResult:
     def complete(self) -> bool:
         return all(s.completed for s in self.sweeps)
 
-    def exudyn_frequency_hz(self, label: str | None) -> float | None:
+    def exudyn_frequency_hz(self, label: str | None, near_hz: float | None = None) -> float | None:
         """The Exudyn linearised frequency of the analysed mode: the lowest elastic
-        mode (``label=None``) or the lowest mode with this label."""
+        mode (``label=None``) or the lowest mode with this label; with ``near_hz``
+        the one (of that label) nearest to it (the analysed mode need not be the
+        lowest: modes damped beyond identification are skipped)."""
         if not self.exudyn_linear_hz:
             return None
-        if label is None:
-            return self.exudyn_linear_hz[0]
-        matches = [f for f, l in zip(self.exudyn_linear_hz, self.exudyn_labels) if l == label]
-        return matches[0] if matches else None
+        matches = [f for f, l in zip(self.exudyn_linear_hz, self.exudyn_labels) if label is None or l == label]
+        if not matches:
+            return None
+        if near_hz is not None:
+            return min(matches, key=lambda f: abs(f - near_hz))
+        return matches[0]
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -60,8 +60,9 @@ from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
 from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
 from .checkpoints import atomic_write_text, directory_lock, read_checkpoint, write_checkpoint
+from .errors import InputError
 from .excitation import SteppedSchedule, SweptSine, sweep_rate_limit_hz_per_s
-from .frf import ModeIdentificationError, frf_from_records, identify_modes
+from .frf import MAX_DAMPING_RATIO, ModeIdentificationError, frf_from_records, identify_modes
 from .nonlinear import detect_jump, sweep_envelope
 from .results import FRFCurve, JobResult, PreloadCheck, SweepResult, sweeps_of
 
@@ -72,6 +73,28 @@ Direction = Literal["up", "down"]
 
 #: Default amplitudes as fractions of each mode's linear contact-loss force estimate.
 AMPLITUDE_FRACTIONS = (0.05, 0.4, 1.0)
+
+#: Smallest linear peak response [m] of a run: the integrator's displacements carry
+#: round-off noise of about 2e-19 m (reduced model, measured: 1e-300 N gives a
+#: "response" of 2.4e-19 m and no resonance); 1e-14 m keeps it 5e4 times below.
+#: (Down to 1e-8 N the identified frequency of the reduced model stays within 2e-6.)
+RESPONSE_FLOOR_M = 1e-14
+#: Largest amplitude as a multiple of a mode's linear contact-loss force estimate:
+#: far beyond, the threads are open most of each cycle and the run only chatters.
+AMPLITUDE_CEILING_FACTOR = 1000.0
+#: Fewest FFT bins (1 / record length) a sweep band must hold: the single-mode fit
+#: needs 5, and the regression tests identify to 0.5 % from 15.
+MIN_BAND_BINS = 8
+
+
+class RunSpecError(InputError, ValueError):
+    """An FRF run that cannot give a result, refused before it starts (exit 2).
+
+    ``option`` names the ``prsa frf`` option (``--band``, ``--amplitudes``, ...)."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(message)
+        self.option = option
 
 
 @dataclass(frozen=True)
@@ -196,6 +219,12 @@ class BandPlan:
     force_direction: tuple[float, float, float]
     contact_loss_force_n: float
     amplitudes_n: tuple[float, ...]
+    peak_receptance_m_per_n: float | None = None
+
+    @property
+    def record_s(self) -> float:
+        """Length of one sweep's record: sweep and free-decay tail [s]."""
+        return self.sweep_duration_s + self.tail_s
 
     @property
     def steps_per_sweep(self) -> int:
@@ -204,6 +233,15 @@ class BandPlan:
     def sweep(self, amplitude_n: float, direction: Direction) -> SweptSine:
         start, end = (self.low_hz, self.high_hz) if direction == "up" else (self.high_hz, self.low_hz)
         return SweptSine(start, end, self.sweep_duration_s, amplitude_n, "linear", tail_s=self.tail_s, taper_fraction=0.02)
+
+
+def fitted_spec(spec: FRFRunSpec, design: PRSADesign) -> FRFRunSpec:
+    """``spec`` with its lumped contacts at most the design's threads per roller
+    (the default 15 on a design with fewer threads is one contact per thread, and
+    the spec then says so: ``lumped_contacts = m``)."""
+    if spec.lumped_contacts is not None and spec.lumped_contacts > design.threads_per_roller:
+        return replace(spec, lumped_contacts=design.threads_per_roller)
+    return spec
 
 
 def model_options(spec: FRFRunSpec) -> ModelOptions:
@@ -228,18 +266,34 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
 
     Also returns linear facts (all elastic frequencies, labels, damping ratios).
     """
-    from mbs_models.linear import contact_loss_force_n
+    from mbs_models.linear import contact_loss_force_n, direct_receptance
+    from mbs_models.validation import check_model_size
 
     options = model_options(spec)
+    check_model_size(design, options)
     model = build_linear_model(design, options)
     result = solve_modes(model, 16)
     zeta = modal_damping_ratios(result)
     elastic = result.elastic
-    targets = [int(elastic[0])]
-    axial = result.first_of("axial")
+    if elastic.size == 0:
+        raise RunSpecError(
+            "--params", f"the design has no elastic mode among its lowest 16 linear modes (all below the rigid-body "
+            f"limit {result.rigid_body_limit_hz:.3g} Hz): nothing to excite"
+        )
+    # a mode damped beyond what the single-mode fit identifies has no resonance to
+    # analyse (e.g. the swing of a short engaged zone under heavy damping): the next one
+    resonant = [int(i) for i in elastic if zeta[i] < MAX_DAMPING_RATIO]
+    if not resonant:
+        raise RunSpecError(
+            "--params", f"every elastic mode among the lowest 16 is damped beyond zeta = {MAX_DAMPING_RATIO:g} "
+            "(no resonance to identify)"
+        )
+    targets = [resonant[0]]
+    axial = next((i for i in resonant if result.labels[i] == "axial"), None)
     if spec.modes == 2:
         if axial is None:
-            raise RuntimeError("no axial mode among the lowest 16 linear modes")
+            raise RunSpecError("--modes", "--modes 2: the design has no (identifiable) axial mode among its lowest 16 "
+                               "linear modes; use --modes 1")
         targets.append(int(axial))
     plans = []
     for number, index in enumerate(targets, start=1):
@@ -260,7 +314,11 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
             direction = tuple(float(x) for x in spec.force_direction)
         else:
             direction = (0.0, 0.0, 1.0) if channel == "axial" else (1.0, 0.0, 0.0)
-        loss = contact_loss_force_n(model, f, np.asarray(direction) @ model.point_map(spec.force_z_m))
+        input_map = np.asarray(direction) @ model.point_map(spec.force_z_m)
+        loss = contact_loss_force_n(model, f, input_map)
+        axis = np.array([1.0, 0.0, 0.0]) if channel == "lateral" else np.array([0.0, 0.0, 1.0])
+        peak = float(np.abs(direct_receptance(model, np.array([f]), input_map,
+                                              axis @ model.point_map(float(model.mesh.thread_z_m[-1]))))[0])
         if spec.amplitudes_n is not None:
             amplitudes = tuple(spec.amplitudes_n)
         else:
@@ -268,7 +326,7 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
         plans.append(
             BandPlan(
                 number, label, channel, f, z, low, high, duration, tail, step, output_every,
-                direction, loss, amplitudes,  # type: ignore[arg-type]
+                direction, loss, amplitudes, peak,  # type: ignore[arg-type]
             )
         )
     facts = LinearFacts(
@@ -278,6 +336,72 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
         dof=model.dof_count,
     )
     return plans, facts
+
+
+def _band_text(spec: FRFRunSpec) -> str:
+    return "--band" if spec.band_hz is None else f"--band {spec.band_hz[0]:g}:{spec.band_hz[1]:g}"
+
+
+def minimum_band_width_hz(plan: BandPlan, spec: FRFRunSpec) -> float:
+    """Narrowest band around the plan's mode that holds ``MIN_BAND_BINS`` FFT bins.
+
+    The record is ``w / rate + tail`` long for a band of width ``w`` (sweep at
+    ``rate``), so ``w (w / rate + tail) = MIN_BAND_BINS`` is solved for w."""
+    rate = spec.rate_factor * sweep_rate_limit_hz_per_s(plan.linear_hz, plan.damping_ratio)
+    tail = plan.tail_s
+    return 0.5 * rate * (-tail + math.sqrt(tail * tail + 4.0 * MIN_BAND_BINS / rate))
+
+
+def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
+    """Refuse, before anything is simulated, a run that cannot give a result
+    (:class:`RunSpecError` naming the option):
+
+    * a band that holds no mode (its mode's linear frequency outside it);
+    * a sweep band narrower than ``MIN_BAND_BINS`` FFT bins of its record;
+    * an amplitude whose linear peak response is below ``RESPONSE_FLOOR_M`` (a fit
+      to round-off noise) or above ``AMPLITUDE_CEILING_FACTOR`` times the mode's
+      contact-loss estimate.
+    """
+    band = _band_text(spec)
+    for plan in plans:
+        if not (plan.low_hz < plan.linear_hz < plan.high_hz):
+            others = ", ".join(f"mode {p.mode} ({p.label}) at {p.linear_hz:.4g} Hz" for p in plans)
+            hint = " or --modes 1" if spec.modes == 2 and plan.mode == 2 else ""
+            raise RunSpecError(
+                "--band",
+                f"{band} holds no mode: mode {plan.mode} ({plan.label}) is at {plan.linear_hz:.4g} Hz "
+                f"(the analysed modes: {others}); give a band around it{hint}",
+            )
+        if spec.method == "sweep":
+            bins = (plan.high_hz - plan.low_hz) * plan.record_s
+            if not bins >= MIN_BAND_BINS:
+                need = minimum_band_width_hz(plan, spec)
+                raise RunSpecError(
+                    "--band",
+                    f"{band} is too narrow for the frequency resolution: mode {plan.mode}'s record of "
+                    f"{plan.record_s:.3g} s resolves {1.0 / plan.record_s:.3g} Hz, so its band of "
+                    f"{plan.high_hz - plan.low_hz:.3g} Hz holds {bins:.3g} FFT bins; at least {MIN_BAND_BINS} are needed, "
+                    f"a band at least {need:.3g} Hz wide around {plan.linear_hz:.4g} Hz",
+                )
+        low = RESPONSE_FLOOR_M / plan.peak_receptance_m_per_n if plan.peak_receptance_m_per_n else 0.0
+        high = AMPLITUDE_CEILING_FACTOR * plan.contact_loss_force_n
+        source = "--amplitudes" if spec.amplitudes_n is not None else (
+            f"the default amplitudes ({', '.join(f'{x:g}' for x in AMPLITUDE_FRACTIONS)} x the contact-loss estimate "
+            f"{plan.contact_loss_force_n:.3g} N; give --amplitudes)"
+        )
+        for amplitude in plan.amplitudes_n:
+            if not (low <= amplitude <= high):
+                why = (
+                    f"its linear peak response {amplitude * (plan.peak_receptance_m_per_n or 0.0):.3g} m is below the "
+                    f"solver's resolution ({RESPONSE_FLOOR_M:g} m)" if amplitude < low else
+                    f"it is more than {AMPLITUDE_CEILING_FACTOR:g} x mode {plan.mode}'s linear contact-loss force "
+                    f"{plan.contact_loss_force_n:.3g} N"
+                )
+                raise RunSpecError(
+                    "--amplitudes",
+                    f"{source}: {amplitude:g} N is out of range for mode {plan.mode} ({plan.label}, "
+                    f"{plan.linear_hz:.4g} Hz); allowed [{low:.3g}, {high:.3g}] N: {why}",
+                )
 
 
 # -- worker -------------------------------------------------------------------------------
@@ -471,6 +595,8 @@ def run_job(
             on_step=report,
             adaptive_step=True,
         )
+        if record.interrupted:  # stop the whole run here (the caller keeps the finished jobs)
+            raise KeyboardInterrupt
         if progress is not None:
             progress.put(max(0, _steps(plan, spec) - 250 * (record.steps // 250)))
         if spec.method == "sweep":
@@ -603,6 +729,24 @@ class FRFRunResult:
                 )
         return out
 
+    def problems(self) -> list[str]:
+        """Why this run is not a complete, valid result (empty if it is): failed,
+        aborted or result-less sweeps, jobs not run, an interrupt."""
+        out = [f"mode {f.mode} at {f.amplitude_n!r} N failed: {f.message}" for f in self.failures]
+        for sweep in self.sweeps():
+            if sweep.status in ("aborted", "no result"):
+                what = f"aborted at t = {sweep.stopped_at_s:.4g} s: {sweep.message}" if sweep.status == "aborted" else (
+                    "completed without an FRF or a peak (record too short?)")
+                out.append(f"mode {sweep.mode} at {sweep.amplitude_n!r} N {sweep.direction}: {what}")
+        if self.interrupted:
+            out.append("interrupted")
+        return out
+
+    @property
+    def ok(self) -> bool:
+        """Every job ran and every sweep gave a result (``prsa frf`` exits 0)."""
+        return not self.problems() and not self.missing
+
     def contact_loss_onset_n(self) -> dict[str, float | None]:
         """Smallest amplitude with contact loss, per mode."""
         out: dict[str, float | None] = {}
@@ -630,6 +774,8 @@ class FRFRunResult:
             "missing": [{"mode": m, "amplitude_n": a} for m, a in self.missing],
             "failures": [{"mode": f.mode, "amplitude_n": f.amplitude_n, "message": f.message} for f in self.failures],
             "interrupted": self.interrupted,
+            "status": "ok" if self.ok else ("interrupted" if self.interrupted else "failed"),
+            "problems": self.problems(),
             "reused_checkpoints": self.reused,
             "rejected_checkpoints": list(self.rejected_checkpoints),
             "wall_s": self.wall_s,
@@ -641,6 +787,11 @@ class FRFRunResult:
             f"PRSA nonlinear FRF run: preset {self.spec.preset}, method {self.spec.method}, "
             f"{len(self.jobs)} job(s) on {self.workers} process(es), {self.wall_s:.0f} s",
         ]
+        skipped = [(f, l, z) for f, l, z in zip(self.facts.modes_hz, self.facts.labels, self.facts.damping_ratios)
+                   if self.plans and f < self.plans[0].linear_hz and z >= MAX_DAMPING_RATIO]
+        if skipped:
+            lines.append("  skipped, damped beyond zeta = 0.3 (no resonance to identify): "
+                         + ", ".join(f"{f:.3g} Hz {l} (zeta {z:.3g})" for f, l, z in skipped))
         for p in self.plans:
             lines.append(
                 f"  mode {p.mode}: {p.label}, linear {p.linear_hz:.2f} Hz, zeta {p.damping_ratio:.4f}, band "
@@ -659,10 +810,14 @@ class FRFRunResult:
             loss = f"yes, from {p['contact_loss_onset_hz']:.1f} Hz" if p["contact_loss"] and p["contact_loss_onset_hz"] else (
                 "yes" if p["contact_loss"] else "no"
             )
-            if not p["completed"]:
-                loss += f" (stopped: {p['message']})"
+            if p["status"] == "aborted":
+                loss = ("yes" if p["contact_loss"] else "not known") + f" -- ABORTED: {p['message']}"
+            elif p["status"] == "no result":
+                loss += " -- NO RESULT (no FRF, no peak)"
+            elif p["status"] == "unidentified":
+                loss += " (fit failed; peak from the envelope)"
             lines.append(
-                f"  {p['mode']:>4} {p['amplitude_n']:>8.4g} {p['direction']:>4} {num(p['frequency_hz'], '10.2f')}"
+                f"  {p['mode']:>4} {_amplitude_text(p['amplitude_n']):>8} {p['direction']:>4} {num(p['frequency_hz'], '10.2f')}"
                 f" {num(p['damping_ratio'], '7.4f')} {num(p['peak_frequency_hz'], '11.2f')}"
                 f" {num(p['response_amplitude_um'], '9.3f')}  {loss}"
             )
@@ -670,24 +825,61 @@ class FRFRunResult:
         lines.append("")
         lines.append(
             "  jumps (up and down sweeps part): "
-            + (", ".join(f"mode {j['mode']} at {j['amplitude_n']:g} N" for j in jumps) if jumps else "none")
+            + (", ".join(f"mode {j['mode']} at {_amplitude_text(j['amplitude_n'])} N" for j in jumps) if jumps else "none")
         )
         onset = self.contact_loss_onset_n()
+        aborted = {m: sum(1 for s in self.sweeps(int(m)) if s.status == "aborted") for m in onset}
+
+        def none_text(mode: str) -> str:
+            return f"none in the completed sweeps ({aborted[mode]} aborted)" if aborted[mode] else "none in this run"
+
         lines.append(
             "  contact loss from: "
-            + ", ".join(f"mode {m}: {'none in this run' if v is None else f'{v:g} N'}" for m, v in onset.items())
+            + ", ".join(f"mode {m}: {none_text(m) if v is None else f'{_amplitude_text(v)} N'}" for m, v in onset.items())
         )
         for failure in self.failures:
-            lines.append(f"  failed: mode {failure.mode} at {failure.amplitude_n:g} N: {failure.message}")
+            lines.append(f"  failed: mode {failure.mode} at {failure.amplitude_n!r} N: {failure.message}")
         for note in self.rejected_checkpoints:
             lines.append(f"  checkpoint not reused: {note}")
         if self.interrupted:
             lines.append("  interrupted: the finished jobs are kept")
         if self.missing:
             lines.append(
-                "  incomplete: " + ", ".join(f"mode {m} at {a:g} N" for m, a in self.missing) + " (see messages; --resume reruns them)"
+                "  incomplete: " + ", ".join(f"mode {m} at {a!r} N" for m, a in self.missing) + " (see messages; --resume reruns them)"
             )
+        if not self.ok:
+            lines.append("  RESULT NOT VALID: " + "; ".join(self.problems() or ["jobs missing"]))
         return "\n".join(lines)
+
+
+def prepare_frf_run(
+    design: PRSADesign,
+    spec: FRFRunSpec,
+    workers: int | None = None,
+    allow_long: bool = False,
+    command: str = "prsa frf",
+) -> tuple[list[BandPlan], LinearFacts, Any]:
+    """Plan an FRF run and refuse it before anything is simulated if it cannot give
+    a result (:func:`check_plans`) or costs more than the limit
+    (:func:`comparisons.cost.check_cost`, unless ``allow_long``).
+
+    Returns the plans, the linear facts and the cost estimate
+    (:class:`comparisons.cost.RunCost`); pass ``planned=(plans, facts)`` to
+    :func:`run_frf`.
+    """
+    from .cost import check_cost, frf_run_cost
+
+    plans, facts = plan_run(design, spec)
+    check_plans(plans, spec)
+    cost = frf_run_cost(design, spec, plans, workers)
+    check_cost(cost, allow_long, command, hint="narrow --band, give fewer --amplitudes or --direction up")
+    return plans, facts, cost
+
+
+def _amplitude_text(amplitude_n: float) -> str:
+    """An amplitude as given (shortest exact form): 1.0000001 N is not shown as 1 N."""
+    text = repr(float(amplitude_n))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def run_frf(
@@ -697,6 +889,7 @@ def run_frf(
     resume: bool = False,
     progress: bool = False,
     workers: int | None = None,
+    planned: tuple[list[BandPlan], "LinearFacts"] | None = None,
 ) -> FRFRunResult:
     """Run (or resume) an FRF run; independent (mode, amplitude) jobs run in parallel processes.
 
@@ -718,6 +911,9 @@ def run_frf(
     workers : int, optional
         Processes (default: ``min(jobs, cpu_count)``); with one worker the jobs
         run in this process.
+    planned : (plans, facts), optional
+        The run's plan from :func:`prepare_frf_run` (else planned here).  Runs
+        that cannot give a result are refused either way (:func:`check_plans`).
 
     An interrupt (Ctrl-C, or SIGTERM turned into KeyboardInterrupt by the CLI)
     stops the worker processes within seconds; the finished jobs are returned
@@ -725,7 +921,8 @@ def run_frf(
     parent (Linux: ``PR_SET_PDEATHSIG``), so a killed run leaves none behind.
     """
     started = time.perf_counter()
-    plans, facts = plan_run(design, spec)
+    plans, facts = planned if planned is not None else plan_run(design, spec)
+    check_plans(plans, spec)
     key = spec.key(design)
     path = Path(out_dir) if out_dir is not None else None
     jobs = [(plan, amplitude) for plan in plans for amplitude in plan.amplitudes_n]
@@ -740,13 +937,18 @@ def run_frf(
                 for plan, amplitude in jobs:
                     payload, problem = read_checkpoint(path, job_tag(plan.mode, amplitude), job_key(key, plan.mode, amplitude))
                     if payload is not None:
-                        job = JobResult.from_dict(payload)
+                        try:
+                            job = JobResult.from_dict(payload)
+                        except (KeyError, TypeError, ValueError, IndexError) as error:
+                            payload, problem = None, f"its result does not parse ({type(error).__name__}: {error})"
+                            rejected.append(f"mode {plan.mode} at {amplitude!r} N: {problem}; recomputed")
+                            continue
                         if job.complete:
                             done[(plan.mode, amplitude)] = job
                             continue
                         problem = "stopped early"
                     if problem != "missing":
-                        rejected.append(f"mode {plan.mode} at {amplitude:g} N: {problem}; recomputed")
+                        rejected.append(f"mode {plan.mode} at {amplitude!r} N: {problem}; recomputed")
                         logger.warning("checkpoint of mode %d at %g N not reused: %s", plan.mode, amplitude, problem)
         todo = [(plan, a) for plan, a in jobs if (plan.mode, a) not in done]
         n_workers = max(1, min(len(todo), workers or os.cpu_count() or 1)) if todo else 0

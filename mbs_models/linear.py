@@ -168,7 +168,13 @@ def default_added_mass_kg(design: PRSADesign, options: ModelOptions) -> float:
 
 
 def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions()) -> LinearModel:
-    """Assemble M and K of ``design`` modelled with ``options``."""
+    """Assemble M and K of ``design`` modelled with ``options``.
+
+    Refuses (:class:`~mbs_models.parameters.ParameterError`) a model that would not
+    fit (:func:`mbs_models.validation.check_model_size`) before allocating it."""
+    from .validation import check_model_size
+
+    check_model_size(design, options)
     mesh = screw_mesh(design, options.mesh)
     section = BeamSection(design.screw_radius_m, design.screw_material)
     if options.bare:

@@ -17,7 +17,7 @@ Errors (impossible physics, docs/parameters.md):
 * the relative curvature of both thread contacts is positive definite (Hertz
   theory applies); the allowed contact angles are computed for the design;
 * the models fit in memory (:func:`check_model_size`: dense linear model, Exudyn
-  model), and ``lumped_contacts`` does not exceed the threads per roller.
+  model).
 
 Warnings (``geometry_inconsistencies``): helix angles that do not match the
 pitch (Table 1 rounds them), a gap between rollers and nut (rollers smaller than
@@ -264,17 +264,16 @@ def contact_count(design: "PRSADesign", options: "ModelOptions") -> int:
 
 def check_model_size(design: "PRSADesign", options: "ModelOptions") -> None:
     """Raise :class:`ParameterError` if the models of ``design`` with ``options`` do
-    not fit (``MAX_LINEAR_DOF``, ``MAX_CONTACTS``) or ``options.lumped_contacts``
-    exceeds the threads per roller.  The message names ``threads_per_roller`` (or
-    ``roller_count``) with the largest value that fits."""
+    not fit (``MAX_LINEAR_DOF``, ``MAX_CONTACTS``).  The message names
+    ``threads_per_roller`` (or ``roller_count``) with the largest value that fits.
+
+    (``lumped_contacts >= threads_per_roller`` is one contact per thread, as
+    documented in :func:`mbs_models.mesh.thread_groups`; the command line refuses an
+    explicit ``--contacts lumped:N`` above the threads per roller, so that its
+    label states what runs.)"""
     from .parameters import ParameterError
 
     m = design.threads_per_roller
-    if options.lumped_contacts is not None and options.lumped_contacts > m:
-        raise ParameterError.out_of_range(
-            "lumped_contacts", f"{options.lumped_contacts}", f"[1, {m}]",
-            f"a roller has threads_per_roller = {m} threads to lump (per-thread contacts for one per thread)",
-        )
     dof = linear_model_dof(design, options)
     if dof > MAX_LINEAR_DOF:
         fixed = dof - 5 * m if options.mesh.zone_groups is None or options.bare else None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any, Callable, Literal
 
 import numpy as np
@@ -107,7 +108,7 @@ def simulate(
     bar = _progress_bar(steps, progress)
     recorder.bar = bar
     mbs.SetPostStepUserFunction(recorder.post_step)
-    message, completed = "completed", True
+    message, completed, interrupted = "completed", True, False
     started = time.perf_counter()
     model._state.actuation_on = True
     try:
@@ -118,9 +119,12 @@ def simulate(
         elif ok is False or not solver.output.finishedSuccessfully:
             message, completed = "the dynamic solver did not finish (Newton failure?)", False
     except KeyboardInterrupt:
-        message, completed = "interrupted by the user", False
+        message, completed, interrupted = "interrupted by the user", False, True
     except Exception as error:  # exudyn.SolverError and user-function errors
-        message, completed = f"{type(error).__name__}: {error}", False
+        # an interrupt inside a Python user function reaches us as Exudyn's error about it
+        interrupted = "KeyboardInterrupt" in str(error)
+        message = "interrupted by the user" if interrupted else one_line(f"{type(error).__name__}: {error}")
+        completed = False
     finally:
         wall = time.perf_counter() - started
         model._state.actuation_on = False
@@ -128,7 +132,21 @@ def simulate(
         if bar is not None:
             bar.close()
     del exu
-    return recorder.result(completed, message, wall, reader[2])
+    result = recorder.result(completed, message, wall, reader[2])
+    return replace(result, interrupted=True) if interrupted else result
+
+
+def one_line(message: str, limit: int = 300) -> str:
+    """A solver message on one line: Exudyn's user-function errors carry a Python
+    stack ("At: ...") after the error itself, which is dropped."""
+    lines = []
+    for line in str(message).splitlines():
+        if line.strip() == "At:":
+            break
+        if line.strip():
+            lines.append(line.strip())
+    text = " ".join(lines)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _response_reader(model: ExudynModel, z_m: float | None) -> tuple[np.ndarray, np.ndarray, float | None]:

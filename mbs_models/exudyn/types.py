@@ -286,7 +286,8 @@ class ExudynModes:
     shapes : ndarray, shape (ode2, N)
         Mass-normalised shapes on all ODE2 coordinates (0 on locked ones).
     rigid_body_modes : int
-        Modes below :data:`RIGID_BODY_LIMIT_HZ` that were dropped (if requested).
+        Modes below the model's rigid-body limit
+        (:func:`mbs_models.labels.rigid_body_limit_hz`) that were dropped (if requested).
     """
 
     frequencies_hz: np.ndarray
@@ -333,9 +334,14 @@ class TimeResult:
     stopped_at_s : float
         Time of the last completed step.
     message : str
+        One line: why the run stopped (or ``completed``).
     wall_time_s : float
     steps : int
         Completed time steps.
+    interrupted : bool
+        The run was stopped by an interrupt (SIGINT / KeyboardInterrupt, also
+        when it arrived inside a user function, where Exudyn turns it into an
+        error); callers that run several jobs stop there.
     """
 
     time_s: np.ndarray
@@ -349,6 +355,7 @@ class TimeResult:
     message: str
     wall_time_s: float
     steps: int
+    interrupted: bool = False
 
     @property
     def ms_per_step(self) -> float:

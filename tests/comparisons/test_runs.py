@@ -53,7 +53,7 @@ def test_small_amplitude_regression(small_amplitude):
     for plan, job in zip(plans, jobs):
         (sweep,) = job.sweeps
         assert sweep.completed and not sweep.contact_loss
-        f_exudyn = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial")
+        f_exudyn = job.exudyn_frequency_hz(None if plan.mode == 1 else "axial", near_hz=plan.linear_hz)
         assert sweep.natural_frequency_hz == pytest.approx(f_exudyn, rel=5e-3)
         assert sweep.natural_frequency_hz == pytest.approx(plan.linear_hz, rel=1e-2)
         assert sweep.damping_ratio == pytest.approx(plan.damping_ratio, rel=0.15)

@@ -123,7 +123,9 @@ def test_other_forms_and_laws_agree_with_the_linear_model(changes: dict, law: st
     assert abs(result.displacement_error) < 1e-6
     got = em.linearized_modes(model, MODES).frequencies_hz
     reference = linear_elastic_hz(REDUCED, options)
-    assert np.all(np.abs(got / reference - 1.0) < 1e-5), (got, reference)
+    # + 1 mHz: with the scaled stiffness the reduced design (a 2 mm engaged zone) swings
+    # at 5 Hz, near the finite-difference linearisation's round-off level (absolute in w^2)
+    assert np.all(np.abs(got - reference) < 1e-5 * reference + 1e-3), (got, reference)
 
 
 def test_lumped_contacts_on_nodes_agree_with_the_linear_model() -> None:
