@@ -2,8 +2,22 @@
 
 Every sub-command accepts ``--params FILE.toml`` (a design file, see
 :mod:`mbs_models.parameters`) and ``--json`` (print exactly one JSON object).
-Bad input exits with status 2 and a one-line message naming the parameter and its
-allowed range.
+
+One error boundary (:func:`main`): every input is checked before any work
+starts (argument types, the design with its derived ranges, model sizes, output
+paths, the run's cost); every expected failure is one line on stderr and an exit
+status (:mod:`comparisons.errors`): 2 bad input, 3 a failed run, 130 an
+interrupt (SIGINT or SIGTERM), 1 an internal error.  Tracebacks only with
+``--debug``.  Under ``--json`` stdout holds exactly one JSON object, whatever the
+solvers print (:class:`comparisons.console.StdoutGuard`).
+
+New sub-commands plug in with the shared argument types (``_number``,
+``_positive``, ``_count``, ``_input_file``, ``_output_dir``, ``_figure_file``),
+``_design`` (design with CLI overrides, messages naming the option or the TOML
+key), ``_check_model`` (model sizes), ``_output_directory`` (locks, run
+directories), :func:`comparisons.cost.check_cost` with ``--allow-long``, and by
+raising :class:`~comparisons.errors.InputError` / ``RunFailed`` /
+``RunInterrupted``.
 """
 
 from __future__ import annotations
@@ -11,15 +25,24 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import shlex
+import signal
 import sys
+import tempfile
+import traceback
 import warnings
 from dataclasses import replace
+from pathlib import Path
 from typing import Any, Callable, NoReturn, Sequence
 
 from mbs_models.parameters import ParameterError, PRSADesign, geometry_inconsistencies, load_design
 
+from .console import StdoutGuard
+from .errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_STATUSES, InputError, PrsaError, RunFailed, RunInterrupted
 
-class UsageError(Exception):
+
+class UsageError(InputError):
     """Bad command-line input (exit status 2)."""
 
 
@@ -37,14 +60,18 @@ _OPTION_OF_FIELD = {
 }
 
 
-def _positive(name: str, unit: str) -> Callable[[str], float]:
+def _positive(name: str, unit: str, high: float = math.inf, why: str = "") -> Callable[[str], float]:
+    """A number in (0, high] (finite)."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (value > 0.0 and math.isfinite(value)):
-            raise argparse.ArgumentTypeError(f"{name} = {text} is out of range; allowed (0, inf) {unit}")
+        if not (value > 0.0 and math.isfinite(value) and value <= high):
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text} is out of range; allowed (0, {high:g}] {unit}" + (f": {why}" if why else "")
+            )
         return value
 
     return parse
@@ -52,37 +79,147 @@ def _positive(name: str, unit: str) -> Callable[[str], float]:
 
 def _number(text: str) -> float:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _nonempty(option: str, text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{option} is empty; give a path")
+    if "\x00" in text:
+        raise argparse.ArgumentTypeError(f"{option} {text!r} holds a NUL byte")
+    return text
+
+
+def _input_file(option: str) -> Callable[[str], str]:
+    """A path to read (checked when read: :func:`mbs_models.parameters.load_design`)."""
+    return lambda text: _nonempty(option, text)
+
+
+def _writable_place(option: str, path: Path) -> None:
+    """``path`` (a file or directory to be created or replaced) can be written:
+    no file on its way, and its nearest existing directory takes a new file."""
+    ancestor = path.parent
+    while not ancestor.exists():
+        if ancestor == ancestor.parent:
+            break
+        ancestor = ancestor.parent
+    for parent in [path.parent, *path.parent.parents]:
+        if parent.exists() and not parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {path}: {parent} is a file, not a directory")
+    probe_dir = path if path.is_dir() else ancestor
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".prsa-probe-", dir=probe_dir)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{option} {path}: cannot write in {probe_dir} ({exc.strerror})") from None
+
+
+def _output_dir(option: str) -> Callable[[str], str]:
+    """A directory to write into (created if needed)."""
+
+    def parse(text: str) -> str:
+        path = Path(_nonempty(option, text))
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: exists and is not a directory")
+        _writable_place(option, path)
+        return text
+
+    return parse
+
+
+def _figure_file(option: str) -> Callable[[str], str]:
+    """A figure file to write (its extension one of ``plots.FIGURE_FORMATS``)."""
+
+    def parse(text: str) -> str:
+        from .plots import FIGURE_FORMATS
+
+        path = Path(_nonempty(option, text))
+        suffix = path.suffix.lower().lstrip(".")
+        if suffix not in FIGURE_FORMATS:
+            raise argparse.ArgumentTypeError(
+                f"{option} {text}: unsupported figure format {('.' + suffix) if suffix else '(no extension)'}; "
+                f"allowed {', '.join('.' + f for f in FIGURE_FORMATS)}"
+            )
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: is a directory")
+        _writable_place(option, path)
+        return text
+
+    return parse
 
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--params", metavar="FILE", help="design parameters (TOML); default: the study's Table 1")
+    parser.add_argument("--params", metavar="FILE", type=_input_file("--params"),
+                        help="design parameters (TOML); default: the study's Table 1")
     parser.add_argument("--json", action="store_true", help="print exactly one JSON object")
 
 
+def _load(args: argparse.Namespace) -> PRSADesign:
+    """The design of ``--params`` (Table 1 without); errors name ``--params`` and the key."""
+    params = getattr(args, "params", None)
+    if params is None:
+        return PRSADesign()
+    try:
+        return load_design(params)
+    except ParameterError as exc:
+        if exc.key == "params":
+            raise UsageError(f"--params {exc}") from None
+        raise UsageError(f"--params {params}: {exc}") from None
+
+
 def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
-    """Design from ``--params`` with command-line overrides (SI values)."""
-    base = load_design(args.params) if args.params else PRSADesign()
+    """Design from ``--params`` with command-line overrides (SI values).
+
+    A derived limit that an override violates is stated for the option (with the
+    real allowed range, e.g. the roller radius that fits), one that the file
+    violates for the TOML key as written."""
+    base = _load(args)
     changes = {k: v for k, v in overrides.items() if v is not None}
     try:
         if "roller_radius_m" in changes:
             base = base.with_roller_radius(changes.pop("roller_radius_m"))
         return replace(base, **changes) if changes else base
     except ParameterError as exc:
-        if exc.key in _OPTION_OF_FIELD:
-            option, factor, unit = _OPTION_OF_FIELD[exc.key]
-            value = (overrides[exc.key] or 0.0) * factor
-            raise UsageError(f"{option} {value:g} is out of range; allowed {exc.allowed}") from None
-        raise
+        given = [f for f in overrides if overrides[f] is not None]
+        error = exc
+        if error.field not in given:
+            for field in given:
+                restated = error.for_field(field)
+                if restated is not None:
+                    error = restated
+                    break
+        if error.field in _OPTION_OF_FIELD and error.field in given:
+            option, factor, _ = _OPTION_OF_FIELD[error.field]
+            value = f"{(overrides[error.field] or 0.0) * factor:g}"
+            raise UsageError(str(error.named(option, separator=" ", value_text=value))) from None
+        where = f" (with the design of --params {args.params})" if getattr(args, "params", None) else ""
+        options = ", ".join(_OPTION_OF_FIELD[f][0] for f in given if f in _OPTION_OF_FIELD)
+        raise UsageError(f"{options}: {error}{where}" if options else str(error)) from None
+
+
+def _check_model(design: PRSADesign, options: Any) -> None:
+    """Model sizes (:func:`mbs_models.validation.check_model_size`) before building."""
+    from mbs_models.validation import check_model_size
+
+    try:
+        check_model_size(design, options)
+    except ParameterError as exc:
+        raise UsageError(f"{exc} (the design's {exc.key})") from None
 
 
 def _emit(args: argparse.Namespace, result: Any) -> None:
-    if args.json:
-        print(json.dumps(result.to_dict(), allow_nan=False))
+    guard: StdoutGuard | None = getattr(args, "_guard", None)
+    text = json.dumps(result.to_dict(), allow_nan=False) if args.json else result.to_text()
+    if guard is not None:
+        guard.write(text)
     else:
-        print(result.to_text())
+        print(text)
 
 
 def _geometry_notes(design: PRSADesign, args: argparse.Namespace) -> None:
@@ -96,13 +233,18 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
 
     if args.contact_angle is not None and not (0.0 < args.contact_angle < 90.0):
         raise UsageError(f"--contact-angle {args.contact_angle:g} is out of range; allowed (0, 90) deg")
-    if args.roller_radius is not None and not (args.roller_radius > 0.0):
-        raise UsageError(f"--roller-radius {args.roller_radius:g} is out of range; allowed (0, 10000) mm")
     design = _design(
         args,
         contact_angle_rad=None if args.contact_angle is None else math.radians(args.contact_angle),
         roller_radius_m=None if args.roller_radius is None else args.roller_radius * 1e-3,
     )
+    from mbs_models.validation import MAX_CONTACTS
+
+    if design.roller_count * design.threads_per_roller > MAX_CONTACTS:
+        raise UsageError(
+            f"the design has {design.roller_count * design.threads_per_roller} thread contacts (roller_count x "
+            f"threads_per_roller); the limit is MAX_CONTACTS = {MAX_CONTACTS} (docs/parameters.md)"
+        )
     _geometry_notes(design, args)
     result = stiffness_summary(design, args.thread_load, args.axial_load, args.method)
     _emit(args, result)
@@ -132,10 +274,14 @@ def _count(name: str, low: int, high: int) -> Callable[[str], int]:
 def _cmd_modes(args: argparse.Namespace) -> None:
     from .modes import modes_report
 
+    from mbs_models.presets import get_preset
+
     design = _design(args)
+    options = get_preset(args.preset).options_for(args.form)
+    _check_model(design, options.as_bare() if args.bare else options)
     _geometry_notes(design, args)
     stiffness = None if args.thread_stiffness is None else args.thread_stiffness * 1e6
-    report = modes_report(design, args.preset, args.form, stiffness, args.bare, args.n)
+    report = _solver_step("the eigen-solution", lambda: modes_report(design, args.preset, args.form, stiffness, args.bare, args.n))
     if args.plot:
         from .plots import plot_mode_shapes
 
@@ -146,8 +292,20 @@ def _cmd_modes(args: argparse.Namespace) -> None:
 def _cmd_study(args: argparse.Namespace) -> None:
     from .studies import parameter_study
 
+    from mbs_models.presets import get_preset
+
+    from .studies import CONTACT_ANGLES_DEG, ROLLER_RADII_MM, _design_for
+
     design = _design(args)
-    table = parameter_study(args.parameter, args.preset, design)
+    values = CONTACT_ANGLES_DEG if args.parameter == "contact-angle" else ROLLER_RADII_MM
+    for value in values:  # every row's design is valid and fits, before the first is solved
+        try:
+            row = _design_for(design, args.parameter, value)
+        except ParameterError as exc:
+            where = f" of --params {args.params}" if args.params else ""
+            raise UsageError(f"study {args.parameter}: the row {value:g} fails for the design{where}: {exc}") from None
+        _check_model(row, get_preset(args.preset).options)
+    table = _solver_step("the eigen-solution", lambda: parameter_study(args.parameter, args.preset, design))
     if args.plot:
         from .plots import plot_study
 
@@ -156,12 +314,20 @@ def _cmd_study(args: argparse.Namespace) -> None:
 
 
 def _amplitudes(text: str) -> tuple[float, ...]:
+    items = [x.strip() for x in text.split(",")]
+    if not text.strip() or any(not x for x in items):
+        raise argparse.ArgumentTypeError(
+            f"--amplitudes {text!r} is not a list: give forces in N separated by single commas, e.g. 1,2.5,10"
+        )
     try:
-        values = tuple(float(x) for x in text.split(",") if x.strip())
+        values = tuple(float(x) for x in items)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--amplitudes must be a comma-separated list of forces in N, got {text!r}") from None
-    if not values or any(not (v > 0.0 and math.isfinite(v)) for v in values):
+    if any(not (v > 0.0 and math.isfinite(v)) for v in values):
         raise argparse.ArgumentTypeError(f"--amplitudes {text} is out of range; allowed forces in (0, inf) N")
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise argparse.ArgumentTypeError(f"--amplitudes {text} repeats {', '.join(f'{v:g}' for v in repeated)} N")
     return values
 
 
@@ -185,24 +351,95 @@ def _contacts(text: str) -> int | None:
 
 
 def _cmd_crosscheck(args: argparse.Namespace) -> None:
+    from mbs_models.presets import get_preset
+    from mbs_models.validation import contact_count, exudyn_coordinates
+
+    from .cost import check_cost, crosscheck_cost
     from .crosscheck import cross_check
 
     design = _design(args)
+    _check_contacts(args.contacts, design)
+    options = get_preset(args.preset).options_for("roller").at_contact_fidelity(args.contacts)
+    _check_model(design, options)
+    if args.contacts is not None:
+        _check_model(design, options.at_contact_fidelity(None))  # the per-thread linear reference
+    cost = crosscheck_cost(design, exudyn_coordinates(design, options), contact_count(design, options))
+    check_cost(cost, args.allow_long, "prsa crosscheck", hint="use --contacts lumped:N")
     _geometry_notes(design, args)
-    _emit(args, cross_check(design, args.preset, args.contacts, args.n))
+    _quiet_exudyn()
+    _emit(args, _solver_step("the Exudyn cross-check", lambda: cross_check(design, args.preset, args.contacts, args.n)))
+
+
+def _check_contacts(contacts: int | None, design: PRSADesign) -> None:
+    """``--contacts lumped:N`` needs N <= threads per roller (else it would run per-thread)."""
+    if contacts is not None and contacts > design.threads_per_roller:
+        m = design.threads_per_roller
+        raise UsageError(
+            f"--contacts lumped:{contacts} is out of range; allowed lumped:1 .. lumped:{m} or per-thread: a roller "
+            f"of this design has threads_per_roller = {m} threads to lump"
+        )
+
+
+def _solver_step(what: str, run: Callable[[], Any]) -> Any:
+    """Run a solver step; its numerical failures (RuntimeError, e.g. a static solve
+    that does not converge, an indefinite stiffness matrix) become a failed run."""
+    try:
+        return run()
+    except (RuntimeError, FloatingPointError, np_linalg_error()) as exc:
+        if isinstance(exc, PrsaError):
+            raise
+        raise RunFailed(f"{what} failed: {_one_line(exc)}") from exc
+
+
+def np_linalg_error() -> type:
+    import numpy as np
+
+    return np.linalg.LinAlgError
+
+
+def _quiet_exudyn() -> None:
+    """Exudyn's console notes off in this process (also under --json, where the
+    StdoutGuard would send them to stderr)."""
+    from mbs_models.exudyn import quiet_console
+
+    quiet_console()
 
 
 def _cmd_verify(args: argparse.Namespace) -> None:
     from .verify import verify_hertz_oscillator
 
-    _emit(args, verify_hertz_oscillator(progress=not args.json))
+    _quiet_exudyn()
+    _emit(args, _solver_step("the verification", lambda: verify_hertz_oscillator(progress=not args.json)))
+
+
+def _output_directory(args: argparse.Namespace, what: str = "FRF run") -> Path | None:
+    """``--out`` of a run: not locked by another run, and -- without ``--resume`` --
+    not holding an earlier run (which would be overwritten)."""
+    from .checkpoints import lock_owner
+
+    if not args.out:
+        return None
+    out = Path(args.out)
+    owner = lock_owner(out)
+    if owner is not None:
+        raise UsageError(f"--out {args.out} is being written by another prsa run (pid {owner}); wait for it or choose another --out")
+    if not args.resume and (out / "run.json").exists():
+        raise UsageError(
+            f"--out {args.out} already holds an {what} (run.json); add --resume to continue it, or choose a new directory"
+        )
+    return out
+
+
+def _resume_command(argv: Sequence[str]) -> str:
+    words = [w for w in argv if w != "--resume" and w != "--debug"]
+    return "prsa " + shlex.join(words + ["--resume"])
 
 
 def _cmd_frf(args: argparse.Namespace) -> None:
-    from .runs import FRFRunSpec, linear_reference, run_frf
+    from .checkpoints import atomic_write_text, directory_lock
+    from .runs import FRFRunSpec, fitted_spec, linear_reference, model_options, prepare_frf_run, run_frf
 
     design = _design(args)
-    _geometry_notes(design, args)
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
     try:
         spec = FRFRunSpec(
@@ -218,32 +455,100 @@ def _cmd_frf(args: argparse.Namespace) -> None:
         raise UsageError(str(exc)) from None
     if args.resume and not args.out:
         raise UsageError("--resume needs --out DIR (the directory of the run to resume)")
-    result = run_frf(design, spec, args.out, resume=args.resume, progress=not args.json, workers=args.workers)
-    if args.out:
-        from pathlib import Path
+    if args.contacts_given:
+        _check_contacts(spec.lumped_contacts, design)
+    notes = []
+    if not args.contacts_given and fitted_spec(spec, design) is not spec:
+        spec = fitted_spec(spec, design)
+        notes.append(f"the design has {design.threads_per_roller} threads per roller, fewer than the default "
+                     f"{FRFRunSpec().lumped_contacts} lumped contacts: running lumped:{spec.lumped_contacts} (one per thread)")
+    _check_model(design, model_options(spec))
+    out = _output_directory(args)
+    # bands, amplitudes and cost are checked before anything is simulated
+    plans, facts, _ = _solver_step("planning the run", lambda: prepare_frf_run(design, spec, args.workers, args.allow_long))
+    for note in notes:
+        print(f"prsa: note: {note}", file=sys.stderr)
+    _geometry_notes(design, args)
+    _quiet_exudyn()
+    lock = directory_lock(out) if out is not None else _no_lock()
+    with lock:
+        try:
+            result = run_frf(design, spec, args.out, resume=args.resume, progress=not args.json, workers=args.workers,
+                             planned=(plans, facts))
+        except OSError as exc:
+            raise RunFailed(_disk_failure(exc, args.out)) from exc
+        if out is not None:
+            from .plots import plot_backbones, plot_frf_run
 
-        from .plots import plot_backbones, plot_frf_run
-
-        out = Path(args.out)
-        (out / "frf.json").write_text(json.dumps(result.to_dict(), allow_nan=False, indent=1))
-        if result.jobs:
-            reference = linear_reference(design, spec, result.plans)
-            plot_frf_run(result, out / "frf.png", reference)
-            plot_backbones(result, out / "backbones.png")
+            try:
+                atomic_write_text(out / "frf.json", json.dumps(result.to_dict(), allow_nan=False, indent=1))
+                if result.jobs:
+                    reference = linear_reference(design, spec, result.plans)
+                    plot_frf_run(result, out / "frf.png", reference)
+                    plot_backbones(result, out / "backbones.png")
+            except OSError as exc:
+                raise RunFailed(_disk_failure(exc, args.out)) from exc
     _emit(args, result)
+    done = sum(1 for job in result.jobs if job.complete)
+    total = sum(len(p.amplitudes_n) for p in result.plans)
+    if result.interrupted:
+        kept = (f"{done} of {total} jobs finished and are saved in {args.out}; resume with: {_resume_command(args.argv)}"
+                if out is not None else f"{done} of {total} jobs had finished (nothing saved: no --out)")
+        raise RunInterrupted(f"interrupted: {kept}")
+    if not result.ok:
+        problems = result.problems()
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        saved = f"; the finished jobs are in {args.out}, --resume reruns the rest" if out is not None else ""
+        raise RunFailed(f"{total - done} of {total} jobs did not give a valid result: {problems[0] if problems else 'jobs missing'}"
+                        f"{more}{saved}")
+
+
+class _no_lock:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: Any) -> None:
+        return None
+
+
+def _disk_failure(exc: OSError, out: str | None) -> str:
+    where = f" {exc.filename}" if exc.filename else ""
+    kept = f"; the jobs finished before it are kept in {out} (--resume goes on)" if out else ""
+    return f"writing{where} failed: {exc.strerror or exc}{kept}"
 
 
 def _cmd_report(args: argparse.Namespace) -> None:
-    from .report import write_report
+    from .report import prepare_report, write_report_data
 
     design = _design(args)
-    path = write_report(design, args.out, quick=args.quick, workers=args.workers, progress=True)
+    try:
+        _solver_step("planning the report", lambda: prepare_report(design, args.out, quick=args.quick,
+                                                                   workers=args.workers, allow_long=args.allow_long))
+    except ParameterError as exc:
+        raise UsageError(f"{exc} (the design's {exc.key})") from None
+    _geometry_notes(design, args)
+    _quiet_exudyn()
+    try:
+        path, data = _solver_step("the report", lambda: write_report_data(design, args.out, quick=args.quick,
+                                                                          workers=args.workers, progress=True))
+    except OSError as exc:
+        raise RunFailed(f"writing the report failed: {exc.strerror or exc}{' (' + exc.filename + ')' if exc.filename else ''}; "
+                        f"{args.out} is left as it was") from exc
+    except KeyboardInterrupt:
+        raise RunInterrupted(f"interrupted: the report was not written; {args.out} is left as it was") from None
     print(f"report written to {path}")
+    if not data.frf.ok:
+        problems = data.frf.problems()
+        raise RunFailed(f"the report's FRF run did not give a valid result for every job: "
+                        f"{problems[0] if problems else 'jobs missing'} (the report says which)")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``prsa`` argument parser."""
-    parser = _Parser(prog="prsa", description="Dynamics of planetary roller screw assemblies.")
+    epilog = "exit status:\n" + "\n".join(f"  {code:>3}  {meaning}" for code, meaning in EXIT_STATUSES)
+    parser = _Parser(prog="prsa", description="Dynamics of planetary roller screw assemblies.", epilog=epilog,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure (also accepted after the command)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("stiffness", help="Hertz thread-contact and assembly stiffness")
@@ -261,20 +566,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--form", choices=("study", "roller"), default=None, help="model form (default: the preset's, study)")
     p.add_argument(
         "--thread-stiffness",
-        type=_positive("--thread-stiffness", "N/um"),
+        type=_positive("--thread-stiffness", "N/um", high=1e6,
+                       why="above 1e6 N/um the threads act as rigid (the modes change by < 0.01 %) and round-off takes over"),
         metavar="N_PER_UM",
         help="series tangent stiffness per thread [N/um] instead of Hertz at the preload",
     )
     p.add_argument("--bare", action="store_true", help="bare screw: no springs, no added masses, free ends")
     p.add_argument("--n", type=_count("--n", 1, 400), default=12, help="number of modes (default 12)")
-    p.add_argument("--plot", metavar="FILE", help="write mode shapes (PNG)")
+    p.add_argument("--plot", metavar="FILE", type=_figure_file("--plot"), help="write mode shapes (PNG, PDF, SVG, ...)")
     _add_common(p)
     p.set_defaults(handler=_cmd_modes)
 
     p = sub.add_parser("study", help="parameter study of contact angle or roller radius")
     p.add_argument("parameter", choices=("contact-angle", "roller-radius"))
     p.add_argument("--preset", type=_preset_name, default="study", help="modelling preset (default study)")
-    p.add_argument("--plot", metavar="FILE", help="write the study curves (PNG)")
+    p.add_argument("--plot", metavar="FILE", type=_figure_file("--plot"), help="write the study curves (PNG, PDF, SVG, ...)")
     _add_common(p)
     p.set_defaults(handler=_cmd_study)
 
@@ -282,6 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", type=_preset_name, default="study-calibrated", help="modelling preset (default study-calibrated)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N", help="contact fidelity (default per-thread)")
     p.add_argument("--n", type=_count("--n", 1, 100), default=8, help="number of elastic modes (default 8)")
+    _add_allow_long(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_crosscheck)
 
@@ -301,40 +608,148 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
                    help="contact fidelity of the Exudyn model (default: the benchmarked default fidelity)")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
-    p.add_argument("--out", metavar="DIR", help="write every finished amplitude, frf.json and figures here")
+    p.add_argument("--out", metavar="DIR", type=_output_dir("--out"), help="write every finished amplitude, frf.json and figures here")
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")
+    _add_allow_long(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_frf)
 
     p = sub.add_parser("report", help="the main job: a Markdown report with figures and data")
-    p.add_argument("--out", metavar="DIR", default="report", help="output directory (default ./report)")
+    p.add_argument("--out", metavar="DIR", type=_output_dir("--out"), default="report", help="output directory (default ./report)")
     p.add_argument("--quick", action="store_true", help="shorter nonlinear runs (smaller model, fewer amplitudes)")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
-    p.add_argument("--params", metavar="FILE", help="design parameters (TOML); default: the study's Table 1")
-    p.set_defaults(handler=_cmd_report)
+    p.add_argument("--params", metavar="FILE", type=_input_file("--params"), help="design parameters (TOML); default: the study's Table 1")
+    _add_allow_long(p)
+    p.set_defaults(handler=_cmd_report, json=False)
     return parser
 
 
+def _add_allow_long(parser: argparse.ArgumentParser) -> None:
+    from .cost import RUN_TIME_LIMIT_S, duration_text
+
+    parser.add_argument("--allow-long", action="store_true",
+                        help=f"run even if the run is estimated beyond {duration_text(RUN_TIME_LIMIT_S)} (README: cost limit)")
+
+
+def _value_options(parser: argparse.ArgumentParser) -> tuple[set[str], set[str]]:
+    """(options that take one value, every option string) over all sub-commands."""
+    takes, every = set(), set()
+    parsers = [parser]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            parsers += list(action.choices.values())
+    for p in parsers:
+        for action in p._actions:
+            every.update(action.option_strings)
+            if action.option_strings and action.nargs is None and not isinstance(
+                action, (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._HelpAction)
+            ):
+                takes.update(action.option_strings)
+    return takes, every
+
+
+def _join_dash_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--band -1:100`` -> ``--band=-1:100``: argparse takes a value starting with '-'
+    for an option ("expected one argument"), so it never reaches the range check."""
+    takes, every = _value_options(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        word = argv[i]
+        if word in takes and i + 1 < len(argv) and argv[i + 1].startswith("-") and argv[i + 1] not in every \
+                and argv[i + 1] != "--" and not any(argv[i + 1].startswith(o + "=") for o in every):
+            out.append(f"{word}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(word)
+        i += 1
+    return out
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if not isinstance(error, PrsaError) else text
+
+
+def _message(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"prsa: error: {text}".replace("prsa: error: prsa", "prsa")
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM (and SIGINT) in the main process: the KeyboardInterrupt path of every
+    command (finished work is kept, workers are stopped, the exit status is 130)."""
+    raise KeyboardInterrupt
+
+
+def _show_warning(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+    print(f"prsa: warning: {category.__name__}: {' '.join(str(message).split())}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``prsa`` console script; returns the exit status."""
+    """Entry point of the ``prsa`` console script; returns the exit status.
+
+    The one error boundary: :class:`~comparisons.errors.PrsaError` (input 2,
+    failed run 3, interrupt 130), design errors (2), interrupts (130), anything
+    else an internal error (1); each one line on stderr, the traceback only with
+    ``--debug``.
+    """
+    raw = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in raw
+    raw = [w for w in raw if w != "--debug"]
     parser = build_parser()
+    in_main_thread = _is_main_thread()
+    previous = signal.signal(signal.SIGTERM, _interrupt) if in_main_thread else None
+    guard: StdoutGuard | None = None
     try:
-        raw = list(sys.argv[1:] if argv is None else argv)
-        args = parser.parse_args(raw)
+        args = parser.parse_args(_join_dash_values(parser, raw))
+        args.debug = debug
+        args.argv = raw
         args.contacts_given = any(a == "--contacts" or a.startswith("--contacts=") for a in raw)
+        if getattr(args, "json", False):
+            guard = StdoutGuard().__enter__()
+            args._guard = guard
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            args.handler(args)
-    except UsageError as exc:
-        print(f"prsa: error: {exc}".replace("prsa: error: prsa", "prsa"), file=sys.stderr)
-        return 2
+            warnings.showwarning = _show_warning
+            status = args.handler(args)
+        return EXIT_OK if status is None else int(status)
+    except PrsaError as exc:
+        _report(exc, debug)
+        return exc.exit_status
     except ParameterError as exc:
-        print(f"prsa: error: {exc}", file=sys.stderr)
+        _report(exc, debug)
         return 2
     except KeyboardInterrupt:
-        print("prsa: interrupted", file=sys.stderr)
-        return 130
-    return 0
+        _report(None, debug, "prsa: interrupted")
+        return EXIT_INTERRUPTED
+    except MemoryError as exc:
+        _report(exc, debug, "prsa: error: out of memory; a smaller design or --contacts lumped:N needs less")
+        return RunFailed.exit_status
+    except Exception as exc:  # a bug: one line, the traceback with --debug
+        _report(exc, debug, f"prsa: internal error: {_one_line(exc)} (rerun with --debug for the traceback)")
+        return EXIT_INTERNAL
+    finally:
+        if guard is not None:
+            guard.__exit__(None, None, None)
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _report(error: BaseException | None, debug: bool, line: str | None = None) -> None:
+    if debug and error is not None:
+        traceback.print_exception(error, file=sys.stderr)
+    print(line if line is not None else _message(error), file=sys.stderr)  # type: ignore[arg-type]
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):  # pragma: no cover
+        pass
+
+
+def _is_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -31,7 +31,7 @@ from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 
 from .crosscheck import CrossCheck, cross_check
 from .modes import ModesReport, modes_report
-from .runs import FRFRunResult, FRFRunSpec, linear_reference, run_frf
+from .runs import FRFRunResult, FRFRunSpec, fitted_spec, linear_reference, run_frf
 from .stiffness import StiffnessSummary, stiffness_summary
 from .studies import StudyTable, parameter_study
 
@@ -82,7 +82,7 @@ def compute_report(
     frf_dir: str | Path | None = None,
 ) -> ReportData:
     """Run every part of the report (the progress bar names the running part)."""
-    spec = quick_spec() if quick else FRFRunSpec()
+    spec = fitted_spec(quick_spec() if quick else FRFRunSpec(), design)
     parts: list[tuple[str, Section]] = [
         ("contact stiffness", lambda: stiffness_summary(design)),
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
@@ -107,6 +107,8 @@ def compute_report(
                 bar.set_description(f"report: {name}")
             started = time.perf_counter()
             results[name] = run()
+            if getattr(results[name], "interrupted", False):  # an interrupted FRF run: stop the report
+                raise KeyboardInterrupt
             timings[name] = time.perf_counter() - started
             if bar is not None:
                 bar.update(1)
@@ -137,6 +139,48 @@ def render_report(data: ReportData, out: Path, command: str = "prsa report") -> 
     return render(data, out, command)
 
 
+def prepare_report(
+    design: PRSADesign,
+    out_dir: str | Path = "report",
+    quick: bool = False,
+    workers: int | None = None,
+    allow_long: bool = False,
+) -> Any:
+    """Check a report before any part of it runs: the models fit
+    (:func:`mbs_models.validation.check_model_size`), the FRF run can give a result
+    and, with the cross-check, stays within the cost limit (unless ``allow_long``),
+    and no other report is being written into ``out_dir``.  Returns the cost
+    estimate (:class:`comparisons.cost.RunCost`)."""
+    from mbs_models.presets import get_preset
+    from mbs_models.validation import check_model_size, contact_count, exudyn_coordinates
+
+    from .checkpoints import DirectoryLockedError, lock_owner
+    from .cost import check_cost, crosscheck_cost, frf_run_cost
+    from .runs import check_plans, model_options, plan_run
+
+    out = Path(out_dir).resolve()
+    owner = lock_owner(out.parent, _lock_name(out))
+    if owner is not None:
+        raise DirectoryLockedError(f"--out {out_dir} is being written by another prsa report (pid {owner}); wait for it "
+                                   "or choose another --out")
+    spec = fitted_spec(quick_spec() if quick else FRFRunSpec(), design)
+    for preset in MODE_PRESETS:
+        check_model_size(design, get_preset(preset).options)
+    options = model_options(spec)
+    check_model_size(design, options)
+    plans, _ = plan_run(design, spec)
+    check_plans(plans, spec)
+    cost = frf_run_cost(design, spec, plans, workers) + crosscheck_cost(
+        design, exudyn_coordinates(design, options), contact_count(design, options))
+    check_cost(cost, allow_long, "prsa report", hint="use --quick")
+    return cost
+
+
+def _lock_name(out: Path) -> str:
+    """The report's lock file, beside its directory (the directory itself is replaced)."""
+    return f".{out.name}.prsa-lock"
+
+
 def write_report(
     design: PRSADesign,
     out_dir: str | Path = "report",
@@ -149,23 +193,39 @@ def write_report(
     The report is built in a fresh temporary directory beside ``out_dir`` and
     moved into place only when complete: an existing ``out_dir`` is replaced as a
     whole (never mixed), and an interrupted or failed report leaves it as it was.
+    While it runs, ``out_dir`` is locked (a lock file beside it): a second report
+    into it is refused (:class:`comparisons.checkpoints.DirectoryLockedError`).
     """
+    return write_report_data(design, out_dir, quick, workers, progress)[0]
+
+
+def write_report_data(
+    design: PRSADesign,
+    out_dir: str | Path = "report",
+    quick: bool = False,
+    workers: int | None = None,
+    progress: bool = False,
+) -> tuple[Path, ReportData]:
+    """:func:`write_report`, also returning the report's data (e.g. to check ``data.frf.ok``)."""
+    from .checkpoints import directory_lock
+
     out = Path(out_dir).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out_dir} exists and is not a directory")
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        started = time.perf_counter()
-        data = compute_report(design, quick, workers, progress, frf_dir=staging / "frf_run")
-        data.timings_s["total"] = time.perf_counter() - started
-        command = "prsa report" + (" --quick" if quick else "")
-        render_report(data, staging, command)
-        _replace_directory(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    return out / "report.md"
+    with directory_lock(out.parent, _lock_name(out)):
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+        try:
+            started = time.perf_counter()
+            data = compute_report(design, quick, workers, progress, frf_dir=staging / "frf_run")
+            data.timings_s["total"] = time.perf_counter() - started
+            command = "prsa report" + (" --quick" if quick else "")
+            render_report(data, staging, command)
+            _replace_directory(staging, out)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+    return out / "report.md", data
 
 
 def _replace_directory(new: Path, target: Path) -> None:

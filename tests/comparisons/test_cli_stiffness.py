@@ -63,4 +63,4 @@ def test_params_file_errors(capsys, tmp_path):
     path = tmp_path / "p.toml"
     path.write_text("contact_angle_deg = 120\n")
     code, _, err = run(capsys, "stiffness", "--params", str(path))
-    assert code == 2 and "contact_angle_rad" in err and "(0, 90) deg" in err
+    assert code == 2 and "contact_angle_deg" in err and "(0, 90) deg" in err
