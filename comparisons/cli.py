@@ -482,7 +482,7 @@ def _cmd_frf(args: argparse.Namespace) -> None:
 
             try:
                 atomic_write_text(out / "frf.json", json.dumps(result.to_dict(), allow_nan=False, indent=1))
-                if result.jobs:
+                if result.jobs and not result.interrupted:  # an interrupt stops at once: no figures
                     reference = linear_reference(design, spec, result.plans)
                     plot_frf_run(result, out / "frf.png", reference)
                     plot_backbones(result, out / "backbones.png")
@@ -678,7 +678,11 @@ def _message(error: BaseException) -> str:
 
 def _interrupt(signum: int, frame: Any) -> None:
     """SIGTERM (and SIGINT) in the main process: the KeyboardInterrupt path of every
-    command (finished work is kept, workers are stopped, the exit status is 130)."""
+    command (finished work is kept, workers are stopped, the exit status is 130);
+    the flag of :mod:`mbs_models.interrupts` stops a running time integration."""
+    from mbs_models import interrupts
+
+    interrupts.request()
     raise KeyboardInterrupt
 
 
@@ -699,7 +703,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     raw = [w for w in raw if w != "--debug"]
     parser = build_parser()
     in_main_thread = _is_main_thread()
-    previous = signal.signal(signal.SIGTERM, _interrupt) if in_main_thread else None
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)} if in_main_thread else {}
     guard: StdoutGuard | None = None
     try:
         args = parser.parse_args(_join_dash_values(parser, raw))
@@ -715,7 +719,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             status = args.handler(args)
         return EXIT_OK if status is None else int(status)
     except PrsaError as exc:
-        _report(exc, debug)
+        _report(exc, debug, f"prsa: {' '.join(str(exc).split())}" if isinstance(exc, RunInterrupted) else None)
         return exc.exit_status
     except ParameterError as exc:
         _report(exc, debug)
@@ -732,8 +736,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if guard is not None:
             guard.__exit__(None, None, None)
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _report(error: BaseException | None, debug: bool, line: str | None = None) -> None:

@@ -54,6 +54,7 @@ from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 
+from mbs_models import interrupts
 from mbs_models.linear import build_linear_model, modal_damping_ratios, solve_modes
 from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DampingSpec, ModelOptions
 from mbs_models.parameters import PRSADesign, design_from_dict, design_to_toml
@@ -85,6 +86,10 @@ AMPLITUDE_CEILING_FACTOR = 1000.0
 #: Fewest FFT bins (1 / record length) a sweep band must hold: the single-mode fit
 #: needs 5, and the regression tests identify to 0.5 % from 15.
 MIN_BAND_BINS = 8
+#: A given ``--band`` must reach this many half-power half-widths ``zeta f`` on each
+#: side of its mode (measured on the reduced design: 1.8 fails the fit, 2.3 and 4
+#: identify the mode).
+MIN_BAND_HALF_WIDTHS = 2.0
 
 
 class RunSpecError(InputError, ValueError):
@@ -339,7 +344,9 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
 
 
 def _band_text(spec: FRFRunSpec) -> str:
-    return "--band" if spec.band_hz is None else f"--band {spec.band_hz[0]:g}:{spec.band_hz[1]:g}"
+    if spec.band_hz is None:
+        return f"the default band (+-{spec.band_fraction:.0%} around each mode; give --band)"
+    return f"--band {spec.band_hz[0]:g}:{spec.band_hz[1]:g}"
 
 
 def minimum_band_width_hz(plan: BandPlan, spec: FRFRunSpec) -> float:
@@ -357,6 +364,8 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
     (:class:`RunSpecError` naming the option):
 
     * a band that holds no mode (its mode's linear frequency outside it);
+    * a given band reaching fewer than ``MIN_BAND_HALF_WIDTHS`` half-power
+      half-widths beyond its mode;
     * a sweep band narrower than ``MIN_BAND_BINS`` FFT bins of its record;
     * an amplitude whose linear peak response is below ``RESPONSE_FLOOR_M`` (a fit
       to round-off noise) or above ``AMPLITUDE_CEILING_FACTOR`` times the mode's
@@ -371,6 +380,17 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
                 "--band",
                 f"{band} holds no mode: mode {plan.mode} ({plan.label}) is at {plan.linear_hz:.4g} Hz "
                 f"(the analysed modes: {others}); give a band around it{hint}",
+            )
+        half_width = plan.damping_ratio * plan.linear_hz
+        reach = min(plan.linear_hz - plan.low_hz, plan.high_hz - plan.linear_hz) / half_width
+        if spec.band_hz is not None and reach < MIN_BAND_HALF_WIDTHS:
+            wide = MIN_BAND_HALF_WIDTHS * half_width
+            raise RunSpecError(
+                "--band",
+                f"{band} is too narrow around mode {plan.mode} ({plan.label}, {plan.linear_hz:.4g} Hz, zeta "
+                f"{plan.damping_ratio:.3g}): it reaches {reach:.2g} half-power half-widths (zeta f = {half_width:.3g} Hz) "
+                f"beyond the mode, at least {MIN_BAND_HALF_WIDTHS:g} are needed: e.g. --band "
+                f"{plan.linear_hz - wide:.4g}:{plan.linear_hz + wide:.4g}",
             )
         if spec.method == "sweep":
             bins = (plan.high_hz - plan.low_hz) * plan.record_s
@@ -585,6 +605,8 @@ def run_job(
         else:
             signal = _stepped_schedule(plan, amplitude_n, direction, spec.stepped_points)
         holder.signal = signal.scalar_force_function()
+        if interrupts.requested():  # arrived in the set-up, and a solver swallowed it
+            raise KeyboardInterrupt
         record = simulate(
             model,
             signal.total_duration_s,
@@ -976,15 +998,20 @@ def _run_in_process(
     """One worker: the jobs one after another in this process (no child processes,
     so it also runs inside a daemonic worker, e.g. of a Dask cluster).  Returns
     whether it was interrupted."""
+    interrupts.clear()
     bar = _progress_bar(total_steps, progress)
     queue = _BarQueue(bar)
     try:
         for plan, amplitude in todo:
             try:
                 results[(plan.mode, amplitude)] = run_job(design_toml, spec, plan, amplitude, out, queue)
+            except OSError:  # the output cannot be written (full disk): stop, keep what is on disk
+                raise
             except Exception as error:  # keep the others; report this one
-                failures.append(JobFailure(plan.mode, amplitude, f"{type(error).__name__}: {error}"))
-                logger.error("mode %d at %g N failed: %s: %s", plan.mode, amplitude, type(error).__name__, error)
+                if interrupts.requested():  # an interrupt that a solver turned into its own error
+                    raise KeyboardInterrupt from None
+                failures.append(JobFailure(plan.mode, amplitude, _error_text(error)))
+                logger.error("mode %d at %g N failed: %s", plan.mode, amplitude, _error_text(error))
     except KeyboardInterrupt:
         return True
     finally:
@@ -1012,14 +1039,17 @@ def _run_in_pool(
             job = futures[future]
             try:
                 results[job] = future.result()
+            except OSError:  # the output cannot be written (full disk): stop, keep what is on disk
+                raise
             except Exception as error:  # keep the others; report this one
-                failures.append(JobFailure(job[0], job[1], f"{type(error).__name__}: {error}"))
-                logger.error("mode %d at %g N failed: %s: %s", job[0], job[1], type(error).__name__, error)
+                failures.append(JobFailure(job[0], job[1], _error_text(error)))
+                logger.error("mode %d at %g N failed: %s", job[0], job[1], _error_text(error))
     except KeyboardInterrupt:
         interrupted = True
-        for process in list(getattr(pool, "_processes", {}).values()):
-            process.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+        _stop_workers(pool)
+    except BaseException:
+        _stop_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         stop.set()
@@ -1027,6 +1057,21 @@ def _run_in_pool(
         queue.close()
         queue.join_thread()
     return interrupted
+
+
+def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
+    """Terminate the pool's processes (SIGTERM; they die at once) and drop the queue."""
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _error_text(error: BaseException) -> str:
+    """``Type: message`` on one line (without the Python stack that Exudyn appends
+    to errors in user functions)."""
+    from mbs_models.exudyn.simulate import one_line
+
+    return one_line(f"{type(error).__name__}: {error}")
 
 
 _WORKER_QUEUE: Any = None

@@ -9,6 +9,7 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 
+from .. import interrupts
 from .builder import _axis_reader
 from .preload import solve_preload
 from .system import _check_int, _check_positive, _dynamic_settings, _exu
@@ -111,10 +112,14 @@ def simulate(
     message, completed, interrupted = "completed", True, False
     started = time.perf_counter()
     model._state.actuation_on = True
+    interrupts.clear()
     try:
-        ok = mbs.SolveDynamic(ss)
+        with interrupts.watch():
+            ok = mbs.SolveDynamic(ss)
         solver = mbs.sys["dynamicSolver"]
-        if recorder.stop_reason is not None:
+        if interrupts.requested():  # also when Exudyn swallowed the KeyboardInterrupt
+            message, completed, interrupted = "interrupted by the user", False, True
+        elif recorder.stop_reason is not None:
             message, completed = recorder.stop_reason, False
         elif ok is False or not solver.output.finishedSuccessfully:
             message, completed = "the dynamic solver did not finish (Newton failure?)", False
@@ -122,7 +127,7 @@ def simulate(
         message, completed, interrupted = "interrupted by the user", False, True
     except Exception as error:  # exudyn.SolverError and user-function errors
         # an interrupt inside a Python user function reaches us as Exudyn's error about it
-        interrupted = "KeyboardInterrupt" in str(error)
+        interrupted = "KeyboardInterrupt" in str(error) or interrupts.requested()
         message = "interrupted by the user" if interrupted else one_line(f"{type(error).__name__}: {error}")
         completed = False
     finally:
@@ -236,6 +241,9 @@ class _Recorder:
 
     def post_step(self, mbs: Any, t: float) -> bool:
         try:
+            if interrupts.requested():
+                self.stop_reason = f"interrupted by the user at t = {t:.6g} s"
+                return False
             if t <= self.last_time:  # Exudyn also calls it for the initial state
                 return True
             self.steps += 1
