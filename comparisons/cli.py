@@ -203,14 +203,19 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
         raise UsageError(f"{options}: {error}{where}" if options else str(error)) from None
 
 
-def _check_model(design: PRSADesign, options: Any) -> None:
+def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None) -> None:
     """Model sizes (:func:`mbs_models.validation.check_model_size`) before building."""
     from mbs_models.validation import check_model_size
 
     try:
         check_model_size(design, options)
     except ParameterError as exc:
-        raise UsageError(f"{exc} (the design's {exc.key})") from None
+        raise UsageError(f"{_design_source(args)}{exc}") from None
+
+
+def _design_source(args: argparse.Namespace | None) -> str:
+    params = getattr(args, "params", None)
+    return f"--params {params}: " if params else "the design: "
 
 
 def _emit(args: argparse.Namespace, result: Any) -> None:
@@ -238,12 +243,12 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
         contact_angle_rad=None if args.contact_angle is None else math.radians(args.contact_angle),
         roller_radius_m=None if args.roller_radius is None else args.roller_radius * 1e-3,
     )
-    from mbs_models.validation import MAX_CONTACTS
+    from mbs_models.validation import MAX_LAYOUT_CONTACTS
 
-    if design.roller_count * design.threads_per_roller > MAX_CONTACTS:
+    if design.roller_count * design.threads_per_roller > MAX_LAYOUT_CONTACTS:
         raise UsageError(
-            f"the design has {design.roller_count * design.threads_per_roller} thread contacts (roller_count x "
-            f"threads_per_roller); the limit is MAX_CONTACTS = {MAX_CONTACTS} (docs/parameters.md)"
+            f"{_design_source(args)}{design.roller_count * design.threads_per_roller} thread contacts (roller_count x "
+            f"threads_per_roller); the limit is MAX_LAYOUT_CONTACTS = {MAX_LAYOUT_CONTACTS} (docs/parameters.md)"
         )
     _geometry_notes(design, args)
     result = stiffness_summary(design, args.thread_load, args.axial_load, args.method)
@@ -272,13 +277,13 @@ def _count(name: str, low: int, high: int) -> Callable[[str], int]:
 
 
 def _cmd_modes(args: argparse.Namespace) -> None:
-    from .modes import modes_report
-
     from mbs_models.presets import get_preset
+
+    from .modes import modes_report
 
     design = _design(args)
     options = get_preset(args.preset).options_for(args.form)
-    _check_model(design, options.as_bare() if args.bare else options)
+    _check_model(design, options.as_bare() if args.bare else options, args)
     _geometry_notes(design, args)
     stiffness = None if args.thread_stiffness is None else args.thread_stiffness * 1e6
     report = _solver_step("the eigen-solution", lambda: modes_report(design, args.preset, args.form, stiffness, args.bare, args.n))
@@ -290,21 +295,19 @@ def _cmd_modes(args: argparse.Namespace) -> None:
 
 
 def _cmd_study(args: argparse.Namespace) -> None:
-    from .studies import parameter_study
-
     from mbs_models.presets import get_preset
 
-    from .studies import CONTACT_ANGLES_DEG, ROLLER_RADII_MM, _design_for
+    from .studies import CONTACT_ANGLES_DEG, ROLLER_RADII_MM, _design_for, parameter_study
 
     design = _design(args)
-    values = CONTACT_ANGLES_DEG if args.parameter == "contact-angle" else ROLLER_RADII_MM
+    values = {"contact-angle": CONTACT_ANGLES_DEG, "roller-radius": ROLLER_RADII_MM}.get(args.parameter, ())
     for value in values:  # every row's design is valid and fits, before the first is solved
         try:
             row = _design_for(design, args.parameter, value)
         except ParameterError as exc:
             where = f" of --params {args.params}" if args.params else ""
             raise UsageError(f"study {args.parameter}: the row {value:g} fails for the design{where}: {exc}") from None
-        _check_model(row, get_preset(args.preset).options)
+        _check_model(row, get_preset(args.preset).options, args)
     table = _solver_step("the eigen-solution", lambda: parameter_study(args.parameter, args.preset, design))
     if args.plot:
         from .plots import plot_study
@@ -360,9 +363,9 @@ def _cmd_crosscheck(args: argparse.Namespace) -> None:
     design = _design(args)
     _check_contacts(args.contacts, design)
     options = get_preset(args.preset).options_for("roller").at_contact_fidelity(args.contacts)
-    _check_model(design, options)
+    _check_model(design, options, args)
     if args.contacts is not None:
-        _check_model(design, options.at_contact_fidelity(None))  # the per-thread linear reference
+        _check_model(design, options.at_contact_fidelity(None), args)  # the per-thread linear reference
     cost = crosscheck_cost(design, exudyn_coordinates(design, options), contact_count(design, options))
     check_cost(cost, args.allow_long, "prsa crosscheck", hint="use --contacts lumped:N")
     _geometry_notes(design, args)
@@ -385,13 +388,13 @@ def _solver_step(what: str, run: Callable[[], Any]) -> Any:
     that does not converge, an indefinite stiffness matrix) become a failed run."""
     try:
         return run()
-    except (RuntimeError, FloatingPointError, np_linalg_error()) as exc:
+    except (RuntimeError, FloatingPointError, _linalg_error()) as exc:
         if isinstance(exc, PrsaError):
             raise
         raise RunFailed(f"{what} failed: {_one_line(exc)}") from exc
 
 
-def np_linalg_error() -> type:
+def _linalg_error() -> type:
     import numpy as np
 
     return np.linalg.LinAlgError
@@ -462,7 +465,7 @@ def _cmd_frf(args: argparse.Namespace) -> None:
         spec = fitted_spec(spec, design)
         notes.append(f"the design has {design.threads_per_roller} threads per roller, fewer than the default "
                      f"{FRFRunSpec().lumped_contacts} lumped contacts: running lumped:{spec.lumped_contacts} (one per thread)")
-    _check_model(design, model_options(spec))
+    _check_model(design, model_options(spec), args)
     out = _output_directory(args)
     # bands, amplitudes and cost are checked before anything is simulated
     plans, facts, _ = _solver_step("planning the run", lambda: prepare_frf_run(design, spec, args.workers, args.allow_long))
@@ -525,7 +528,7 @@ def _cmd_report(args: argparse.Namespace) -> None:
         _solver_step("planning the report", lambda: prepare_report(design, args.out, quick=args.quick,
                                                                    workers=args.workers, allow_long=args.allow_long))
     except ParameterError as exc:
-        raise UsageError(f"{exc} (the design's {exc.key})") from None
+        raise UsageError(f"{_design_source(args)}{exc}") from None
     _geometry_notes(design, args)
     _quiet_exudyn()
     try:

@@ -52,6 +52,11 @@ MAX_LINEAR_DOF = 5000
 #: 10^6 contacts are about 100 times the study's per-thread model.
 MAX_CONTACTS = 200_000
 
+#: Largest contact layout (all n x m thread contacts of one side) for the Hertz
+#: assembly totals (``prsa stiffness``): points and normals of 5e6 contacts take
+#: about 0.5 GB.
+MAX_LAYOUT_CONTACTS = 5_000_000
+
 _DEG = 180.0 / math.pi
 
 

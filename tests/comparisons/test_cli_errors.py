@@ -39,7 +39,7 @@ def files(tmp_path_factory):
         "angle": toml("angle.toml", "contact_angle_deg = 89.3\n"),
         "threads": toml("threads.toml", "threads_per_roller = 100000\n"),
         "rollers": toml("rollers.toml", "roller_count = 1000\n"),
-        "contacts": toml("contacts.toml", "roller_count = 1000\nthreads_per_roller = 300\nroller_length_mm = 120\n"
+        "contacts": toml("contacts.toml", "roller_count = 1000\nthreads_per_roller = 6000\nroller_length_mm = 120\n"
                                           "nut_length_mm = 130\n"),
         "preload": toml("preload.toml", "axial_preload_n = 1e-300\n"),
         "soft": toml("soft.toml", "[screw_material]\nyoungs_modulus_pa = 1.0\n"),
