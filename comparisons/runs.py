@@ -754,12 +754,12 @@ class FRFRunResult:
     def problems(self) -> list[str]:
         """Why this run is not a complete, valid result (empty if it is): failed,
         aborted or result-less sweeps, jobs not run, an interrupt."""
-        out = [f"mode {f.mode} at {f.amplitude_n!r} N failed: {f.message}" for f in self.failures]
+        out = [f"mode {f.mode} at {_amplitude_text(f.amplitude_n)} N failed: {f.message}" for f in self.failures]
         for sweep in self.sweeps():
             if sweep.status in ("aborted", "no result"):
                 what = f"aborted at t = {sweep.stopped_at_s:.4g} s: {sweep.message}" if sweep.status == "aborted" else (
                     "completed without an FRF or a peak (record too short?)")
-                out.append(f"mode {sweep.mode} at {sweep.amplitude_n!r} N {sweep.direction}: {what}")
+                out.append(f"mode {sweep.mode} at {_amplitude_text(sweep.amplitude_n)} N {sweep.direction}: {what}")
         if self.interrupted:
             out.append("interrupted")
         return out
@@ -860,14 +860,14 @@ class FRFRunResult:
             + ", ".join(f"mode {m}: {none_text(m) if v is None else f'{_amplitude_text(v)} N'}" for m, v in onset.items())
         )
         for failure in self.failures:
-            lines.append(f"  failed: mode {failure.mode} at {failure.amplitude_n!r} N: {failure.message}")
+            lines.append(f"  failed: mode {failure.mode} at {_amplitude_text(failure.amplitude_n)} N: {failure.message}")
         for note in self.rejected_checkpoints:
             lines.append(f"  checkpoint not reused: {note}")
         if self.interrupted:
             lines.append("  interrupted: the finished jobs are kept")
         if self.missing:
             lines.append(
-                "  incomplete: " + ", ".join(f"mode {m} at {a!r} N" for m, a in self.missing) + " (see messages; --resume reruns them)"
+                "  incomplete: " + ", ".join(f"mode {m} at {_amplitude_text(a)} N" for m, a in self.missing) + " (see messages; --resume reruns them)"
             )
         if not self.ok:
             lines.append("  RESULT NOT VALID: " + "; ".join(self.problems() or ["jobs missing"]))
@@ -963,14 +963,14 @@ def run_frf(
                             job = JobResult.from_dict(payload)
                         except (KeyError, TypeError, ValueError, IndexError) as error:
                             payload, problem = None, f"its result does not parse ({type(error).__name__}: {error})"
-                            rejected.append(f"mode {plan.mode} at {amplitude!r} N: {problem}; recomputed")
+                            rejected.append(f"mode {plan.mode} at {_amplitude_text(amplitude)} N: {problem}; recomputed")
                             continue
                         if job.complete:
                             done[(plan.mode, amplitude)] = job
                             continue
                         problem = "stopped early"
                     if problem != "missing":
-                        rejected.append(f"mode {plan.mode} at {amplitude!r} N: {problem}; recomputed")
+                        rejected.append(f"mode {plan.mode} at {_amplitude_text(amplitude)} N: {problem}; recomputed")
                         logger.warning("checkpoint of mode %d at %g N not reused: %s", plan.mode, amplitude, problem)
         todo = [(plan, a) for plan, a in jobs if (plan.mode, a) not in done]
         n_workers = max(1, min(len(todo), workers or os.cpu_count() or 1)) if todo else 0
