@@ -119,16 +119,31 @@ def write_uff58(path: str | Path, frfs: Sequence[MeasuredFRF]) -> Path:
     return path
 
 
+#: Largest measured-FRF file read (a 64 MiB CSV holds about a million points).
+MAX_MEASURED_BYTES = 64 * 2**20
+
+
 def read_frf_file(path: str | Path) -> list[MeasuredFRF]:
-    """The FRFs of a UFF (58) or CSV file; :class:`MeasuredFileError` says what is wrong."""
+    """The FRFs of a UFF (58) or CSV file; :class:`MeasuredFileError` says what is wrong
+    (every message names ``--measured`` and the file)."""
     path = Path(path)
+    if path.is_dir():
+        raise MeasuredFileError(f"--measured {path}: is a directory, not a file")
     if not path.is_file():
         raise MeasuredFileError(f"--measured {path}: no such file")
+    size = path.stat().st_size
+    if size > MAX_MEASURED_BYTES:
+        raise MeasuredFileError(f"--measured {path}: {size / 2**20:.0f} MiB is too large; allowed up to "
+                                f"{MAX_MEASURED_BYTES // 2**20} MiB")
     suffix = path.suffix.lower()
-    if suffix in (".uff", ".unv"):
-        return _read_uff(path)
-    if suffix == ".csv":
-        return _read_csv(path)
+    try:
+        if suffix in (".uff", ".unv"):
+            return _read_uff(path)
+        if suffix == ".csv":
+            return _read_csv(path)
+    except MeasuredFileError as error:
+        text = str(error)
+        raise MeasuredFileError(text if text.startswith("--measured") else f"--measured {path}: {text}") from None
     raise MeasuredFileError(f"--measured {path}: unknown file type {path.suffix!r}; allowed .uff, .unv (UFF 58) or .csv")
 
 

@@ -56,6 +56,7 @@ class StudyRow:
     warnings: tuple[str, ...]
     load_ratio_max_to_mean: float = 1.0
     f1_axial_energy_fraction: float = 0.0
+    rigid_body_limit_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,7 @@ class StudyTable:
                     "load_ratio_max_to_mean": r.load_ratio_max_to_mean,
                     "f1_axial_energy_fraction": r.f1_axial_energy_fraction,
                     "warnings": list(r.warnings),
+                    "rigid_body_limit_hz": r.rigid_body_limit_hz,
                 }
                 for r in self.rows
             ],
@@ -104,7 +106,9 @@ class StudyTable:
             f"PRSA parameter study: {self.parameter} [{self.unit}], preset {self.preset}, "
             f"load share {self.load_share}" + (f" ({self.loading})" if self.load_share == "elastic" else "") + "\n"
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
-            f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness\n\n"
+            f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness; "
+            f"f1: lowest mode above the rigid-body limit (round-off level, "
+            f"{max((r.rigid_body_limit_hz or 0.0) for r in self.rows) if self.rows else 0.0:.3g} Hz)\n\n"
             f"  {'value':>6} {'Q [N]':>7} {'K_H [N/µm]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/µm]':>12}"
             f" {'f1 [Hz]':>9} {'f2 [Hz]':>9}  mode 1 / mode of f2"
         )
@@ -177,6 +181,11 @@ def parameter_study(
         model = build_linear_model(d, options)
         result = solve_modes(model, mode_count)
         elastic = result.elastic
+        if elastic.size == 0:
+            raise RuntimeError(
+                f"{parameter} = {value:g}: no elastic mode among the lowest {mode_count} modes "
+                f"(all below the rigid-body limit {result.rigid_body_limit_hz:.3g} Hz)"
+            )
         axial = result.first_of("axial")
         rows.append(
             StudyRow(
@@ -193,6 +202,7 @@ def parameter_study(
                 warnings=tuple(messages),
                 load_ratio_max_to_mean=share.load_ratio_max_to_mean,
                 f1_axial_energy_fraction=float(result.energy["axial"][elastic[0]]),
+                rigid_body_limit_hz=result.rigid_body_limit_hz,
             )
         )
     return StudyTable(parameter, STUDY_UNITS[parameter], preset, tuple(rows), reference_load, base.load_share, base.loading)

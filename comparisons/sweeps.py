@@ -215,10 +215,18 @@ def load_sweep_spec(path: str | Path, params: str | Path | None = None) -> Sweep
         Naming the key and its allowed range or values.
     """
     path = Path(path)
+    if path.is_dir():
+        raise SweepSpecError("spec", f"sweep spec {path} is a directory", "a TOML file")
     try:
+        if path.stat().st_size > 2**20:
+            raise SweepSpecError("spec", f"sweep spec {path} is larger than 1 MiB", "a TOML file up to 1 MiB")
         text = path.read_text(encoding="utf-8")
-    except OSError:
+    except FileNotFoundError:
         raise SweepSpecError("spec", f"sweep spec not found: {path}", "an existing TOML file") from None
+    except OSError as exc:
+        raise SweepSpecError("spec", f"sweep spec {path} cannot be read ({exc.strerror})", "a readable TOML file") from None
+    except UnicodeDecodeError:
+        raise SweepSpecError("spec", f"sweep spec {path} is not UTF-8 text", "a UTF-8 TOML file") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Any, Callable, Literal
 
 import numpy as np
 
+from .. import interrupts
 from .builder import _response_map
 from .preload import solve_preload
 from .system import _check_int, _check_positive, _dynamic_settings, _exu
@@ -115,20 +117,27 @@ def simulate(
     bar = _progress_bar(steps, progress)
     recorder.bar = bar
     mbs.SetPostStepUserFunction(recorder.post_step)
-    message, completed = "completed", True
+    message, completed, interrupted = "completed", True, False
     started = time.perf_counter()
     model._state.actuation_on = True
+    interrupts.clear()
     try:
-        ok = mbs.SolveDynamic(ss)
+        with interrupts.watch():
+            ok = mbs.SolveDynamic(ss)
         solver = mbs.sys["dynamicSolver"]
-        if recorder.stop_reason is not None:
+        if interrupts.requested():  # also when Exudyn swallowed the KeyboardInterrupt
+            message, completed, interrupted = "interrupted by the user", False, True
+        elif recorder.stop_reason is not None:
             message, completed = recorder.stop_reason, False
         elif ok is False or not solver.output.finishedSuccessfully:
             message, completed = "the dynamic solver did not finish (Newton failure?)", False
     except KeyboardInterrupt:
-        message, completed = "interrupted by the user", False
+        message, completed, interrupted = "interrupted by the user", False, True
     except Exception as error:  # exudyn.SolverError and user-function errors
-        message, completed = f"{type(error).__name__}: {error}", False
+        # an interrupt inside a Python user function reaches us as Exudyn's error about it
+        interrupted = "KeyboardInterrupt" in str(error) or interrupts.requested()
+        message = "interrupted by the user" if interrupted else one_line(f"{type(error).__name__}: {error}")
+        completed = False
     finally:
         wall = time.perf_counter() - started
         model._state.actuation_on = False
@@ -138,7 +147,21 @@ def simulate(
         if bar is not None:
             bar.close()
     del exu
-    return recorder.result(completed, message, wall, reader.z_m)
+    result = recorder.result(completed, message, wall, reader.z_m)
+    return replace(result, interrupted=True) if interrupted else result
+
+
+def one_line(message: str, limit: int = 300) -> str:
+    """A solver message on one line: Exudyn's user-function errors carry a Python
+    stack ("At: ...") after the error itself, which is dropped."""
+    lines = []
+    for line in str(message).splitlines():
+        if line.strip() == "At:":
+            break
+        if line.strip():
+            lines.append(line.strip())
+    text = " ".join(lines)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _response_reader(model: ExudynModel, z_m: float | None) -> _ResponseMap:
@@ -232,6 +255,9 @@ class _Recorder:
 
     def post_step(self, mbs: Any, t: float) -> bool:
         try:
+            if interrupts.requested():
+                self.stop_reason = f"interrupted by the user at t = {t:.6g} s"
+                return False
             if t <= self.last_time:  # Exudyn also calls it for the initial state
                 return True
             self.steps += 1

@@ -108,7 +108,7 @@ def test_bad_preload_and_share_in_a_params_file(capsys, tmp_path):
     path = tmp_path / "p.toml"
     path.write_text("axial_preload_n = 0\n")
     code, _, err = run(capsys, "stiffness", "--params", str(path))
-    assert code == 2 and "axial_preload_n = 0 N is out of range; allowed (0, 1e+08] N" in err
+    assert code == 2 and "axial_preload_n = 0 N is out of range; allowed [0.001, 1e+08] N" in err
     path.write_text('load_share = "lumpy"\n')
     code, _, err = run(capsys, "study", "preload", "--params", str(path))
     assert code == 2 and "load_share = 'lumpy' is unknown; allowed uniform, elastic" in err

@@ -102,7 +102,7 @@ BAD_SPECS = [
     ('job = "modes"\n[sweep]\nroller_count = [10.5]', "sweep.roller_count = 10.5 must be an integer; allowed integers [1, 1000]"),
     ('job = "modes"\ncombine = "zip"\n[sweep]\ncontact_angle_deg = [30, 40]\nroller_count = [9, 10, 11]',
      "sweep.roller_count has 3 values but sweep.contact_angle_deg has 2"),
-    ('job = "modes"\n[sweep]\nroller_radius_mm = [3, 9]', "point 1 (roller_radius_mm = 9): nut_outer_radius_m"),
+    ('job = "modes"\n[sweep]\nroller_radius_mm = [3, 9]', "point 1 (roller_radius_mm = 9): roller_radius_m = 9 mm is out of range; allowed [0.063662, 8.25) mm"),
     ('job = "modes"\npreset = "nope"\n[sweep]\ncontact_angle_deg = [30]', "preset = 'nope' is not known; allowed: study"),
     ('job = "frf"\n[sweep]\ncontact_angle_deg = [30]\n[frf]\nomega_h = 2.0', "frf.omega_h: omega_h = 2.0 is out of range; allowed (0, 1]"),
     ('job = "frf"\n[sweep]\ncontact_angle_deg = [30]\n[frf]\namplitudes_n = [1, -2]', "frf.amplitudes_n[1] = -2 is out of range; allowed (0, inf) N"),

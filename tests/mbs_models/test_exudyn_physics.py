@@ -72,7 +72,11 @@ def test_series_and_in_hertz_readings_share_the_linear_frequencies() -> None:
         model = em.build_exudyn_model(REDUCED, options, user_function="vectorized")
         states[compliance] = em.solve_preload(model)
         freqs[compliance] = em.linearized_modes(model, MODES).frequencies_hz
-    assert np.all(np.abs(freqs["series"] / freqs["in-hertz"] - 1.0) < 1e-6)
+    # eigenvalues omega^2 equal to the central-difference accuracy of the linearisation
+    # (~1e-8 of the largest stiffness): 1e-6 relative for the elastic modes, and for the
+    # soft 7 Hz pair (eigenvalue 3e-6 of the largest) 1e-9 of the largest eigenvalue
+    series, in_hertz = freqs["series"] ** 2, freqs["in-hertz"] ** 2
+    assert np.all(np.abs(series - in_hertz) < np.maximum(1e-6 * in_hertz, 1e-9 * in_hertz.max()))
     ratio = states["series"].displacement_m / states["in-hertz"].displacement_m
     assert ratio == pytest.approx((1 + kappa / 2) / 1.5, rel=1e-6)
 
