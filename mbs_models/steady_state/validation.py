@@ -1,8 +1,8 @@
 """Argument checks of the steady-state package.
 
 Every check raises ``ValueError`` naming the argument and its allowed range, in the
-project's wording (``"name = value is out of range; allowed [low, high]"``).  The
-package does not import ``comparisons`` (data flows one way), hence its own copy.
+project's wording (``"name = value is out of range; allowed [low, high]"``), from
+the shared :mod:`mbs_models.checks`.
 """
 
 from __future__ import annotations
@@ -12,32 +12,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..checks import check_integer, check_number
+
+__all__ = ["check_integer", "check_number", "check_harmonics", "MAX_HARMONICS", "MAX_TIME_SAMPLES"]
+
 MAX_HARMONICS = 64
 MAX_TIME_SAMPLES = 2**14
-
-
-def check_number(name: str, value: float, low: float, high: float, *, low_open: bool = True,
-                 high_open: bool = True, unit: str = "") -> float:
-    """Return ``float(value)`` or raise ValueError naming ``name`` and the allowed interval."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    above = number > low if low_open else number >= low
-    below = number < high if high_open else number <= high
-    if not (math.isfinite(number) and above and below):
-        interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-        raise ValueError(f"{name} = {value!r} is out of range; allowed {interval}{' ' + unit if unit else ''}")
-    return number
-
-
-def check_integer(name: str, value: int, low: int, high: float = math.inf) -> int:
-    """Return ``value`` as int or raise ValueError naming ``name`` and the allowed interval."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if not low <= value <= high:
-        raise ValueError(f"{name} = {value!r} is out of range; allowed integers [{low}, {high:g}]")
-    return int(value)
 
 
 def check_harmonics(harmonics: int) -> int:
