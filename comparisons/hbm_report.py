@@ -50,6 +50,20 @@ def sweep_bias_rows(hbm: Any, frf: Any) -> list[list[Any]]:
     return rows
 
 
+def _amplitude_text(hbm: Any, frf: Any) -> str:
+    """Which forces the HB ran, against those the time-domain sweeps ran (computed)."""
+    hb = sorted({(b.mode, b.amplitude_n) for b in hbm.branches})
+    td = sorted({(p.mode, a) for p in frf.plans for a in p.amplitudes_n})
+    if hb == td:
+        return "at the same forces"
+    per_mode = "; ".join(
+        f"f{mode}: " + ", ".join(number(a) for m, a in hb if m == mode) + " N"
+        + (f" (time domain: {', '.join(number(a) for m, a in td if m == mode) or 'none'})")
+        for mode in sorted({m for m, _ in hb})
+    )
+    return f"at the forces {per_mode}"
+
+
 def hbm_section(data: Any, files: Any) -> str:
     from .hbm_plots import branch_rows, plot_check_errors, plot_hbm
 
@@ -82,7 +96,7 @@ def hbm_section(data: Any, files: Any) -> str:
         f"Exudyn model's law and kinematics), reduced to {hbm.spec.reduction} normal modes plus 2 static corrections "
         f"({hbm.coordinates} coordinates), by harmonic balance with H = {hbm.spec.harmonics} harmonics and alternating "
         "frequency–time evaluation of the contact forces, pseudo-arclength continuation through the band, every point's "
-        "stability by Hill's method; the same modes, bands, force points, sensor and amplitudes as the time-domain runs. "
+        f"stability by Hill's method; the same modes, bands, force points and sensor as the time-domain runs, {_amplitude_text(hbm, frf)}. "
         "Response: the first-harmonic amplitude at the sensor. "
         f"Computed in {hbm.wall_s:.0f} s.\n\n"
         + markdown_table(["mode", "F [N]", "peak [Hz]", "peak [µm]", "folds [Hz]", "unstable [Hz]", "contact loss from [Hz]",

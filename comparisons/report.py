@@ -51,6 +51,20 @@ STUDY_PARAMETERS = ("contact-angle", "roller-radius")
 REPORT_CHECK = CheckSettings(max_unstable_periods=80.0, settle_periods=24.0, few_points=True)
 
 
+#: Force levels of the report's time-domain sweeps, as fractions of each mode's
+#: contact-loss estimate: the nearly linear level (the regression against the linear
+#: eigen-model) and the contact-loss level (jumps, contact loss).  The harmonic balance
+#: covers every default level (``AMPLITUDE_FRACTIONS``) with stability, and
+#: ``prsa frf`` sweeps all of them; leaving the middle level to the HB keeps the report
+#: near 3 minutes on 2 cores (README).
+REPORT_AMPLITUDE_FRACTIONS = (0.05, 1.0)
+
+
+def report_spec() -> FRFRunSpec:
+    """The time-domain run of the default report (``REPORT_AMPLITUDE_FRACTIONS``)."""
+    return replace(FRFRunSpec(), amplitude_fractions=REPORT_AMPLITUDE_FRACTIONS)
+
+
 def quick_spec() -> FRFRunSpec:
     """The ``--quick`` time-domain run: only the highest default amplitude of each mode
     (the contact-loss estimate), sweeps 3x faster, half the time resolution (omega h =
@@ -96,7 +110,7 @@ def compute_report(
     ``check_settings``: the Exudyn time-domain check of the HB branches at the
     highest amplitude of each mode (None: no check).
     """
-    spec = fitted_spec(quick_spec() if quick else FRFRunSpec(), design)
+    spec = fitted_spec(quick_spec() if quick else report_spec(), design)
     parts: list[tuple[str, Section]] = [
         ("contact stiffness", lambda: stiffness_summary(design)),
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
@@ -115,7 +129,7 @@ def compute_report(
     if not quick:
         from .verify import verify_hertz_oscillator
 
-        parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator()))
+        parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=workers)))
     bar = None
     if progress:
         from tqdm import tqdm
@@ -187,7 +201,7 @@ def prepare_report(
     if owner is not None:
         raise DirectoryLockedError(f"--out {out_dir} is being written by another prsa report (pid {owner}); wait for it "
                                    "or choose another --out")
-    spec = fitted_spec(quick_spec() if quick else FRFRunSpec(), design)
+    spec = fitted_spec(quick_spec() if quick else report_spec(), design)
     for preset in MODE_PRESETS:
         check_model_size(design, get_preset(preset).options)
     options = model_options(spec)

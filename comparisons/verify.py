@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -156,21 +156,28 @@ class HertzOscillatorResult:
         return "\n".join(lines)
 
 
-def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), progress: bool = False) -> HertzOscillatorResult:
-    """Run the verification (about 60 s on one core: ten sweeps of ~25 000 steps)."""
-    from mbs_models.exudyn import (
-        Actuation,
-        build_hertz_oscillator,
-        linearized_modes,
-        simulate,
-        solve_preload,
-    )
+@dataclass(frozen=True)
+class _SweepTask:
+    """One sweep of the oscillator (picklable: it runs in a worker process)."""
 
-    holder: dict[str, Any] = {"force": None}
+    spec: HertzOscillatorSpec
+    level: float
+    direction: str
+    band_hz: tuple[float, float]
+    rate_hz_per_s: float
+    tail_s: float
+    step_s: float
 
-    def force(t: float) -> float:
-        f = holder["force"]
-        return 0.0 if f is None else f(t)
+    def sweep(self) -> SweptSine:
+        low, high = self.band_hz
+        start, end = (low, high) if self.direction == "up" else (high, low)
+        return SweptSine(start, end, (high - low) / self.rate_hz_per_s, self.level * self.spec.preload_n, tail_s=self.tail_s,
+                         taper_fraction=0.02)
+
+
+def _oscillator(spec: HertzOscillatorSpec, force: Callable[[float], float]) -> Any:
+    """The preloaded Exudyn oscillator driven by ``force(t)`` [N] along z."""
+    from mbs_models.exudyn import Actuation, build_hertz_oscillator, solve_preload
 
     model = build_hertz_oscillator(
         spec.mass_kg,
@@ -181,6 +188,46 @@ def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), p
         user_function=spec.user_function,  # type: ignore[arg-type]
     )
     solve_preload(model)
+    return model
+
+
+def _run_sweep(task: _SweepTask, progress: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time, force and axial displacement of one sweep (a fresh model per sweep, so
+    that sweeps can run in separate processes and give the same records)."""
+    from mbs_models.exudyn import simulate
+
+    spec = task.spec
+    model = _oscillator(spec, task.sweep().scalar_force_function())
+    record = simulate(
+        model, task.sweep().total_duration_s, task.step_s, output_every=4, progress=progress,
+        spectral_radius=spec.spectral_radius, relative_tolerance=spec.relative_tolerance,
+        absolute_tolerance=spec.absolute_tolerance, check_contacts_every_step=True, adaptive_step=True,
+    )
+    if not record.completed:
+        raise RuntimeError(f"oscillator sweep at F/F0 = {task.level} ({task.direction}) stopped: {record.message}")
+    return record.time_s, record.actuation_n, record.displacement_m[:, 2]
+
+
+def _worker_sweep(task: _SweepTask) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_run_sweep` in a worker process, Exudyn's console notes off there."""
+    from mbs_models.exudyn import quiet_console
+
+    quiet_console()
+    return _run_sweep(task)
+
+
+def verify_hertz_oscillator(
+    spec: HertzOscillatorSpec = HertzOscillatorSpec(), progress: bool = False, workers: int | None = None
+) -> HertzOscillatorResult:
+    """Run the verification: ten independent sweeps of ~25 000 steps (about 60 s on
+    one core), in ``workers`` processes (default: all cores; 1 runs them here)."""
+    import os
+
+    from mbs_models.exudyn import linearized_modes
+
+    from .workers import map_in_processes
+
+    model = _oscillator(spec, lambda t: 0.0)
     f_lin = float(linearized_modes(model, 1).frequencies_hz[0])
     f0 = spec.f0_hz
     low, high = f0 * (1 - spec.band_fraction), f0 * (1 + 0.5 * spec.band_fraction)
@@ -188,35 +235,37 @@ def verify_hertz_oscillator(spec: HertzOscillatorSpec = HertzOscillatorSpec(), p
     tail = 8.0 / (spec.damping_ratio * 2 * math.pi * low)
     step = spec.omega_h / (2 * math.pi * high)
     delta0 = spec.preload_deflection_m
+    levels = (spec.linear_level,) + tuple(spec.backbone_levels) + (spec.jump_level,)
+    tasks = [_SweepTask(spec, level, direction, (low, high), rate, tail, step) for level in levels for direction in ("up", "down")]
+    workers = min(len(tasks), workers or os.cpu_count() or 1)
+    if workers == 1:
+        records = [_run_sweep(task, progress) for task in tasks]
+    else:
+        bar = None
+        if progress:
+            from tqdm import tqdm
 
-    def run(level: float, direction: str) -> tuple[SweptSine, Any]:
-        start, end = (low, high) if direction == "up" else (high, low)
-        sweep = SweptSine(start, end, (high - low) / rate, level * spec.preload_n, tail_s=tail, taper_fraction=0.02)
-        holder["force"] = sweep.scalar_force_function()
-        record = simulate(
-            model, sweep.total_duration_s, step, output_every=4, progress=progress, spectral_radius=spec.spectral_radius,
-            relative_tolerance=spec.relative_tolerance, absolute_tolerance=spec.absolute_tolerance,
-            check_contacts_every_step=True, adaptive_step=True,
-        )
-        if not record.completed:
-            raise RuntimeError(f"oscillator sweep at F/F0 = {level} ({direction}) stopped: {record.message}")
-        return sweep, record
+            bar = tqdm(total=len(tasks), desc="oscillator sweeps", unit="sweep")
+        try:
+            records = map_in_processes(_worker_sweep, tasks, workers, on_done=(lambda _: bar.update(1)) if bar else None)
+        finally:
+            if bar is not None:
+                bar.close()
+    runs = {(task.level, task.direction): (task.sweep(), record) for task, record in zip(tasks, records)}
 
     # small amplitude: natural frequency from the FFT-ratio FRF
-    sweep, record = run(spec.linear_level, "up")
-    response = record.displacement_m[:, 2]
-    frf = frf_from_records(record.time_s, record.actuation_n, response, band_hz=(low, high))
+    _, (time_s, force_n, response) = runs[(spec.linear_level, "up")]
+    frf = frf_from_records(time_s, force_n, response, band_hz=(low, high))
     # a single isolated mode in a narrow band: the single-mode fit is the better
     # estimator (LSCF needs a wide band, docs/frf.md)
     (estimate,) = identify_modes(frf, [f0], band_hz=(low, high), method="sdof-fit")
 
     points = []
     pairs = {}
-    first = (sweep, record)
-    for level in (spec.linear_level,) + tuple(spec.backbone_levels) + (spec.jump_level,):
+    for level in levels:
         for direction in ("up", "down"):
-            sweep, record = first if (level == spec.linear_level and direction == "up") else run(level, direction)
-            env = sweep_envelope(record.time_s, record.actuation_n, record.displacement_m[:, 2], sweep)
+            sweep, (time_s, force_n, response) = runs[(level, direction)]
+            env = sweep_envelope(time_s, force_n, response, sweep)
             pairs[(level, direction)] = env
             f_peak, a_peak = env.peak()
             points.append(

@@ -52,3 +52,21 @@ def test_sweep_means_follow_the_harmonic_balance(result):
 def test_jump(result):
     assert result["jump_detected"] and len(result["hb_jump_folds_hz"]) == 2
     assert not result["jump_at_lowest_backbone_level"]
+
+
+def test_a_sweep_in_a_worker_process_equals_the_sweep_here():
+    """The verification's sweeps are independent tasks with a fresh model each: run in a
+    worker process (the default) or here (``workers=1``), the same record."""
+    import numpy as np
+
+    from comparisons.verify import _run_sweep, _SweepTask, _worker_sweep
+    from comparisons.workers import map_in_processes
+
+    spec = dataclasses.replace(SPEC, damping_ratio=0.05)
+    f0 = spec.f0_hz
+    task = _SweepTask(spec, 0.012, "down", (0.94 * f0, 1.03 * f0), 2 * (0.05 * f0) ** 2, 0.02, 2e-5)
+    here = _run_sweep(task)
+    (pooled,) = map_in_processes(_worker_sweep, [task], 1)
+    assert here[0].size > 400  # 0.04 s at output every 4th step of 20 us
+    for a, b in zip(here, pooled):
+        np.testing.assert_array_equal(a, b)
