@@ -5,8 +5,9 @@ periodic solutions is picked (:func:`check_points`): without folds, the peak and
 flanks (6 points within a few half-power bandwidths); with folds, one point below and
 one above the multi-valued region and, inside it, a point on each of the three
 branches (upper stable, middle unstable, lower stable) at two frequencies.  Each is
-simulated in the Exudyn model at the same fidelity (the nonlinear multibody model: beam
-screw, rigid rollers, the unilateral Hertz spring-dampers):
+simulated in the Exudyn model at the fidelity of ``prsa frf`` (the nonlinear multibody
+model: by default the component-mode reduced screw, rigid rollers, the unilateral Hertz
+spring-dampers):
 
 * the force ``A cos(2 pi f t)`` at the FRF runs' force point, started from the HB
   solution at t = 0 (its displacement and velocity expanded from the reduced

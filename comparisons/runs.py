@@ -29,7 +29,7 @@ Default amplitudes (none given): per mode, ``AMPLITUDE_FRACTIONS`` (0.05, 0.4,
 1.0) of the linear estimate of the force at which the first thread contact opens
 (:func:`mbs_models.linear.contact_loss_force_n`): a linear level, a clearly
 nonlinear one, and the onset of contact loss.  The two modes need very different
-forces (about 7 N laterally for the swing, 300 N axially for the axial mode of the
+forces (about 6 N laterally for the swing, 300 N axially for the axial mode of the
 calibrated preset), so one list for both would leave one of them linear or
 drive the other far into impacts.
 """

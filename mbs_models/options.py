@@ -113,8 +113,9 @@ class DampingSpec:
         closes again), or ``hunt-crossley``, ``<k delta^1.5 (1 + c delta' / F0)>_+``
         (the force vanishes continuously at delta = 0).  Both have the same
         small-amplitude damping ``c`` at the preload, so the linear models do not
-        depend on this choice; docs/frf.md says how much it moves the nonlinear
-        answers.
+        depend on this choice; docs/harmonic_balance.md ("The contact damping
+        law") measures how much it moves the nonlinear answers (the 300 N axial
+        peak +1.9 %, nothing without contact loss).
     """
 
     rayleigh_mass_per_s: float = 0.0

@@ -90,7 +90,7 @@ class ViscousHertz:
     """Unilateral Hertz spring with viscous damping, as the Exudyn model applies it.
 
     ``F = <k <delta>_+^1.5 + c rate>_+`` where ``delta > 0`` and ``F = 0`` where
-    ``delta <= 0`` (``mbs_models/exudyn_model.py``, ``_VectorizedContacts``).  The force
+    ``delta <= 0`` (``mbs_models/exudyn/contacts.py``, ``_VectorizedContacts``).  The force
     jumps from 0 to ``c rate`` when a contact closes again (``rate > 0`` at
     ``delta = 0``); it is continuous when it opens (the clip reaches 0 first).
 
