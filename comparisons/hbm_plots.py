@@ -22,22 +22,32 @@ def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray) -> list[tuple[np
     return out
 
 
+_UNSTABLE = (0, (5, 3))
+_SWEEP_UP = (0, (1, 1.5))
+_SWEEP_DOWN = (0, (6, 2, 1, 2))
+
+
+def branch_colours(result: Any) -> dict[tuple[int, float], str]:
+    """The colour of every (mode, amplitude [N]) in :func:`plot_hbm` (for the other figures)."""
+    return {(hb.mode, hb.amplitude_n): f"C{k}" for plan in result.plans for k, hb in enumerate(result.branches_of(plan.mode))}
+
+
 def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: Any | None = None) -> Path:
     """Per analysed mode: the HB branches of every amplitude (stable solid, unstable
     dashed, folds ×, contact-loss onset ▼), the backbone (black), and where given the
     time-domain steady states of the check (○ started on a stable point, □ started on an
-    unstable one) and the sweep envelopes of a time-domain FRF run (up and down dotted,
-    thin)."""
+    unstable one) and the sweep envelopes of a time-domain FRF run (thin and pale: up
+    dotted, down dash-dotted)."""
     plans = list(result.plans)
     fig, axes = plt.subplots(1, len(plans), figsize=(6.4 * len(plans), 6.0), squeeze=False)
     for col, plan in enumerate(plans):
         ax = axes[0, col]
-        branches = result.branches_of(plan.mode)
-        for k, hb in enumerate(branches):
-            color = f"C{k}"
+        colours = branch_colours(result)
+        for hb in result.branches_of(plan.mode):
+            color = colours[(hb.mode, hb.amplitude_n)]
             f, a = hb.frequency_hz, 1e6 * hb.response_amplitude_m
             for xs, ys, stable in _segments(f, a, hb.branch.stable):
-                ax.plot(xs, ys, "-" if stable else "--", color=color, lw=1.6 if stable else 1.2)
+                ax.plot(xs, ys, ls="-" if stable else _UNSTABLE, color=color, lw=1.6)
             ax.plot([], [], "-", color=color, label=f"{hb.amplitude_n:g} N")
             for fold in hb.branch.folds:
                 ax.plot(fold.frequency_hz, 1e6 * fold.response_amplitude, "x", color=color, ms=9, mew=2)
@@ -50,8 +60,8 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
                         env = sweep.envelope
                         lo, hi = sweep.band_hz
                         inner = (env.frequency_hz > lo + 0.03 * (hi - lo)) & (env.frequency_hz < hi - 0.03 * (hi - lo))
-                        style = (0, (1, 1)) if sweep.direction == "up" else (0, (4, 2))  # (the force tapers at the band ends)
-                        ax.plot(env.frequency_hz[inner], 1e6 * env.amplitude[inner], ls=style, color=color, lw=0.9, alpha=0.8)
+                        style = _SWEEP_UP if sweep.direction == "up" else _SWEEP_DOWN  # (the force tapers at the band ends)
+                        ax.plot(env.frequency_hz[inner], 1e6 * env.amplitude[inner], ls=style, color=color, lw=0.8, alpha=0.6)
         for bb in result.backbones:
             if bb.mode == plan.mode and bb.frequency_hz.size:
                 ax.plot(bb.frequency_hz, 1e6 * bb.backbone.response_amplitude, "-", color="k", lw=1.1, label="backbone")
@@ -59,13 +69,15 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
             for point in check.points_of(plan.mode):
                 marker = "o" if point.started_stable else "s"
                 ax.plot(point.frequency_hz, 1e6 * point.time_domain_amplitude_m, marker, mfc="none", mec="k", ms=7)
-            ax.plot([], [], "o", mfc="none", mec="k", label="Exudyn steady state")
-        ax.plot([], [], "--", color="0.4", label="unstable (Hill)")
+            ax.plot([], [], "o", mfc="none", mec="k", label="Exudyn, started stable")
+            if any(not p.started_stable for p in check.points_of(plan.mode)):
+                ax.plot([], [], "s", mfc="none", mec="k", label="Exudyn, started unstable")
+        ax.plot([], [], ls=_UNSTABLE, color="0.4", lw=1.6, label="unstable (Hill)")
         ax.plot([], [], "x", color="0.4", mew=2, label="fold")
         ax.plot([], [], "v", color="0.4", mec="k", label="contact loss onset")
         if frf_run is not None:
-            ax.plot([], [], ls=(0, (1, 1)), color="0.4", label="sweep envelope up")
-            ax.plot([], [], ls=(0, (4, 2)), color="0.4", label="sweep envelope down")
+            ax.plot([], [], ls=_SWEEP_UP, color="0.4", lw=0.8, label="sweep envelope up")
+            ax.plot([], [], ls=_SWEEP_DOWN, color="0.4", lw=0.8, label="sweep envelope down")
         ax.axvline(plan.linear_hz, color="0.6", lw=0.8, ls="-.")
         ax.set_yscale("log")
         ax.set_xlim(plan.low_hz, plan.high_hz)
@@ -81,20 +93,24 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
 
 
 def plot_check_errors(check: Any, path: str | Path) -> Path:
-    """Relative difference of the Exudyn steady states from the HB branch they sat on."""
+    """Relative difference of the Exudyn steady states started on stable HB points from
+    that branch; the unstable starts (which must leave) are counted in the title and
+    drawn in the branch figure, where their end state can be read."""
     fig, ax = plt.subplots(figsize=(7.0, 3.8))
     for k, mode in enumerate(sorted({p.mode for p in check.points})):
-        pts = check.points_of(mode)
-        for p in pts:
-            if p.rel_error is None:
-                continue
-            ax.plot(p.frequency_hz / p.linear_hz, 100.0 * p.rel_error, "o" if p.started_stable else "s",
-                    color=f"C{k}", mfc="none" if not p.started_stable else f"C{k}")
-        ax.plot([], [], "o", color=f"C{k}", label=f"f{mode}")
+        pts = [p for p in check.points_of(mode) if p.started_stable and p.rel_error is not None]
+        ax.plot([p.frequency_hz / p.linear_hz for p in pts], [100.0 * p.rel_error for p in pts], "o", color=f"C{k}",
+                label=f"f{mode} ({pts[0].label})" if pts else f"f{mode}")
     ax.axhspan(-100.0 * check.tolerance, 100.0 * check.tolerance, color="0.9", label=f"±{100 * check.tolerance:g} %")
     ax.axhline(0.0, color="0.5", lw=0.7)
+    unstable = [p for p in check.points if not p.started_stable]
+    left = sum(1 for p in unstable if p.verdict == "left the unstable branch")
+    title = "Exudyn steady states started on stable HB points"
+    if unstable:
+        title += f"; {left} of {len(unstable)} unstable starts left (□ in hbm.png)"
+    ax.set_title(title, fontsize=9)
     ax.set_xlabel("excitation frequency / linear frequency")
-    ax.set_ylabel("time domain vs HB (stable branch) [%]")
+    ax.set_ylabel("time domain vs HB [%]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -148,11 +148,14 @@ def annotate_reference_lines(ax: "plt.Axes", values_hz: Iterable[float], label: 
         ax.axvline(f, color=color, ls=":", lw=1.0, label=label if k == 0 else None)
 
 
-def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarray, np.ndarray]] | None = None) -> Path:
+def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
+                 colours: "dict[tuple[int, float], str] | None" = None) -> Path:
     """FRF magnitude and phase near each analysed mode, per amplitude (up: solid, down: dashed).
 
     ``linear`` maps a mode number to (frequency_hz, receptance) of the linear model
-    with the same damping, drawn as a dotted black reference.
+    with the same damping, drawn as a dotted black reference.  ``colours`` maps
+    (mode, amplitude [N]) to a colour, so that a report draws each force in the same
+    colour in every figure (default: the run's own order).
     """
     plans = list(run.plans)
     fig, axes = plt.subplots(2, len(plans), figsize=(5.6 * len(plans), 6.2), sharex="col", squeeze=False)
@@ -160,14 +163,15 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
         ax_m, ax_p = axes[0, col], axes[1, col]
         jobs = sorted((j for j in run.jobs if j.mode == plan.mode), key=lambda j: j.amplitude_n)
         for k, job in enumerate(jobs):
+            colour = (colours or {}).get((plan.mode, job.amplitude_n), f"C{k}")
             for sweep in job.sweeps:
                 if sweep.frf is None:
                     continue
                 f, h = sweep.frf.frequency_hz, sweep.frf.response_per_force
                 style = "-" if sweep.direction == "up" else "--"
                 label = f"{job.amplitude_n:g} N {sweep.direction}" + (" (contacts opened: FFT ratio, not an FRF)" if sweep.contact_loss else "")
-                ax_m.semilogy(f, np.abs(h) * 1e6, style, color=f"C{k}", lw=1.1, label=label)
-                ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), style, color=f"C{k}", lw=1.1)
+                ax_m.semilogy(f, np.abs(h) * 1e6, style, color=colour, lw=1.1, label=label)
+                ax_p.plot(f, np.degrees(np.unwrap(np.angle(h))), style, color=colour, lw=1.1)
         if linear and plan.mode in linear:
             f, h = linear[plan.mode]
             ax_m.semilogy(f, np.abs(h) * 1e6, ":", color="k", lw=1.4, label="linear model")
@@ -195,7 +199,7 @@ def plot_backbones(run: "Any", path: str | Path, hbm: "Any | None" = None) -> Pa
     sweeps in which a thread contact opened.
     """
     plans = list(run.plans)
-    fig, axes = plt.subplots(1, len(plans), figsize=(5.4 * len(plans), 4.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(plans), figsize=(5.4 * len(plans), 5.2), squeeze=False)
     for col, plan in enumerate(plans):
         ax = axes[0, col]
         mine = [s for s in run.sweeps(plan.mode) if s.peak_frequency_hz is not None]
@@ -229,7 +233,7 @@ def plot_backbones(run: "Any", path: str | Path, hbm: "Any | None" = None) -> Pa
         ax.set_title(f"f{plan.mode} ({plan.label})", fontsize=9)
         ax.set_xlim(left=0.0)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     fig.suptitle(f"Backbones (tracking-filter envelope peaks), preset {run.spec.preset}", fontsize=10)
     fig.tight_layout()
     return _save(fig, path)

@@ -126,10 +126,17 @@ def compute_report(
         parts.append(("time-domain check of the HB", lambda: run_check(
             design, results["harmonic balance"], check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
             workers=workers or os.cpu_count() or 1)))
+    background = None
     if not quick:
         from .verify import verify_hertz_oscillator
 
-        parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=workers)))
+        if (workers or os.cpu_count() or 1) > 1:
+            # one core-bound process beside the main one: the oscillator's sweeps run
+            # while the modes, studies and harmonic balance are computed here
+            background = _start_in_background(_background_verification)
+            parts.append(("Hertz-oscillator verification (in parallel)", lambda: _finish(background)))
+        else:
+            parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=1)))
     bar = None
     if progress:
         from tqdm import tqdm
@@ -150,6 +157,13 @@ def compute_report(
     finally:
         if bar is not None:
             bar.close()
+        if background is not None:
+            from .workers import terminate
+
+            terminate(background[0])  # done by now, or an interrupt / failure: stop it
+    if background is not None:
+        results["Hertz-oscillator verification"], timings["Hertz-oscillator verification (in parallel)"] = (
+            results.pop("Hertz-oscillator verification (in parallel)"))
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
     return ReportData(
         design=design,
@@ -168,6 +182,34 @@ def compute_report(
         readings=results.get("compliance readings (HB)"),
         timings_s=timings,
     )
+
+
+def _background_verification() -> tuple[Any, float]:
+    """The Hertz-oscillator verification in a worker process: (result, wall time)."""
+    from mbs_models.exudyn import quiet_console
+
+    from .verify import verify_hertz_oscillator
+
+    quiet_console()
+    started = time.perf_counter()
+    result = verify_hertz_oscillator(workers=1)
+    return result, time.perf_counter() - started
+
+
+def _start_in_background(function: Callable[[], Any]) -> tuple[Any, Any]:
+    """``function()`` in one spawned worker process (:mod:`comparisons.workers`): (pool, future)."""
+    import concurrent.futures
+    import multiprocessing
+
+    from .workers import init_worker
+
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=init_worker)
+    return pool, pool.submit(function)
+
+
+def _finish(background: tuple[Any, Any]) -> tuple[Any, float]:
+    return background[1].result()
 
 
 def render_report(data: ReportData, out: Path, command: str = "prsa report") -> Path:

@@ -227,6 +227,7 @@ def crosscheck_section(data: Any, files: Files) -> str:
 
 # -- time-domain FRFs -----------------------------------------------------------------------
 def frf_section(data: Any, files: Files) -> str:
+    from .hbm_plots import branch_colours
     from .plots import plot_backbones, plot_frf_run
 
     run = data.frf
@@ -234,7 +235,7 @@ def frf_section(data: Any, files: Files) -> str:
     files.json("frf.json", "the time-domain FRF run (`prsa frf --json`)", run.to_dict())
     if any(job for job in run.jobs):
         files.datum("frf_run/", "checkpoints and time records of every job (JSON + NPZ)")
-    plot_frf_run(run, files.path("frf.png"), data.frf_reference)
+    plot_frf_run(run, files.path("frf.png"), data.frf_reference, branch_colours(data.hbm) if data.hbm is not None else None)
     plot_backbones(run, files.path("backbones.png"), data.hbm)
     from .runs import CONTACT_LOSS_CAVEAT, JUMP_CAVEAT
 
