@@ -195,10 +195,11 @@ def test_full_size_contact_loss_sweep_within_the_targets() -> None:
     plan = plan_run(design, reference)[0][1]
     amplitude = max(plan.amplitudes_n)
     results = [
-        run_job(design_to_toml(design), spec, plan, amplitude, None)["sweeps"][0]
+        run_job(design_to_toml(design), spec, plan, amplitude, None).sweeps[0]
         for spec in (reference, FRFRunSpec(screw="reduced", **common))
     ]
     full, reduced = results
-    assert full["contact_loss"] and reduced["contact_loss"]
-    assert abs(reduced["response_amplitude_um"] / full["response_amplitude_um"] - 1.0) < 0.02
-    assert abs(reduced["contact_loss_onset_hz"] / full["contact_loss_onset_hz"] - 1.0) < 0.005
+    assert full.completed and reduced.completed
+    assert full.contact_loss and reduced.contact_loss
+    assert abs(reduced.response_amplitude_um / full.response_amplitude_um - 1.0) < 0.02
+    assert abs(reduced.contact_loss_onset_hz / full.contact_loss_onset_hz - 1.0) < 0.005
