@@ -188,6 +188,7 @@ def _summarise_run(out_dir: Path, data: dict[str, Any] | None) -> dict[str, Any]
     files = sorted(set(out_dir.glob("mode*_*N.json")) | set(out_dir.glob("amplitude_*N.json")))
     for path in files:
         job = json.loads(path.read_text())
+        job = job.get("payload", job)  # checkpoints wrap the job with its key and hashes
         setup += float(job.get("setup_s") or 0.0)
         for s in job.get("sweeps", []):
             sweeps.append({k: s.get(k) for k in ("amplitude_n", "mode", "direction", "steps", "wall_s", "completed", "contact_loss", "message")})
