@@ -116,29 +116,20 @@ FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif"
 
 
 def _save(fig: "plt.Figure", path: str | Path) -> Path:
-    """Write the figure atomically (a temporary file renamed into place: a full disk
-    or an interrupt never leaves a truncated figure under the final name)."""
-    import os
-    import tempfile
+    """Write the figure atomically (rendered in memory, then the project's atomic write:
+    a full disk or an interrupt never leaves a truncated figure under the final name)."""
+    import io
+
+    from .checkpoints import atomic_write_bytes
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    from .checkpoints import default_file_mode
-
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.fchmod(fd, default_file_mode())
-    os.close(fd)
+    buffer = io.BytesIO()
     try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        fig.savefig(buffer, format=path.suffix.lstrip(".").lower() or "png", dpi=120)
     finally:
         plt.close(fig)
+    atomic_write_bytes(path, buffer.getvalue())
     return path
 
 
