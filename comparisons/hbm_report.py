@@ -141,24 +141,37 @@ def hbm_section(data: Any, files: Any) -> str:
 READINGS = (("in the Hertz law", ()), ("Hertz in series with a linear spring", (("compliance", "series"),)))
 
 
-def run_readings(design: Any, base: Any) -> list[tuple[str, Any, dict[int, float]]]:
+def reading_runs(design: Any, spec: Any) -> dict[str, Any]:
+    """The HB runs of the readings other than the base run's own, at its default forces.
+
+    They depend on the base run's spec only, not on its result, so the report can
+    compute them in a background process while the base run goes on."""
+    from dataclasses import replace
+
+    from .hbm import run_hbm
+
+    return {name: run_hbm(design, replace(spec, backbones=False, model_changes=changes, amplitudes_n=None))
+            for name, changes in READINGS if changes}
+
+
+def run_readings(design: Any, base: Any, runs: dict[str, Any] | None = None) -> list[tuple[str, Any, dict[int, float]]]:
     """HB runs of the compliance readings at the base run's forces, with each reading's
-    linear contact-loss force estimate per mode."""
+    linear contact-loss force estimate per mode.
+
+    ``runs``: the :func:`reading_runs` of ``base.spec`` when already computed."""
     from dataclasses import replace
 
     from mbs_models.linear import build_linear_model, contact_loss_force_n
 
-    from .hbm import run_hbm, sensor_rows
+    from .hbm import sensor_rows
     from .runs import model_options
 
+    if runs is None:
+        runs = reading_runs(design, base.spec)
     out = []
     frf_spec = base.spec.frf_spec()
     for name, changes in READINGS:
-        if changes:
-            spec = replace(base.spec, backbones=False, model_changes=changes, amplitudes_n=None)
-            result = run_hbm(design, spec)
-        else:
-            result = base
+        result = runs[name] if changes else base
         options = replace(model_options(frf_spec), **dict(changes)) if changes else model_options(frf_spec)
         model = build_linear_model(design, options)
         losses = {p.mode: contact_loss_force_n(model, p.linear_hz, sensor_rows(model, p, frf_spec.force_z_m)[0]) for p in base.plans}

@@ -32,7 +32,7 @@ from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 from .crosscheck import CrossCheck, cross_check
 from .hbm import HBMSpec, run_hbm
 from .hbm_check import CheckSettings, run_check
-from .hbm_report import run_readings
+from .hbm_report import reading_runs, run_readings
 from .modes import ModesReport, modes_report
 from .runs import FRFRunResult, FRFRunSpec, fitted_spec, linear_reference, run_frf
 from .stiffness import StiffnessSummary, stiffness_summary
@@ -111,30 +111,39 @@ def compute_report(
     highest amplitude of each mode (None: no check).
     """
     spec = fitted_spec(quick_spec() if quick else report_spec(), design)
+    hbm_spec = HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts)
     parts: list[tuple[str, Section]] = [
         ("contact stiffness", lambda: stiffness_summary(design)),
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
         ("parameter studies", lambda: {q: tuple(parameter_study(q, p, design) for p in STUDY_PRESETS) for q in STUDY_PARAMETERS}),
         ("Exudyn cross-check", lambda: cross_check(design, spec.preset, spec.lumped_contacts, user_function="vectorized")),
-        ("harmonic balance", lambda: run_hbm(design, HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts))),
+        ("harmonic balance", lambda: run_hbm(design, hbm_spec)),
         ("nonlinear FRFs (time domain)", lambda: run_frf(design, spec, frf_dir, progress=progress, workers=workers)),
     ]
     results: dict[str, Any] = {}
+    # one core-bound process beside the main one: the oscillator's verification, then
+    # the compliance readings' HB runs (they need the HB spec, not its result), while the
+    # modes, studies, harmonic balance and time-domain sweeps are computed here
+    background = None
+    if not quick and (workers or os.cpu_count() or 1) > 1:
+        background = _start_in_background((_background_verification, ()), (_background_readings, (design, hbm_spec)))
     if not quick:
-        parts.append(("compliance readings (HB)", lambda: run_readings(design, results["harmonic balance"])))
+        if background is not None:
+            readings_future = background[1][1]
+            parts.append(("compliance readings (HB, in parallel)", lambda: _with_wall_time(
+                readings_future, lambda runs: run_readings(design, results["harmonic balance"], runs))))
+        else:
+            parts.append(("compliance readings (HB)", lambda: run_readings(design, results["harmonic balance"])))
     if check_settings is not None:
         parts.append(("time-domain check of the HB", lambda: run_check(
             design, results["harmonic balance"], check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
             workers=workers or os.cpu_count() or 1)))
-    background = None
     if not quick:
         from .verify import verify_hertz_oscillator
 
-        if (workers or os.cpu_count() or 1) > 1:
-            # one core-bound process beside the main one: the oscillator's sweeps run
-            # while the modes, studies and harmonic balance are computed here
-            background = _start_in_background(_background_verification)
-            parts.append(("Hertz-oscillator verification (in parallel)", lambda: _finish(background)))
+        if background is not None:
+            verification_future = background[1][0]
+            parts.append(("Hertz-oscillator verification (in parallel)", lambda: _with_wall_time(verification_future)))
         else:
             parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=1)))
     bar = None
@@ -161,9 +170,10 @@ def compute_report(
             from .workers import terminate
 
             terminate(background[0])  # done by now, or an interrupt / failure: stop it
-    if background is not None:
-        results["Hertz-oscillator verification"], timings["Hertz-oscillator verification (in parallel)"] = (
-            results.pop("Hertz-oscillator verification (in parallel)"))
+    for key, name in (("Hertz-oscillator verification (in parallel)", "Hertz-oscillator verification"),
+                      ("compliance readings (HB, in parallel)", "compliance readings (HB)")):
+        if key in results:
+            results[name], timings[key] = results.pop(key)  # the background task's own wall time
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
     return ReportData(
         design=design,
@@ -184,6 +194,13 @@ def compute_report(
     )
 
 
+def _background_readings(design: PRSADesign, hbm_spec: HBMSpec) -> tuple[Any, float]:
+    """The compliance readings' HB runs (:func:`reading_runs`) in a worker process: (runs, wall time)."""
+    started = time.perf_counter()
+    runs = reading_runs(design, hbm_spec)
+    return runs, time.perf_counter() - started
+
+
 def _background_verification() -> tuple[Any, float]:
     """The Hertz-oscillator verification in a worker process: (result, wall time)."""
     from mbs_models.exudyn import quiet_console
@@ -196,8 +213,9 @@ def _background_verification() -> tuple[Any, float]:
     return result, time.perf_counter() - started
 
 
-def _start_in_background(function: Callable[[], Any]) -> tuple[Any, Any]:
-    """``function()`` in one spawned worker process (:mod:`comparisons.workers`): (pool, future)."""
+def _start_in_background(*tasks: tuple[Callable[..., Any], tuple[Any, ...]]) -> tuple[Any, list[Any]]:
+    """``function(*args)`` of every task, in order, in one spawned worker process
+    (:mod:`comparisons.workers`): (pool, futures)."""
     import concurrent.futures
     import multiprocessing
 
@@ -205,11 +223,13 @@ def _start_in_background(function: Callable[[], Any]) -> tuple[Any, Any]:
 
     pool = concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                                   initializer=init_worker)
-    return pool, pool.submit(function)
+    return pool, [pool.submit(function, *args) for function, args in tasks]
 
 
-def _finish(background: tuple[Any, Any]) -> tuple[Any, float]:
-    return background[1].result()
+def _with_wall_time(future: Any, then: Callable[[Any], Any] | None = None) -> tuple[Any, float]:
+    """A background task's (result, its own wall time), the result passed through ``then``."""
+    result, wall_s = future.result()
+    return (result if then is None else then(result)), wall_s
 
 
 def render_report(data: ReportData, out: Path, command: str = "prsa report") -> Path:

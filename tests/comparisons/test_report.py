@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import re
 
+import numpy as np
 import pytest
 
 from comparisons.cli import main
@@ -79,3 +80,31 @@ def test_formatting(report):
     assert "-0.0 %" not in text and "-0.00 %" not in text
     assert not re.search(r"\b(True|False)\b", text)
     assert " um" not in text and "+-" not in text
+
+
+def test_background_readings_equal_the_in_process_ones() -> None:
+    """The report computes the compliance readings' HB runs in its background process
+    (spawned, pickled results): the same branches as in this process, and the task's
+    own wall time is reported."""
+    from comparisons.hbm import HBMSpec
+    from comparisons.hbm_report import reading_runs
+    from comparisons.report import _background_readings, _start_in_background, _with_wall_time
+    from comparisons.workers import terminate
+    from tests.reduced import REDUCED
+
+    spec = HBMSpec(modes=1, amplitudes_n=(1e-3,))
+    here = reading_runs(REDUCED, spec)
+    pool, (future,) = _start_in_background((_background_readings, (REDUCED, spec)))
+    try:
+        there, wall_s = _with_wall_time(future, lambda runs: runs)
+    finally:
+        terminate(pool)
+    assert wall_s > 0.0
+    assert set(there) == set(here) == {"Hertz in series with a linear spring"}
+    for name in here:
+        a, b = here[name].branches, there[name].branches
+        assert len(a) == len(b) and len(a) >= 1
+        for x, y in zip(a, b):
+            assert x.branch.completed and y.branch.completed
+            np.testing.assert_allclose(y.branch.response_amplitude, x.branch.response_amplitude, rtol=1e-12)
+            np.testing.assert_allclose(y.frequency_hz, x.frequency_hz, rtol=1e-12)
