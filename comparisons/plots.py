@@ -206,9 +206,9 @@ def plot_backbones(run: "Any", path: str | Path, hbm: "Any | None" = None) -> Pa
             if len(both) == 2 and amplitude not in jumped:  # never a point between two branches
                 means.append((np.mean([s.response_amplitude_um for s in both]), np.mean([s.peak_frequency_hz for s in both])))
         if means:
-            ax.plot(*zip(*means), "D-", color="k", label="backbone (mean of up and down, no jump)")
+            ax.plot(*zip(*means), "D-", color="k", label="sweep backbone (up/down mean)")
         for amplitude in sorted(jumped):
-            ax.plot([], [], " ", label=f"{amplitude:g} N: jump, up and down on different branches (not averaged)")
+            ax.plot([], [], " ", label=f"{amplitude:g} N: jump (up, down not averaged)")
         for s in mine:
             if s.contact_loss:
                 ax.plot(s.response_amplitude_um, s.peak_frequency_hz, "x", color="C3", ms=10, mew=2)
@@ -216,7 +216,7 @@ def plot_backbones(run: "Any", path: str | Path, hbm: "Any | None" = None) -> Pa
             for bb in hbm.backbones:
                 if bb.mode == plan.mode and bb.frequency_hz.size:
                     ax.plot(1e6 * bb.backbone.response_amplitude, bb.frequency_hz, "-", color="C2", lw=1.5,
-                            label="backbone by harmonic balance (NNM)")
+                            label="HB backbone (NNM)")
         ax.axhline(plan.linear_hz, color="0.4", ls=":", label=f"linear {plan.linear_hz:.1f} Hz")
         ax.plot([], [], "x", color="C3", ms=8, mew=2, label="contact loss")
         ax.set_xlabel(f"response amplitude at the peak ({plan.channel}) [µm]")
