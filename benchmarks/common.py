@@ -130,18 +130,23 @@ def build_model(
 
 
 def marginal_ms_per_step(
-    model: Any, time_step_s: float, steps: tuple[int, int], *, check_contacts: bool = True
+    model: Any, time_step_s: float, steps: tuple[int, int], *, check_contacts: bool = True,
+    relative_tolerance: float = 1e-6,
 ) -> dict[str, float]:
-    """Wall time per step of :func:`simulate` from two run lengths, ``(t2 - t1) / (n2 - n1)``:
-    the cost of a step without the fixed cost of a run (initial Jacobian and
-    accelerations), which an FRF sweep of ~10^4 steps does not feel."""
+    """Wall and CPU time per step of :func:`simulate` from two run lengths,
+    ``(t2 - t1) / (n2 - n1)``: the cost of a step without the fixed cost of a run
+    (initial Jacobian and accelerations), which an FRF sweep of ~10^4 steps does not
+    feel; and the Newton iterations per step of the longer run."""
     from mbs_models.exudyn import simulate
 
-    walls = []
+    walls, cpus = [], []
     for n in steps:
+        started = time.process_time()
         result = simulate(
-            model, n * time_step_s, time_step_s, progress=False, output_every=10, check_contacts_every_step=check_contacts
+            model, n * time_step_s, time_step_s, progress=False, output_every=10, check_contacts_every_step=check_contacts,
+            relative_tolerance=relative_tolerance,
         )
+        cpus.append(time.process_time() - started)
         if not result.completed:
             raise RuntimeError(f"benchmark run stopped: {result.message}")
         walls.append(result.wall_time_s)
@@ -149,6 +154,8 @@ def marginal_ms_per_step(
     return {
         "ms_per_step": 1e3 * (walls[1] - walls[0]) / (n2 - n1),
         "ms_per_step_with_setup": 1e3 * walls[1] / n2,
+        "cpu_ms_per_step": 1e3 * (cpus[1] - cpus[0]) / (n2 - n1),
+        "newton_iterations_per_step": model.mbs.sys["dynamicSolver"].it.newtonStepsCount / n2,
         "steps": float(n2),
     }
 

@@ -53,7 +53,6 @@ def _cost(fidelity: Fidelity, law: str, time_step_s: float, steps: tuple[int, in
     with Timer() as setup:
         model = build_model(fidelity, contact_law=law, force=_sine())
     out = marginal_ms_per_step(model, time_step_s, steps)
-    newton = model.mbs.sys["dynamicSolver"].it.newtonStepsCount / steps[1]
     return {
         "fidelity": fidelity.label(),
         "contact_law": law,
@@ -61,7 +60,6 @@ def _cost(fidelity: Fidelity, law: str, time_step_s: float, steps: tuple[int, in
         "ode2_coordinates": model.ode2_size,
         "contacts": len(model.screw_side_contacts) + len(model.nut_side_contacts),
         "setup_s": setup.seconds,
-        "newton_iterations_per_step": newton,
         **out,
     }
 

@@ -52,6 +52,7 @@ from benchmarks.common import (
     PRESET,
     REFERENCE_FIDELITY,
     build_model,
+    marginal_ms_per_step,
     peak_rss_mb,
 )
 from comparisons.runs import REDUCED_SCREW_NEWTON_TOLERANCE
@@ -72,27 +73,6 @@ def _sine(amplitude_n: float = 20.0, frequency_hz: float = 800.0) -> Any:
     return lambda t: amplitude_n * math.sin(omega * t)
 
 
-def _marginal(model: Any, time_step_s: float, steps: tuple[int, int], tolerance: float) -> dict[str, float]:
-    """Marginal wall and CPU ms per step from two run lengths (as :func:`marginal_ms_per_step`)."""
-    from mbs_models.exudyn import simulate
-
-    wall, cpu = [], []
-    for n in steps:
-        started = time.process_time()
-        result = simulate(model, n * time_step_s, time_step_s, progress=False, output_every=10,
-                          check_contacts_every_step=True, relative_tolerance=tolerance)
-        cpu.append(time.process_time() - started)
-        if not result.completed:
-            raise RuntimeError(f"benchmark run stopped: {result.message}")
-        wall.append(result.wall_time_s)
-    n1, n2 = steps
-    return {
-        "ms_per_step": 1e3 * (wall[1] - wall[0]) / (n2 - n1),
-        "cpu_ms_per_step": 1e3 * (cpu[1] - cpu[0]) / (n2 - n1),
-        "newton_iterations_per_step": model.mbs.sys["dynamicSolver"].it.newtonStepsCount / n2,
-    }
-
-
 def sim_rates(quick: bool, tolerances: tuple[float, ...] = (1e-6, LOOSE_TOLERANCE, LOOSER_TOLERANCE)) -> dict[str, Any]:
     """Wall (and CPU) seconds per simulated second of the three models, interleaved and
     repeated, at the ``simulate`` default Newton tolerance (the keys) and at the looser one."""
@@ -104,7 +84,7 @@ def sim_rates(quick: bool, tolerances: tuple[float, ...] = (1e-6, LOOSE_TOLERANC
         for _ in range(2 if quick else REPEATS):
             for name, model in models.items():
                 steps = ((100, 400) if quick else (200, 1400)) if name == "full" else ((200, 800) if quick else (400, 3400))
-                runs[name].append(_marginal(model, h, steps, tolerance))
+                runs[name].append(marginal_ms_per_step(model, h, steps, relative_tolerance=tolerance))
         wall = {name: min(r["ms_per_step"] for r in rs) * 1e-3 / h for name, rs in runs.items()}
         cpu = {name: min(r["cpu_ms_per_step"] for r in rs) * 1e-3 / h for name, rs in runs.items()}
         out[f"{tolerance:.0e}"] = {
