@@ -126,10 +126,10 @@ def compute_report(
     # modes, studies, harmonic balance and time-domain sweeps are computed here
     background = None
     if not quick and (workers or os.cpu_count() or 1) > 1:
-        background = _start_in_background((_background_verification, ()), (_background_readings, (design, hbm_spec)))
+        background, (verification_future, readings_future) = _start_in_background(
+            (_background_verification, ()), (_background_readings, (design, hbm_spec)))
     if not quick:
         if background is not None:
-            readings_future = background[1][1]
             parts.append(("compliance readings (HB, in parallel)", lambda: _with_wall_time(
                 readings_future, lambda runs: run_readings(design, results["harmonic balance"], runs))))
         else:
@@ -142,7 +142,6 @@ def compute_report(
         from .verify import verify_hertz_oscillator
 
         if background is not None:
-            verification_future = background[1][0]
             parts.append(("Hertz-oscillator verification (in parallel)", lambda: _with_wall_time(verification_future)))
         else:
             parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=1)))
@@ -169,7 +168,7 @@ def compute_report(
         if background is not None:
             from .workers import terminate
 
-            terminate(background[0])  # done by now, or an interrupt / failure: stop it
+            terminate(background)  # done by now, or an interrupt / failure: stop it
     for key, name in (("Hertz-oscillator verification (in parallel)", "Hertz-oscillator verification"),
                       ("compliance readings (HB, in parallel)", "compliance readings (HB)")):
         if key in results:

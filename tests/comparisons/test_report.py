@@ -96,7 +96,7 @@ def test_background_readings_equal_the_in_process_ones() -> None:
     here = reading_runs(REDUCED, spec)
     pool, (future,) = _start_in_background((_background_readings, (REDUCED, spec)))
     try:
-        there, wall_s = _with_wall_time(future, lambda runs: runs)
+        there, wall_s = _with_wall_time(future)
     finally:
         terminate(pool)
     assert wall_s > 0.0
