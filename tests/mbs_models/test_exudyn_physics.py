@@ -43,9 +43,16 @@ def test_preload_and_linearisation_equal_the_linear_model(name: str) -> None:
     assert result.negative_eigenvalues == 0
     assert abs(result.displacement_error) < 1e-6 and result.force_error < 1e-6
     got = em.linearized_modes(model, MODES).frequencies_hz
-    # central differences of the ODE2 residual: ~1e-5 noise on the 14 Hz pair of the
-    # rigidly coupled 4 kg rig mass (its K / M spans 1e13 / 1e-4), 1e-9 elsewhere
-    assert np.all(np.abs(got / linear_elastic_hz(design, options) - 1.0) < 3e-5)
+    reference = linear_elastic_hz(design, options)
+    error = np.abs(got / reference - 1.0)
+    # central differences of the ODE2 residual leave round-off on the soft pair of the
+    # rigidly coupled 4 kg rig mass (7-14 Hz; its K / M spans 1e13 / 1e-4) that moves
+    # with the BLAS summation order: series case 7.187670 Hz with one BLAS thread,
+    # 7.187914 Hz with two, linear model 7.187919 Hz (3.5e-5 and 8e-7).  Elsewhere
+    # <= 4e-6 (study-form nut), mostly 1e-9 .. 1e-7.
+    soft = reference < 20.0
+    assert np.all(error[soft] < 1e-4), error
+    assert np.all(error[~soft] < 1e-5), error
 
 
 @pytest.mark.parametrize("name", ["phasing", "elastic-share", "opposed-flanks", "study-form-nut"])

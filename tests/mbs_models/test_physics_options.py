@@ -46,7 +46,13 @@ def test_defaults_reproduce_the_frequencies_before_the_options(design, name):
     assert options.phasing == "off" and options.compliance == "in-hertz"
     assert options.preload_arrangement == "single-flank" and design.load_share == "uniform"
     got = solve_modes(build_linear_model(design, options), REFERENCE["modes"]).frequencies_hz
-    assert got == pytest.approx(np.array(REFERENCE["frequencies_hz"][name]), rel=1e-9)
+    # the stored frequencies came from another machine: the generalised eigen-solve's
+    # round-off differs between machines (OpenBLAS picks its kernels per CPU at run
+    # time): on 2026-12-20's machine up to 5.4e-9, and 1.3e-7 for the rigid nut (its
+    # penalty stiffness makes K worse conditioned), the same with scipy 1.16.3 and
+    # 1.17.1 and with 1 or 2 BLAS threads; any change of the model that an option could
+    # bring moves the frequencies by far more than 1e-6
+    assert got == pytest.approx(np.array(REFERENCE["frequencies_hz"][name]), rel=1e-6)
 
 
 # -- thread phasing ----------------------------------------------------------------------
