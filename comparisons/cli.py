@@ -1001,6 +1001,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     # several threads spin-wait badly on a loaded machine (measured 20x slower)
     import threadpoolctl
 
+    from .workers import keep_freed_memory
+
+    keep_freed_memory()  # the solvers' inner loops reuse freed arrays (comparisons.workers)
     with threadpoolctl.threadpool_limits(1):
         return _main(parser, raw, debug)
 

@@ -138,9 +138,13 @@ class SerialEngine:
 
 
 def _init_pool_worker() -> None:
-    """Process-pool worker set-up: one BLAS thread; Ctrl-C is the parent's business."""
+    """Process-pool worker set-up: one BLAS thread, freed memory kept for reuse; Ctrl-C
+    is the parent's business."""
+    from .workers import keep_freed_memory
+
     os.environ.update(THREAD_ENV)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    keep_freed_memory()
     try:
         import threadpoolctl
 
@@ -220,6 +224,23 @@ class ProcessEngine:
         self._shutdown(kill=True)
 
 
+def local_cluster(workers: int) -> Any:
+    """The ``LocalCluster`` of ``prsa sweep``: ``workers`` processes of one thread each,
+    a free dashboard port, the worker set-up of :mod:`comparisons.sweep_worker`
+    (Ctrl-C ignored, one BLAS thread, freed memory kept for reuse)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",  # a free port: never clashes with another cluster
+        silence_logs=logging.ERROR,
+        env=dict(THREAD_ENV),
+        preload=["comparisons.sweep_worker"],
+    )
+
+
 class DaskEngine:
     """Dask distributed: a ``LocalCluster`` of one-thread worker processes, or an existing scheduler."""
 
@@ -236,19 +257,11 @@ class DaskEngine:
         self._futures: list[Any] = []
 
     def start(self) -> None:
-        from distributed import Client, LocalCluster
+        from distributed import Client
 
         if self.scheduler is None:
             count = self.requested if self.requested is not None else (os.cpu_count() or 1)
-            self._cluster = LocalCluster(
-                n_workers=count,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",  # a free port: never clashes with another cluster
-                silence_logs=logging.ERROR,
-                env=dict(THREAD_ENV),
-                preload=["comparisons.sweep_worker"],  # ignore Ctrl-C, one BLAS thread
-            )
+            self._cluster = local_cluster(count)
             self._client = Client(self._cluster, set_as_default=False)
             self.description = f"on a Dask LocalCluster of {count} worker process(es), one thread each"
         else:

@@ -1,6 +1,7 @@
 """Worker processes that behave: spawned, one BLAS thread, SIGINT ignored (the parent
-decides), killed by the kernel when the parent dies (Linux ``PR_SET_PDEATHSIG``), and
-terminated at once when the parent is interrupted."""
+decides), killed by the kernel when the parent dies (Linux ``PR_SET_PDEATHSIG``),
+freed heap memory kept for reuse (:func:`keep_freed_memory`), and terminated at once
+when the parent is interrupted."""
 
 from __future__ import annotations
 
@@ -28,10 +29,48 @@ def die_with_parent() -> None:
         pass
 
 
+#: glibc ``mallopt`` parameter numbers (``malloc.h``).
+_M_TRIM_THRESHOLD = -1
+_M_TOP_PAD = -2
+#: Freed heap memory that each process keeps for reuse [bytes] (:func:`keep_freed_memory`).
+RETAINED_HEAP_BYTES = 64 * 2**20
+
+
+def keep_freed_memory(retained_bytes: int = RETAINED_HEAP_BYTES) -> bool:
+    """Let glibc's malloc keep up to ``retained_bytes`` of freed heap memory for reuse.
+
+    The solvers allocate and free arrays of 0.1–1 MB in their inner loops (the AFT
+    samples of 64 x 330 contacts, the Fourier matrices of the Jacobian).  glibc gives
+    the freed top of the heap back to the kernel once it exceeds the trim threshold
+    (128 kB by default; 64 kB in Dask workers, which set ``MALLOC_TRIM_THRESHOLD_ =
+    65536``) and takes it back at the next allocation, so every such array costs page
+    faults.  Measured on the default design: 1.35 s of system time in a 4.4 s swing
+    backbone, 3.1 s in an 8.5 s two-worker ``prsa hbm`` (6.7–7.3 s with this
+    setting).  It sets ``M_TOP_PAD`` and ``M_TRIM_THRESHOLD`` (``mallopt(3)``) for
+    the whole process; the cost is at most ``retained_bytes`` of resident memory.
+
+    Returns
+    -------
+    bool
+        Whether the setting took (False off glibc, e.g. macOS, Windows, musl).
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return False
+    return bool(mallopt(_M_TOP_PAD, int(retained_bytes))) and bool(mallopt(_M_TRIM_THRESHOLD, 2 * int(retained_bytes)))
+
+
 def init_worker() -> None:
     """Set-up of every worker process (see the module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
+    keep_freed_memory()
     try:
         import threadpoolctl
 
