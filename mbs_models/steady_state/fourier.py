@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -107,6 +108,79 @@ class FourierBasis:
     def time_rad(self) -> FloatArray:
         """Sample instants ``tau_n = 2 pi n / N_t`` [rad]."""
         return 2.0 * np.pi * np.arange(self.time_samples) / self.time_samples
+
+    @cached_property
+    def product_spectrum(self) -> FloatArray:
+        """``Z`` (2 (2H + 1), N_t): rows ``cos(k tau_n)`` then ``sin(k tau_n)``, k = 0..2H.
+
+        ``Z @ w`` gives the sums ``C_k = sum_n w_n cos(k tau_n)`` and ``S_k = sum_n w_n
+        sin(k tau_n)`` that every product of two basis functions reduces to
+        (:meth:`product_weights`).
+        """
+        k = np.arange(2 * self.harmonics + 1)
+        angles = np.outer(k, self.time_rad)
+        return np.vstack([np.cos(angles), np.sin(angles)])
+
+    def product_weights(self, shift: int = 0) -> FloatArray:
+        """``W_s`` ((2H + 1)^2, 2 (2H + 1)) with ``P diag(w) E_s = W_s @ (Z @ w)`` for every w.
+
+        ``E_s`` is the synthesis matrix shifted by ``shift`` samples, ``E_s[n] =
+        E[n + shift]`` (indices mod N_t), rows of the result ``j (2H + 1) + l``.  Exact
+        for every N_t (no orthogonality is used) by the product-to-sum identities
+
+            cos h t cos m t = (C_{|h-m|} + C_{h+m}) / 2,
+            sin h t sin m t = (C_{|h-m|} - C_{h+m}) / 2,
+            cos h t sin m t = (S_{h+m} + sgn(m - h) S_{|m-h|}) / 2,
+            sin h t cos m t = (S_{h+m} + sgn(h - m) S_{|h-m|}) / 2,
+
+        the analysis weights (1/N_t for the constant, 2/N_t otherwise), and for a shift
+        ``cos m (t + d) = cos m t cos m d - sin m t sin m d``, ``sin m (t + d) = sin m t
+        cos m d + cos m t sin m d`` with ``d = 2 pi shift / N_t``.
+        """
+        return self._product_weights[int(shift)] if int(shift) in self._product_weights else self._shifted(int(shift))
+
+    @cached_property
+    def _product_weights(self) -> dict[int, FloatArray]:
+        return {s: self._shifted(s) for s in (-1, 0, 1)}
+
+    def _shifted(self, shift: int) -> FloatArray:
+        h_max = self.harmonics
+        size = self.size
+        s_row = 2 * h_max + 1  # first S row of the spectrum
+        # (order, kind) of each basis function: kind 0 = cos (the constant is cos 0), 1 = sin
+        order = self.harmonic_order
+        kind = np.zeros(size, dtype=int)
+        kind[2::2] = 1
+        base = np.zeros((size, size, 2 * s_row))
+        for j in range(size):
+            for m in range(size):
+                h, kh, o, km = int(order[j]), kind[j], int(order[m]), kind[m]
+                diff, total = abs(h - o), h + o
+                if kh == 0 and km == 0:
+                    base[j, m, diff] += 0.5
+                    base[j, m, total] += 0.5
+                elif kh == 1 and km == 1:
+                    base[j, m, diff] += 0.5
+                    base[j, m, total] -= 0.5
+                elif kh == 0:  # cos h * sin o
+                    base[j, m, s_row + total] += 0.5
+                    base[j, m, s_row + diff] += 0.5 * np.sign(o - h)
+                else:  # sin h * cos o
+                    base[j, m, s_row + total] += 0.5
+                    base[j, m, s_row + diff] += 0.5 * np.sign(h - o)
+        weights = np.full(size, 2.0 / self.time_samples)
+        weights[0] = 1.0 / self.time_samples
+        base *= weights[:, None, None]
+        if shift % self.time_samples != 0:
+            d = 2.0 * np.pi * shift / self.time_samples
+            rotation = np.eye(size)  # E_s = E @ rotation
+            for o in range(1, h_max + 1):
+                c, sn = math.cos(o * d), math.sin(o * d)
+                ic, is_ = 2 * o - 1, 2 * o
+                rotation[ic, ic], rotation[is_, ic] = c, -sn
+                rotation[is_, is_], rotation[ic, is_] = c, sn
+            base = np.einsum("jlf,lm->jmf", base, rotation)
+        return base.reshape(size * size, 2 * s_row)
 
 
 def first_harmonic_amplitude(coefficients: FloatArray, row: FloatArray) -> float:

@@ -93,3 +93,24 @@ def test_crossing_correction_makes_the_residual_continuous():
         jumps[corrected] = diff.max() / np.median(diff)
     assert jumps[False] > 5.0  # discontinuous
     assert jumps[True] < 1.5  # continuous: no difference stands out from the smooth variation
+
+
+@pytest.mark.parametrize(("harmonics", "samples"), [(1, 3), (2, 5), (3, 64), (5, 11), (5, 64), (8, 128)])
+def test_fourier_matrix_from_spectra_equals_the_direct_sum(harmonics, samples):
+    """The solver's product-to-sum assembly (``fourier_matrix_sum``) against the direct
+    sum over samples, for unshifted and +-1-sample-shifted synthesis, sparse weights,
+    and N_t down to 2H + 1 (where sampled harmonics alias)."""
+    from mbs_models.steady_state.aft import fourier_matrix, fourier_matrix_sum
+
+    rng = np.random.default_rng(harmonics * 1000 + samples)
+    basis = FourierBasis.build(harmonics, samples)
+    coordinates, contacts = 3, 5
+    gap = rng.normal(size=(contacts, coordinates))
+    outer = (gap[:, :, None] * gap[:, None, :]).reshape(contacts, -1)
+    terms = [(s, rng.normal(size=(samples, contacts)) * (rng.random((samples, 1)) > 0.4)) for s in (0, 1, -1)]
+    direct = sum(fourier_matrix(basis.analysis, w, outer, np.roll(basis.synthesis, -s, axis=0), coordinates)
+                 for s, w in terms)
+    assembled = fourier_matrix_sum(basis, terms, outer, coordinates)
+    np.testing.assert_allclose(assembled, direct, rtol=0, atol=1e-13 * np.max(np.abs(direct)))
+    assert np.array_equal(fourier_matrix_sum(basis, [(0, np.zeros((samples, contacts))), (1, None)], outer, coordinates),
+                          np.zeros_like(direct))
