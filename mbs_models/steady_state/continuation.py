@@ -11,8 +11,10 @@ over the path, residual relative to a force scale) as ``fun(z, need_jacobian) ->
   (Keller's pseudo-arclength condition: the new point lies on the hyperplane
   through z_p normal to t_k), so folds in lambda are passed without special care.
 * **Step control**: ``ds <- ds * clip(target_iterations / iterations, 0.5, 2)``
-  within ``[min_step, max_step]``; a failed corrector, a backward step or a turn of
-  the tangent by more than ``max_turn_deg`` halves ds and retries; the run stops
+  within ``[min_step, max_step]``; a failed corrector, a backward step, a corrector
+  that converged farther than ``max_distance_factor ds`` from the last point (Newton
+  can land on another solution family on the hyperplane) or a turn of the tangent by
+  more than ``max_turn_deg`` halves ds and retries; the run stops
   (``completed=False``, with the reason) when ds would fall below ``min_step``.
   A turn that does not shrink by a quarter when ds is halved is a kink of the path
   (the residual of unilateral contacts is piecewise smooth), not a too-long step:
@@ -61,6 +63,9 @@ class ContinuationOptions:
         Largest angle between consecutive tangents before the step is halved.
     reversal_tolerance : float
         How far (fraction of the parameter range) the path may go back past its start.
+    max_distance_factor : float
+        A corrector solution farther than this times ds from the last point is
+        rejected (the point on the hyperplane is about ds away).
     corner_step : float
         When the corrector fails at steps this short, try :func:`corner_step` with
         radii 1, 10 and 100 times this.
@@ -77,6 +82,7 @@ class ContinuationOptions:
     target_iterations: int = 4
     max_turn_deg: float = 20.0
     reversal_tolerance: float = 0.02
+    max_distance_factor: float = 4.0
     corner_step: float = 1e-4
     refine_folds: bool = True
     newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(max_iterations=15))
@@ -89,6 +95,7 @@ class ContinuationOptions:
         check_integer("target_iterations", self.target_iterations, 1, 100)
         check_number("max_turn_deg", self.max_turn_deg, 0.0, 180.0, high_open=False)
         check_number("reversal_tolerance", self.reversal_tolerance, 0.0, math.inf, low_open=False)
+        check_number("max_distance_factor", self.max_distance_factor, 1.0, math.inf, low_open=False)
         check_number("corner_step", self.corner_step, 0.0, self.max_step, high_open=False)
 
 
@@ -259,6 +266,8 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
                 reason = "singular tangent system"
             elif float((solved.x - current.z) @ current.tangent) <= 0.0:
                 reason = "step went backwards"
+            elif float(np.linalg.norm(solved.x - current.z)) > options.max_distance_factor * ds:
+                reason = f"corrector converged farther than {options.max_distance_factor:g} steps away"
             else:
                 turn = math.acos(min(max(float(t_new @ current.tangent), -1.0), 1.0))
                 if (math.cos(turn) < cos_turn and ds > options.min_step * 1.0001

@@ -52,3 +52,23 @@ def test_contact_resolution_diagnostic():
         assert np.all(branch.closed_samples_min[~closed] < branch.time_samples)
     assert fine.closed_samples_min.min() > 3 * coarse.closed_samples_min.min()
     assert fine.peak.response_amplitude == pytest.approx(coarse.peak.response_amplitude, rel=1e-3)
+
+
+def test_a_corrector_that_lands_on_another_family_is_rejected():
+    """r(y, lambda) = y - g(lambda) with g jumping from 0 to 3 at lambda = 0.5: on the
+    hyperplane past the jump Newton converges at once to y = 3, three units away.  The
+    step is rejected (ds halved) down to min_step; the path ends before the jump with
+    the reason, every point on y = 0."""
+    from mbs_models.steady_state.continuation import continue_path
+
+    def fun(z, need_jacobian):
+        y, lam = z
+        return np.array([y - (3.0 if lam >= 0.5 else 0.0)]), np.array([[1.0, 0.0]])
+
+    options = ContinuationOptions(initial_step=0.05, max_step=0.05, min_step=1e-4)
+    path = continue_path(fun, np.array([0.0, 0.0]), np.array([[1.0, 0.0]]), 1.0, 1.0, options)
+    assert not path.completed and "farther than 4 steps" in path.message
+    z = np.array([p.z for p in path.points])
+    assert np.all(z[:, 0] == 0.0) and 0.45 < z[-1, 1] < 0.5
+    with pytest.raises(ValueError, match="max_distance_factor"):
+        ContinuationOptions(max_distance_factor=0.5)
