@@ -2,8 +2,8 @@
 
 * the wall time of every amplitude branch of the default run (over the default band at
   the default fidelity, with Hill stability at every point) -- target <= 5 s each;
-* the wall time of the whole default ``prsa hbm --json`` through the command line --
-  target <= 30 s;
+* the wall time of the whole default ``prsa hbm --json`` through the command line
+  (its default ``--workers``: all cores) -- target <= 30 s;
 * its ratio to the default ``prsa frf`` run measured in the same ``benchmarks/run.py``
   invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- target >= 10.
 
@@ -37,7 +37,10 @@ def measure(quick: bool = False) -> dict[str, Any]:
 
     import threadpoolctl
 
-    spec = HBMSpec(modes=2)
+    from comparisons.workers import keep_freed_memory
+
+    keep_freed_memory()  # as prsa's entry point does
+    spec = HBMSpec(modes=2)  # one process: the branch times without a second worker beside them
     with threadpoolctl.threadpool_limits(1):
         started = time.perf_counter()
         result = run_hbm(PRSADesign(), spec)
@@ -63,6 +66,8 @@ def measure(quick: bool = False) -> dict[str, Any]:
         "max_branch_wall_s": worst,
         "target_branch_wall_s": TARGET_BRANCH_S,
         "library_run_wall_s": library_s,
+        "library_run_workers": spec.workers,
+        "cli_workers": os.cpu_count(),
         "cli_run_wall_s": cli_s,
         "target_run_wall_s": TARGET_RUN_S,
         "cli_command": "prsa " + " ".join(argv),

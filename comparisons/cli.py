@@ -637,6 +637,7 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
             harmonics=args.harmonics,
             reduction=args.reduction,
             lumped_contacts=args.contacts if args.contacts_given else HBMSpec().lumped_contacts,
+            workers=args.workers or os.cpu_count() or 1,
         )
     except ValueError as exc:
         raise UsageError(_option_message(str(exc))) from None
@@ -888,6 +889,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="contact fidelity (default: as prsa frf)")
     p.add_argument("--out", metavar="DIR", type=_output_dir("--out"),
                    help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
+    p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
+                   help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
     _add_common(p)
     p.set_defaults(handler=_cmd_hbm)
 

@@ -16,7 +16,14 @@ amplitudes as ``prsa frf``: :func:`comparisons.runs.plan_run`):
 3. the backbone: the nonlinear normal mode of the undamped conservative system
    (damping matrix and contact damping set to zero) by the extended periodic motion
    concept (:func:`mbs_models.steady_state.backbone`), started from the analysed
-   linear mode (for the doubled swing pair: the combination the force excites).
+   linear mode (for the doubled swing pair: the combination the force excites) and
+   followed up to ``BACKBONE_REACH`` times the largest response of the mode's branch
+   at its highest force amplitude.
+
+The branches and backbones are independent tasks (a backbone waits only for its
+mode's highest-amplitude branch); with ``HBMSpec.workers > 1`` they run in that many
+worker processes, with the same result as in one process (``prsa hbm --workers``,
+default all cores).
 
 The response amplitude is the first-harmonic amplitude of the displacement at the
 sensor ``prsa frf`` uses (the screw axis at the last engaged thread, along the
@@ -41,6 +48,7 @@ from mbs_models.presets import DEFAULT_PRESET
 from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
 
 from .runs import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
+from .workers import init_worker, terminate
 from .tables import fixed, number
 
 logger = logging.getLogger(__name__)
@@ -56,6 +64,8 @@ MAX_HARMONICS = 64
 MAX_REDUCTION = 200
 #: The backbone is followed up to this factor times the largest forced peak response.
 BACKBONE_REACH = 1.25
+#: Largest number of worker processes accepted.
+MAX_WORKERS = 64
 
 
 @dataclass(frozen=True)
@@ -81,10 +91,12 @@ class HBMSpec:
     time_samples: int | None = None
     backbones: bool = True
     model_changes: tuple[tuple[str, Any], ...] = ()
+    workers: int = 1
 
     def __post_init__(self) -> None:
         check_integer("harmonics", self.harmonics, 1, MAX_HARMONICS)
         check_integer("reduction", self.reduction, 1, MAX_REDUCTION)
+        check_integer("workers", self.workers, 1, MAX_WORKERS)
         if self.time_samples is not None:
             check_integer("time_samples", self.time_samples, 2 * self.harmonics + 1, 2**14)
         self.frf_spec()  # validates preset, amplitudes, band, modes, contacts
@@ -334,6 +346,62 @@ def conservative(system: ContactSystem) -> ContactSystem:
     return replace(system, damping_matrix=np.zeros_like(system.damping_matrix), law=undamped)
 
 
+@dataclass(frozen=True, eq=False)
+class BranchTask:
+    """One amplitude branch to solve (picklable: it goes to a worker process)."""
+
+    mode: int
+    label: str
+    amplitude_n: float
+    system: ContactSystem
+    band_rad_s: tuple[float, float]
+    harmonics: int
+    time_samples: int | None
+
+    @property
+    def title(self) -> str:
+        return f"f{self.mode} ({self.label}) at {self.amplitude_n:g} N"
+
+
+@dataclass(frozen=True, eq=False)
+class BackboneTask:
+    """One mode's backbone to solve (picklable)."""
+
+    mode: int
+    label: str
+    system: ContactSystem
+    mode_shape: np.ndarray
+    response_amplitude_max_m: float
+    harmonics: int
+    time_samples: int | None
+
+    @property
+    def title(self) -> str:
+        return f"backbone f{self.mode} ({self.label})"
+
+
+def solve_branch(task: BranchTask) -> HBMBranch:
+    """The frequency-response branch of one task (in this process or a worker)."""
+    import threadpoolctl
+
+    t0 = time.perf_counter()
+    with threadpoolctl.threadpool_limits(1):
+        branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
+                                    time_samples=task.time_samples)
+    return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0)
+
+
+def solve_backbone(task: BackboneTask) -> HBMBackbone:
+    """The backbone of one task (in this process or a worker)."""
+    import threadpoolctl
+
+    t0 = time.perf_counter()
+    with threadpoolctl.threadpool_limits(1):
+        bb = backbone(task.system, task.mode_shape, task.response_amplitude_max_m, harmonics=task.harmonics,
+                      time_samples=task.time_samples)
+    return HBMBackbone(task.mode, task.label, bb, time.perf_counter() - t0)
+
+
 def run_hbm(
     design: PRSADesign,
     spec: HBMSpec = HBMSpec(),
@@ -341,9 +409,14 @@ def run_hbm(
 ) -> HBMResult:
     """Branches and backbones of every analysed mode (module docstring).
 
-    ``progress(label)`` is called before each branch or backbone (the CLI shows it);
-    a branch that does not converge is returned with ``completed=False``, the point
-    where it stopped and why (never an exception).
+    With ``spec.workers > 1`` the branches and backbones are solved in that many
+    worker processes (spawned, one BLAS thread each, :mod:`comparisons.workers`);
+    every task is the same function of the same inputs, so the result equals the
+    one-process run exactly.  ``progress(label)`` is called before each branch or
+    backbone in one process, and as each one finishes with workers (the CLI shows
+    it).  A branch that does not converge is returned with ``completed=False``, the
+    point where it stopped and why (never an exception).  Ctrl-C terminates the
+    workers and raises KeyboardInterrupt.
     """
     import threadpoolctl
 
@@ -352,46 +425,129 @@ def run_hbm(
         return _run_hbm(design, spec, progress)
 
 
+def _backbone_task(plan: BandPlan, reduced: ReducedContactSystem, top: HBMBranch, spec: HBMSpec) -> BackboneTask:
+    """The backbone of ``plan``'s mode, followed up to BACKBONE_REACH times the largest
+    response of ``top``, the mode's branch at its highest force amplitude."""
+    reach = float(np.max(top.branch.response_amplitude)) if top.branch.response_amplitude.size else 0.0
+    phi = analysed_mode_shape(reduced, plan.linear_hz)
+    if reach <= 0.0:
+        reach = abs(float(reduced.system.output_row @ phi)) * 1e-6
+    return BackboneTask(plan.mode, plan.label, conservative(reduced.system), phi, BACKBONE_REACH * reach,
+                        spec.harmonics, spec.time_samples)
+
+
+def _top_index(tasks: list[BranchTask], mode: int) -> int:
+    """Index of the mode's highest-amplitude branch task (the first of equal ones)."""
+    indices = [k for k, t in enumerate(tasks) if t.mode == mode]
+    return max(indices, key=lambda k: (tasks[k].amplitude_n, -k))
+
+
 def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] | None) -> HBMResult:
     started = time.perf_counter()
     frf_spec = spec.frf_spec()
     plans, facts = plan_run(design, frf_spec)
-    options = model_options(frf_spec)
-    if spec.model_changes:
-        options = replace(options, **dict(spec.model_changes))
-    model = build_linear_model(design, options)
-    branches: list[HBMBranch] = []
-    backbones: list[HBMBackbone] = []
-    systems: dict[int, ReducedContactSystem] = {}
-    coordinates = contacts = 0
-    for plan in plans:
-        b, c = sensor_rows(model, plan, frf_spec.force_z_m)
-        full = contact_system(model, b, c)
-        reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count))
-        systems[plan.mode] = reduced
-        coordinates, contacts = reduced.system.coordinate_count, full.contact_count
-        band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
-        for amplitude in plan.amplitudes_n:
-            if progress is not None:
-                progress(f"f{plan.mode} ({plan.label}) at {amplitude:g} N")
-            t0 = time.perf_counter()
-            branch = frequency_response(reduced.system, amplitude, band, harmonics=spec.harmonics,
-                                        time_samples=spec.time_samples)
-            if not branch.completed:
-                logger.warning("f%d at %g N stopped at %.2f Hz: %s", plan.mode, amplitude,
-                               (branch.stop_omega_rad_s or 0.0) / (2 * math.pi), branch.message)
-            branches.append(HBMBranch(plan.mode, plan.label, float(amplitude), branch, time.perf_counter() - t0))
-        if spec.backbones:
-            if progress is not None:
-                progress(f"backbone f{plan.mode} ({plan.label})")
-            t0 = time.perf_counter()
-            reach = max((float(np.max(br.branch.response_amplitude)) for br in branches
-                         if br.mode == plan.mode and br.branch.response_amplitude.size), default=0.0)
-            phi = analysed_mode_shape(reduced, plan.linear_hz)
-            if reach <= 0.0:
-                reach = abs(float(reduced.system.output_row @ phi)) * 1e-6
-            bb = backbone(conservative(reduced.system), phi, BACKBONE_REACH * reach, harmonics=spec.harmonics,
-                          time_samples=spec.time_samples)
-            backbones.append(HBMBackbone(plan.mode, plan.label, bb, time.perf_counter() - t0))
+    tasks = sum(len(plan.amplitudes_n) + (1 if spec.backbones else 0) for plan in plans)
+    pool = _start_pool(min(spec.workers, tasks)) if spec.workers > 1 and tasks > 1 else None
+    try:
+        options = model_options(frf_spec)
+        if spec.model_changes:
+            options = replace(options, **dict(spec.model_changes))
+        model = build_linear_model(design, options)
+        systems: dict[int, ReducedContactSystem] = {}
+        branch_tasks: list[BranchTask] = []
+        coordinates = contacts = 0
+        for plan in plans:
+            b, c = sensor_rows(model, plan, frf_spec.force_z_m)
+            full = contact_system(model, b, c)
+            reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count))
+            systems[plan.mode] = reduced
+            coordinates, contacts = reduced.system.coordinate_count, full.contact_count
+            band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
+            branch_tasks += [BranchTask(plan.mode, plan.label, float(a), reduced.system, band, spec.harmonics,
+                                        spec.time_samples) for a in plan.amplitudes_n]
+        if pool is None:
+            branches, backbones = _solve_here(plans, systems, branch_tasks, spec, progress)
+        else:
+            branches, backbones = _solve_in_pool(pool, min(spec.workers, tasks), plans, systems, branch_tasks, spec, progress)
+    except BaseException:
+        if pool is not None:
+            terminate(pool)
+        raise
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    for br in branches:
+        if not br.branch.completed:
+            logger.warning("f%d at %g N stopped at %.2f Hz: %s", br.mode, br.amplitude_n,
+                           (br.branch.stop_omega_rad_s or 0.0) / (2 * math.pi), br.branch.message)
     return HBMResult(spec, tuple(plans), facts, tuple(branches), tuple(backbones), coordinates, contacts,
                      time.perf_counter() - started, systems)
+
+
+def _start_pool(workers: int) -> Any:
+    """A spawned ``ProcessPoolExecutor`` of ``workers`` processes (:func:`comparisons.workers.init_worker`)."""
+    import concurrent.futures
+    import multiprocessing
+
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=init_worker)
+
+
+def _solve_here(plans: list[BandPlan], systems: dict[int, ReducedContactSystem], branch_tasks: list[BranchTask],
+                spec: HBMSpec, progress: Callable[[str], None] | None) -> tuple[list[HBMBranch], list[HBMBackbone]]:
+    branches: list[HBMBranch] = []
+    backbones: list[HBMBackbone] = []
+    for plan in plans:
+        solved = {}
+        for k, task in enumerate(branch_tasks):
+            if task.mode == plan.mode:
+                if progress is not None:
+                    progress(task.title)
+                solved[k] = solve_branch(task)
+        branches += solved.values()
+        if spec.backbones and solved:
+            bb_task = _backbone_task(plan, systems[plan.mode], solved[_top_index(branch_tasks, plan.mode)], spec)
+            if progress is not None:
+                progress(bb_task.title)
+            backbones.append(solve_backbone(bb_task))
+    return branches, backbones
+
+
+def _solve_in_pool(pool: Any, workers: int, plans: list[BandPlan], systems: dict[int, ReducedContactSystem],
+                   branch_tasks: list[BranchTask], spec: HBMSpec,
+                   progress: Callable[[str], None] | None) -> tuple[list[HBMBranch], list[HBMBackbone]]:
+    """Every task in the pool; at most ``workers`` in flight, so that a backbone (which
+    needs its mode's branches) starts as soon as it can instead of queueing behind the
+    other mode's branches."""
+    import concurrent.futures
+
+    modes = [plan.mode for plan in plans if any(t.mode == plan.mode for t in branch_tasks)]
+    tops = {_top_index(branch_tasks, mode): mode for mode in modes}
+    # each mode's highest-amplitude branch first: its backbone waits for it
+    order = list(tops) + [k for k in range(len(branch_tasks)) if k not in tops]
+    queue: list[tuple[int, BranchTask | BackboneTask]] = [(k, branch_tasks[k]) for k in order]
+    branches: dict[int, HBMBranch] = {}
+    backbones: dict[int, HBMBackbone] = {}
+    running: dict[Any, tuple[int, BranchTask | BackboneTask]] = {}
+    total = len(branch_tasks) + (len(modes) if spec.backbones else 0)
+    finished = 0
+    while queue or running:
+        while queue and len(running) < workers:
+            k, task = queue.pop(0)
+            function = solve_branch if isinstance(task, BranchTask) else solve_backbone
+            running[pool.submit(function, task)] = (k, task)
+        done, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+        for future in done:
+            k, task = running.pop(future)
+            result = future.result()
+            finished += 1
+            if progress is not None:
+                progress(f"{task.title} done in {result.wall_s:.1f} s ({finished} of {total})")
+            if isinstance(task, BranchTask):
+                branches[k] = result
+                if spec.backbones and k in tops:  # first in the queue: the backbone ends the run
+                    plan = next(p for p in plans if p.mode == task.mode)
+                    queue.insert(0, (-1, _backbone_task(plan, systems[task.mode], result, spec)))
+            else:
+                backbones[task.mode] = result
+    return [branches[k] for k in sorted(branches)], [backbones[mode] for mode in modes if mode in backbones]

@@ -117,7 +117,10 @@ def compute_report(
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
         ("parameter studies", lambda: {q: tuple(parameter_study(q, p, design) for p in STUDY_PRESETS) for q in STUDY_PARAMETERS}),
         ("Exudyn cross-check", lambda: cross_check(design, spec.preset, spec.lumped_contacts, user_function="vectorized")),
-        ("harmonic balance", lambda: run_hbm(design, hbm_spec)),
+        # with the background process below, the HB has this process's core; --quick
+        # has no background process, so the HB takes every core
+        ("harmonic balance", lambda: run_hbm(design, hbm_spec if not quick else replace(
+            hbm_spec, workers=workers or os.cpu_count() or 1))),
         ("nonlinear FRFs (time domain)", lambda: run_frf(design, spec, frf_dir, progress=progress, workers=workers)),
     ]
     results: dict[str, Any] = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -122,3 +123,27 @@ def test_a_branch_that_cannot_start_is_reported_not_raised():
     assert not branch.branch.completed and branch.branch.message
     assert math.isfinite(branch.branch.stop_omega_rad_s)
     assert branch.to_dict()["completed"] is False
+
+
+def test_worker_processes_give_exactly_the_one_process_result():
+    """Branches and backbones solved in 2 worker processes equal the one-process run
+    bit for bit (each task is the same function of the same inputs), in the same order."""
+    spec = HBMSpec(modes=2, harmonics=3)
+    here = run_hbm(REDUCED, spec)
+    pooled = run_hbm(REDUCED, replace(spec, workers=2))
+    assert [(b.mode, b.amplitude_n) for b in pooled.branches] == [(b.mode, b.amplitude_n) for b in here.branches]
+    assert [b.mode for b in pooled.backbones] == [b.mode for b in here.backbones] == [1, 2]
+    for a, b in zip(here.branches, pooled.branches):
+        np.testing.assert_array_equal(a.branch.coefficients, b.branch.coefficients)
+        np.testing.assert_array_equal(a.branch.stable, b.branch.stable)
+    for a, b in zip(here.backbones, pooled.backbones):
+        np.testing.assert_array_equal(a.backbone.coefficients, b.backbone.coefficients)
+    assert any(np.any(b.branch.open_fraction > 0) for b in here.branches)  # the nonlinear regime is exercised
+
+
+def test_workers_out_of_range_exit_2(capsys):
+    code = main(["hbm", "--workers", "0"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--workers" in err
+    with pytest.raises(ValueError, match="workers"):
+        HBMSpec(workers=0)
