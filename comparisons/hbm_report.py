@@ -10,6 +10,20 @@ import numpy as np
 from .tables import fixed, markdown_table, number, percent, yes_no
 
 
+def _backbone_end(bb: Any) -> str:
+    """How a backbone ended, for the report's table."""
+    from mbs_models.steady_state.backbone import TURN_BACK_FRACTION, TURNED_BACK
+
+    from .hbm import BACKBONE_REACH
+
+    if bb.message.startswith(TURNED_BACK):
+        return (f"where its amplitude turned back by more than {100 * TURN_BACK_FRACTION:g} % (internal resonances "
+                "past contact loss; docs/harmonic_balance.md, Backbones)")
+    if bb.message == "reached response_amplitude_max":
+        return f"at {BACKBONE_REACH:g} × the largest forced response"
+    return ("" if bb.completed else "stopped early: ") + bb.message
+
+
 def _unstable_ranges(branch: Any) -> str:
     """Frequency ranges of the unstable points along the path."""
     f, stable = branch.frequency_hz, branch.branch.stable
@@ -87,8 +101,7 @@ def hbm_section(data: Any, files: Any) -> str:
         f, a = bb.frequency_hz, bb.backbone.response_amplitude
         if f.size:
             backbone_rows.append([f"f{bb.mode} ({bb.label})", fixed(f[0], 2), fixed(f[-1], 2), number(1e6 * a[-1]),
-                                  percent(f[-1] / f[0] - 1), yes_no(bb.backbone.completed) + ("" if bb.backbone.completed
-                                                                                                else f" ({bb.backbone.message})")])
+                                  percent(f[-1] / f[0] - 1), _backbone_end(bb.backbone)])
     bias = sweep_bias_rows(hbm, frf)
     text = (
         "## Steady-state nonlinear FRFs (harmonic balance)\n\n"
@@ -103,7 +116,7 @@ def hbm_section(data: Any, files: Any) -> str:
                           "points"], rows)
         + "\n\n**Backbones** (the nonlinear normal modes of the undamped conservative system, extended periodic motion "
         "concept):\n\n"
-        + markdown_table(["mode", "linear [Hz]", "last point [Hz]", "at [µm]", "shift", "completed"], backbone_rows)
+        + markdown_table(["mode", "linear [Hz]", "last point [Hz]", "at [µm]", "shift", "ended"], backbone_rows)
         + "\n\n" + files.figure("hbm.png", "HB branches with the sweep envelopes, backbones and Exudyn steady states")
     )
     if bias:

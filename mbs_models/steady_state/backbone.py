@@ -20,6 +20,12 @@ the result reports as a check).  The family is continued in a by pseudo-arclengt
 (:mod:`.continuation`) on ``z = (Q / q_ref, Omega / omega_lin, xi / omega_lin,
 a / a_ref)`` with ``a_ref`` the modal amplitude whose linear response at ``c_out`` is
 ``response_amplitude_max``.
+
+The run ends when the response amplitude at ``c_out`` reaches
+``response_amplitude_max``, or when the modal amplitude has turned back by more than
+``turn_back_fraction`` (default 10 %) of its largest value on the path: past contact
+loss the family can fold back in amplitude into internal resonances instead of growing,
+and beyond such a turn it no longer gives the amplitude dependence of the mode.
 """
 
 from __future__ import annotations
@@ -40,6 +46,10 @@ from .validation import check_number
 FloatArray = NDArray[np.float64]
 
 BACKBONE_OPTIONS = ContinuationOptions(initial_step=0.01, max_step=0.05, min_step=1e-6)
+#: Default ``turn_back_fraction`` of :func:`backbone`.
+TURN_BACK_FRACTION = 0.1
+#: Start of the message of a backbone that ended because its amplitude turned back.
+TURNED_BACK = "the path turned back in amplitude"
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +113,8 @@ def _mode(system: ContactSystem, mode: int | ArrayLike, omega_all: FloatArray, s
 
 def backbone(system: ContactSystem, mode: int | ArrayLike, response_amplitude_max: float, harmonics: int = 5,
              time_samples: int | None = None, *, start_fraction: float = 0.01,
-             options: ContinuationOptions = BACKBONE_OPTIONS, crossing_correction: bool = True) -> Backbone:
+             options: ContinuationOptions = BACKBONE_OPTIONS, crossing_correction: bool = True,
+             turn_back_fraction: float | None = TURN_BACK_FRACTION) -> Backbone:
     """Backbone of mode ``mode`` up to the response amplitude ``response_amplitude_max`` at c_out.
 
     Parameters
@@ -120,8 +131,18 @@ def backbone(system: ContactSystem, mode: int | ArrayLike, response_amplitude_ma
         First point at this fraction of the amplitude range, in (0, 1).
     options : ContinuationOptions
         Arclength steps on the scaled unknowns (module docstring).
+    turn_back_fraction : float or None
+        The run ends (completed, with a message saying so) once the modal amplitude a
+        has fallen by this fraction below the largest a of the path so far, in (0, 1);
+        None follows the path on.  Past contact loss a family of free periodic motions
+        can turn back in amplitude and wander through internal resonances (tongues)
+        instead of growing; beyond a 10 % turn the path no longer describes how the
+        frequency of the mode depends on its amplitude, and continuing only costs time
+        (the default design's swing mode: 130 points and a closed loop without it).
     """
     y_max = check_number("response_amplitude_max", response_amplitude_max, 0.0, math.inf)
+    if turn_back_fraction is not None:
+        check_number("turn_back_fraction", turn_back_fraction, 0.0, 1.0)
     start = check_number("start_fraction", start_fraction, 0.0, 1.0)
     basis = FourierBasis.build(harmonics, time_samples)
     r = system.coordinate_count
@@ -182,10 +203,17 @@ def backbone(system: ContactSystem, mode: int | ArrayLike, response_amplitude_ma
     _, jz0 = fun(z_start, True)
     assert jz0 is not None
 
+    largest = [a0]  # the largest modal amplitude (scaled) of the path so far
+
     def stop(z: FloatArray) -> str | None:
         q = (z[:n] * q_ref).reshape(basis.size, r)
         if first_harmonic_amplitude(q, system.output_row) >= y_max:
             return "reached response_amplitude_max"
+        a = float(z[-1])
+        largest[0] = max(largest[0], a)
+        if turn_back_fraction is not None and a < (1.0 - turn_back_fraction) * largest[0]:
+            return (f"{TURNED_BACK}: the modal amplitude fell {100 * (1 - a / largest[0]):.0f} % below its largest "
+                    f"value {largest[0] * a_ref:.4g} (turn_back_fraction = {turn_back_fraction:g})")
         return None
 
     path = continue_path(fun, z_start, jz0, 1.0, 10.0, options, stop=stop)

@@ -55,3 +55,30 @@ def test_harmonic_balance_against_the_time_domain_on_the_default_design():
     bad = [p.to_dict() for p in check.points if p.verdict not in ("agrees", "left the unstable branch", "undecided")]
     assert not bad, bad
     assert check.max_stable_error < 0.02
+
+
+def test_swing_backbone_ends_where_its_amplitude_turns_back():
+    """Default design, swing mode: past contact loss the free periodic motions fold
+    back in amplitude.  With the default turn_back_fraction the backbone ends there
+    (completed, saying so), its modal amplitude never more than 10 % below the largest
+    before the last point; with None the path runs on beyond the turn."""
+    import numpy as np
+
+    from comparisons.hbm import _backbone_task, conservative, solve_backbone
+    from mbs_models.steady_state import backbone
+    from mbs_models.steady_state.backbone import TURN_BACK_FRACTION, TURNED_BACK
+
+    result = run_hbm(PRSADesign(), HBMSpec(modes=1, workers=2))
+    (bb,) = result.backbones
+    b = bb.backbone
+    assert b.completed and b.message.startswith(TURNED_BACK), b.message
+    running_max = np.maximum.accumulate(b.modal_amplitude)
+    assert np.all(b.modal_amplitude[:-1] >= (1 - TURN_BACK_FRACTION) * running_max[:-1])
+    assert b.modal_amplitude[-1] < (1 - TURN_BACK_FRACTION) * running_max[-1]
+    top = max(result.branches, key=lambda br: br.amplitude_n)
+    task = _backbone_task(result.plans[0], result.systems[1], top, result.spec)
+    assert np.array_equal(solve_backbone(task).backbone.coefficients, b.coefficients)
+    on = backbone(conservative(result.systems[1].system), task.mode_shape, task.response_amplitude_max_m,
+                  harmonics=task.harmonics, turn_back_fraction=None)
+    assert on.omega_rad_s.size > b.omega_rad_s.size
+    assert np.min(on.modal_amplitude[b.omega_rad_s.size:]) < b.modal_amplitude[-1]

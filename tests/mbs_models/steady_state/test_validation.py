@@ -102,3 +102,11 @@ def test_law_size_and_mass():
     kwargs["excitation_shape"] = np.zeros(2)
     with pytest.raises(ValueError, match="excitation_shape"):
         ContactSystem(**kwargs)
+
+
+def test_backbone_turn_back_fraction_out_of_range():
+    from mbs_models.steady_state.examples import hertz_oscillator
+
+    for bad in (0.0, 1.0, -0.1):
+        with pytest.raises(ValueError, match="turn_back_fraction"):
+            backbone(hertz_oscillator("viscous"), 0, 1e-6, turn_back_fraction=bad)
