@@ -1,12 +1,16 @@
 """Benchmark of ``prsa sweep``: serial against a 2-worker Dask ``LocalCluster``, same run.
 
 * ``serial_wall_s``: :func:`comparisons.sweeps.run_sweep` with the serial engine
-  (this process, warmed up by one point first);
+  (this process, warmed up by one point first, freed memory kept for reuse as
+  ``prsa``'s entry point does);
 * ``parallel_wall_s``: the same sweep on a 2-worker ``LocalCluster`` that is
   already running and warmed up (every worker has imported the model and
   computed one point); ``cluster_start_s`` is its start and warm-up, reported
   apart, and ``efficiency_with_start`` counts it in;
-* ``efficiency = serial_wall_s / (2 parallel_wall_s)`` (target >= 0.8);
+* ``efficiency = serial_wall_s / (2 parallel_wall_s)`` (target >= 0.8).  The
+  serial and the parallel run alternate ``ROUNDS`` times (the machine's speed drifts
+  by 10–30 % between runs a minute apart); ``efficiency`` and the walls are those of
+  the median round, ``efficiency_rounds`` lists every round;
 * ``scheduling_efficiency``: the points' own wall time on the workers over
   ``2 parallel_wall_s``: what the scheduler and the sweep's I/O leave of the two
   workers, apart from the points running slower when the cores are shared;
@@ -20,7 +24,6 @@ own I/O; neither draws the maps.  Both tables must be equal.
 
 from __future__ import annotations
 
-import logging
 import os
 import statistics
 import sys
@@ -35,6 +38,8 @@ if str(ROOT) not in sys.path:
 
 TARGET_EFFICIENCY = 0.8
 WORKERS = 2
+#: Serial and parallel runs, interleaved (1 with --quick); the figures are the median round's.
+ROUNDS = 3
 
 
 def _noop(x: int) -> int:
@@ -48,14 +53,17 @@ def _warm(task: Any) -> float:
 
 
 def measure(quick: bool = False) -> dict[str, Any]:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from benchmarks.common import peak_rss_mb
-    from comparisons.sweep_engines import THREAD_ENV
+    from comparisons.sweep_engines import local_cluster
     from comparisons.sweep_jobs import PointTask
     from comparisons.sweeps import parse_sweep_spec, run_sweep
+    from comparisons.workers import keep_freed_memory
 
+    keep_freed_memory()  # as prsa's main does, for the serial runs in this process
     points = 20 if quick else 40
+    rounds = 1 if quick else ROUNDS
     spec = parse_sweep_spec({"job": "modes", "sweep": {"contact_angle_deg": {"start": 30, "stop": 60, "num": points}}})
     first = spec.points[0]
     warm_task = PointTask(first.index, first.key, spec.job, spec.preset, spec.options, first.design)
@@ -64,22 +72,34 @@ def measure(quick: bool = False) -> dict[str, Any]:
     _warm(warm_task)
 
     started = time.perf_counter()
-    serial = run_sweep(spec, out / "serial", engine="serial", figures=False)
-    serial_wall = time.perf_counter() - started
-
-    started = time.perf_counter()
-    cluster = LocalCluster(n_workers=WORKERS, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR, env=dict(THREAD_ENV))
+    cluster = local_cluster(WORKERS)  # the cluster prsa sweep starts
     client = Client(cluster, set_as_default=False)
+    serial_walls: list[float] = []
+    parallel_walls: list[float] = []
+    serial_points: list[float] = []
+    parallel_points: list[float] = []
+    scheduling: list[float] = []
+    tables_equal = all_done = True
     try:
         client.wait_for_workers(WORKERS)
         workers = list(client.nthreads())
         client.gather([client.submit(_warm, warm_task, workers=[w], pure=False) for w in workers])
         cluster_start = time.perf_counter() - started
 
-        started = time.perf_counter()
-        parallel = run_sweep(spec, out / "parallel", scheduler=cluster.scheduler_address, engine="dask", figures=False)
-        parallel_wall = time.perf_counter() - started
+        for k in range(rounds):  # interleaved, so that a change of the machine's speed hits both
+            t0 = time.perf_counter()
+            serial = run_sweep(spec, out / f"serial-{k}", engine="serial", figures=False)
+            serial_walls.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            parallel = run_sweep(spec, out / f"parallel-{k}", scheduler=cluster.scheduler_address, engine="dask",
+                                 figures=False)
+            parallel_walls.append(time.perf_counter() - t0)
+            walls = [o["wall_s"] for o in parallel.outcomes.values() if o.get("wall_s")]
+            serial_points += [o["wall_s"] for o in serial.outcomes.values() if o.get("wall_s")]
+            parallel_points += walls
+            scheduling.append(sum(walls) / (WORKERS * parallel_walls[-1]))
+            tables_equal &= serial.table.read_text() == parallel.table.read_text()
+            all_done &= serial.done == parallel.done == points
 
         trivial = 200 if quick else 1000
         started = time.perf_counter()
@@ -94,26 +114,31 @@ def measure(quick: bool = False) -> dict[str, Any]:
         client.close()
         cluster.close()
 
-    point_walls = [o["wall_s"] for o in parallel.outcomes.values() if o.get("wall_s")]
-    serial_walls = [o["wall_s"] for o in serial.outcomes.values() if o.get("wall_s")]
+    efficiencies = [s / (WORKERS * p) for s, p in zip(serial_walls, parallel_walls)]
+    k_median = sorted(range(rounds), key=lambda k: efficiencies[k])[rounds // 2]
+    serial_wall, parallel_wall = serial_walls[k_median], parallel_walls[k_median]
     return {
         "points": points,
         "job": "modes",
         "workers": WORKERS,
+        "rounds": rounds,
         "serial_wall_s": serial_wall,
         "parallel_wall_s": parallel_wall,
-        "efficiency": serial_wall / (WORKERS * parallel_wall),
+        "efficiency": efficiencies[k_median],
+        "efficiency_rounds": efficiencies,
+        "serial_wall_s_rounds": serial_walls,
+        "parallel_wall_s_rounds": parallel_walls,
         "target_efficiency": TARGET_EFFICIENCY,
         "cluster_start_s": cluster_start,
         "efficiency_with_start": serial_wall / (WORKERS * (parallel_wall + cluster_start)),
-        "scheduling_efficiency": sum(point_walls) / (WORKERS * parallel_wall),
-        "mean_point_s_serial": statistics.mean(serial_walls),
-        "mean_point_s_parallel": statistics.mean(point_walls),
+        "scheduling_efficiency": scheduling[k_median],
+        "mean_point_s_serial": statistics.mean(serial_points),
+        "mean_point_s_parallel": statistics.mean(parallel_points),
         "trivial_tasks": trivial,
         "per_task_overhead_ms": 1e3 * trivial_wall * WORKERS / trivial,
         "round_trip_ms": 1e3 * statistics.median(trips),
-        "tables_equal": serial.table.read_text() == parallel.table.read_text(),
-        "all_done": serial.done == parallel.done == points,
+        "tables_equal": tables_equal,
+        "all_done": all_done,
         "cpu_count": os.cpu_count(),
         "load_average_1min_before": load_before,
         "load_average_1min_after": os.getloadavg()[0],
