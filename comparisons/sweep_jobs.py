@@ -160,6 +160,10 @@ class JobKind:
         ``(design, preset, options) -> {column: value}`` (may add ``"warnings"``, a list of str).
     map_columns : callable
         ``options -> columns`` shown in the sweep's figures.
+    max_points_per_task : int
+        Most points one engine task may carry (:func:`points_per_task`): 1 for jobs
+        of seconds or more; more for the sub-second jobs, whose points would
+        otherwise spend a large share of their time in the engine's per-task work.
     """
 
     name: str
@@ -169,6 +173,7 @@ class JobKind:
     columns: Callable[[Any], tuple[str, ...]]
     run: Callable[[PRSADesign, str | None, Any], dict[str, Any]]
     map_columns: Callable[[Any], tuple[str, ...]]
+    max_points_per_task: int = 1
 
 
 # stiffness ----------------------------------------------------------------------------
@@ -385,6 +390,11 @@ def _first_axial_hz(facts: Any) -> float | None:
 
 
 #: The job kinds of ``prsa sweep`` by name.
+#: Most points per engine task of the sub-second jobs (stiffness, modes).
+MAX_POINTS_PER_TASK = 8
+#: Batches are sized to give each worker at least this many tasks (load balance).
+TASKS_PER_WORKER = 6
+
 JOBS: dict[str, JobKind] = {
     "stiffness": JobKind(
         "stiffness",
@@ -394,6 +404,7 @@ JOBS: dict[str, JobKind] = {
         lambda options: _STIFFNESS_COLUMNS,
         _run_stiffness,
         lambda options: ("axial_stiffness_n_per_um", "series_tangent_stiffness_n_per_um"),
+        MAX_POINTS_PER_TASK,
     ),
     "modes": JobKind(
         "modes",
@@ -403,6 +414,7 @@ JOBS: dict[str, JobKind] = {
         lambda options: ("f1_hz", "f2_hz", "f1_label", "axial_stiffness_n_per_um"),
         _run_modes,
         lambda options: ("f1_hz", "f2_hz", "axial_stiffness_n_per_um"),
+        MAX_POINTS_PER_TASK,
     ),
     "frf": JobKind(
         "frf",
@@ -469,6 +481,43 @@ def run_point(task: PointTask) -> dict[str, Any]:
         out.update(status="failed", result=None, error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=-8))
     out["wall_s"] = time.perf_counter() - started
     return out
+
+
+@dataclass(frozen=True)
+class PointBatch:
+    """Consecutive points computed by one engine task, one after another.
+
+    ``index`` (the first point's) and ``key`` name the task for the engines.  A
+    point of a batch is saved when the batch returns, so an interrupt loses at most
+    the batches in flight (each a fraction of a second: only sub-second jobs batch).
+    """
+
+    index: int
+    key: str
+    tasks: tuple[PointTask, ...]
+
+    @classmethod
+    def of(cls, tasks: list[PointTask]) -> "PointBatch":
+        return cls(tasks[0].index, f"points-{tasks[0].index}-{tasks[-1].index}", tuple(tasks))
+
+
+def run_batch(batch: PointBatch) -> dict[str, Any]:
+    """Every point of a batch (:func:`run_point` each): ``{"index", "key", "batch": [outcome, ...]}``."""
+    return {"index": batch.index, "key": batch.key, "batch": [run_point(task) for task in batch.tasks]}
+
+
+def points_per_task(job: str, points: int, workers: int) -> int:
+    """Points per engine task: ``points // (TASKS_PER_WORKER workers)``, within
+    ``[1, JOBS[job].max_points_per_task]``.
+
+    A ``modes`` point takes 60–120 ms; the Dask scheduler, client and worker event
+    loops spend about 15–20 ms of CPU per task on the same cores (measured on the
+    2-core machine, 40 points on 2 workers), so one task per point loses a fifth of
+    the machine.  Three points per task there (40 points, 2 workers) cut it to a
+    third of that; the batches stay small enough to balance the load.
+    """
+    most = get_job(job).max_points_per_task
+    return max(1, min(most, int(points) // (TASKS_PER_WORKER * max(1, int(workers)))))
 
 
 def json_safe(value: Any) -> Any:

@@ -50,14 +50,17 @@ from mbs_models.parameters import (
 )
 from mbs_models.presets import PRESETS
 
-from .sweep_engines import make_engine
+from .sweep_engines import failed_outcome, make_engine
 from .sweep_jobs import (
     JOBS,
     JobKind,
+    PointBatch,
     PointTask,
     SweepSpecError,
     get_job,
     options_as_dict,
+    points_per_task,
+    run_batch,
     run_point,
     value_list,
     with_roller_radius_first,
@@ -406,6 +409,8 @@ class SweepResult:
     wall_s : float
     table, parquet, figure : Path or None
     interrupted : bool
+    points_per_task : int
+        Points per engine task (:func:`comparisons.sweep_jobs.points_per_task`; 1 serially).
     """
 
     spec: SweepSpec
@@ -423,6 +428,7 @@ class SweepResult:
     parquet: Path | None = None
     figure: Path | None = None
     interrupted: bool = False
+    points_per_task: int = 1
 
     @property
     def points(self) -> int:
@@ -460,6 +466,7 @@ class SweepResult:
             "recomputed_invalid": [{"point": i, "reason": r} for i, r in self.invalid],
             "retried_failed": self.retried,
             "interrupted": self.interrupted,
+            "points_per_task": self.points_per_task,
             "wall_s": self.wall_s,
         }
 
@@ -629,23 +636,30 @@ def run_sweep(
     todo = [p for p in points if p.index not in state.reused]
     interrupted = False
     computed = failed = 0
+    size = 1
     if todo:
         tasks = [PointTask(p.index, p.key, spec.job, spec.preset, spec.options, p.design) for p in todo]
         bar = None
         try:
             chosen.start()
             store.write_manifest(manifest)  # only now: a refused spec or an engine that fails to start leaves nothing
-            log.info("running %d point(s) %s", len(todo), chosen.description)
+            # sub-second points share an engine task (points_per_task); in this process, no engine cost to share
+            size = 1 if chosen.name == "serial" else points_per_task(spec.job, len(tasks), chosen.workers)
+            units: list[Any] = tasks if size == 1 else [PointBatch.of(tasks[k : k + size]) for k in range(0, len(tasks), size)]
+            batches = {unit.index: unit for unit in units} if size > 1 else {}
+            log.info("running %d point(s) %s%s", len(todo), chosen.description,
+                     f", {size} per task" if size > 1 else "")
             bar = _progress_bar(progress, len(points), len(state.reused), spec.name)
-            for outcome in chosen.run(run_point, tasks):
-                point = points[outcome["index"]]
-                store.write_point(point.index, point.key, point.values_dict, outcome)
-                outcomes[point.index] = outcome
-                computed += 1
-                failed += outcome["status"] == "failed"
-                if bar is not None:
-                    bar.set_postfix(done=len(outcomes) - failed, failed=failed, refresh=False)
-                    bar.update(1)
+            for returned in chosen.run(run_batch if size > 1 else run_point, units):
+                for outcome in _point_outcomes(returned, batches):
+                    point = points[outcome["index"]]
+                    store.write_point(point.index, point.key, point.values_dict, outcome)
+                    outcomes[point.index] = outcome
+                    computed += 1
+                    failed += outcome["status"] == "failed"
+                    if bar is not None:
+                        bar.set_postfix(done=len(outcomes) - failed, failed=failed, refresh=False)
+                        bar.update(1)
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -656,7 +670,7 @@ def run_sweep(
     result = SweepResult(
         spec, out, chosen.name, chosen.description, chosen.workers if todo else 0, outcomes,
         len(state.reused), computed, state.invalid, len(state.retried), time.perf_counter() - started,
-        interrupted=interrupted,
+        interrupted=interrupted, points_per_task=size,
     )
     if interrupted:
         raise SweepInterrupted(result)
@@ -675,11 +689,24 @@ def run_sweep(
     result = SweepResult(
         spec, out, result.engine, result.engine_description, result.workers, outcomes, result.reused, computed,
         result.invalid, result.retried, time.perf_counter() - started, table, parquet, figure,
+        points_per_task=size,
     )
     import json
 
     atomic_write_text(out / SUMMARY, json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")
     return result
+
+
+def _point_outcomes(returned: dict[str, Any], batches: dict[int, PointBatch]) -> list[dict[str, Any]]:
+    """The point outcomes in what an engine returned: one point, a batch's points, or
+    (when the engine lost a whole batch: dead workers, cancelled) every point of the
+    batch as failed with the engine's error."""
+    if "batch" in returned:
+        return list(returned["batch"])
+    batch = batches.get(returned["index"])
+    if batch is None:
+        return [returned]
+    return [failed_outcome(task, returned["error"]) for task in batch.tasks]
 
 
 def _progress_bar(enabled: bool, total: int, initial: int, name: str) -> Any:

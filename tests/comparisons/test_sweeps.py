@@ -157,6 +157,51 @@ def test_process_pool_without_dask(monkeypatch, caplog, tmp_path):
         sweep_engines.make_engine("auto", scheduler="tcp://127.0.0.1:1")
 
 
+def test_points_per_task():
+    """Sub-second jobs share engine tasks (at least TASKS_PER_WORKER tasks per worker, at
+    most MAX_POINTS_PER_TASK points each); frf points never do."""
+    from comparisons.sweep_jobs import MAX_POINTS_PER_TASK, TASKS_PER_WORKER, points_per_task
+
+    assert points_per_task("modes", 40, 2) == 40 // (2 * TASKS_PER_WORKER) == 3
+    assert points_per_task("stiffness", 7, 2) == 1 and points_per_task("modes", 0, 2) == 1
+    assert points_per_task("modes", 10_000, 4) == MAX_POINTS_PER_TASK
+    assert points_per_task("frf", 10_000, 2) == 1
+
+
+@pytest.mark.parametrize("engine", ["processes", "dask"])
+def test_batched_points_equal_the_serial_run(engine, tmp_path):
+    """24 modes points on 2 workers go 2 per task: every point still has its own file,
+    its own wall time and worker, and the table equals the serial run's."""
+    if engine == "dask":
+        pytest.importorskip("distributed")
+    spec = parse_sweep_spec({"job": "modes", "sweep": {"contact_angle_deg": {"start": 30, "stop": 60, "num": 24}}}, tmp_path)
+    result = run_sweep(spec, tmp_path / engine, engine=engine, workers=2, figures=False)
+    assert result.points_per_task == 2 and result.to_dict()["points_per_task"] == 2
+    assert result.done == 24 and len(list((tmp_path / engine / "points").glob("*.json"))) == 24
+    assert all(o["wall_s"] > 0 and o["worker"] for o in result.outcomes.values())
+    assert result.table.read_text() == serial_table(spec, tmp_path)
+    assert run_sweep(spec, tmp_path / "serial-again", engine="serial", figures=False).points_per_task == 1
+
+
+def test_a_lost_batch_fails_each_of_its_points():
+    """When the engine loses a whole task (dead workers, cancelled), every point of the
+    batch is recorded as failed with the engine's error; a returned batch gives its points."""
+    from comparisons.sweep_engines import failed_outcome
+    from comparisons.sweep_jobs import PointBatch, PointTask
+    from comparisons.sweeps import _point_outcomes
+
+    tasks = [PointTask(k, f"k{k}", "modes", None, None, PRSADesign()) for k in (4, 5, 6)]
+    batch = PointBatch.of(tasks)
+    assert (batch.index, batch.key) == (4, "points-4-6")
+    lost = _point_outcomes(failed_outcome(batch, "KilledWorker: worker died 3 times"), {4: batch})
+    assert [(o["index"], o["key"], o["status"]) for o in lost] == [(4, "k4", "failed"), (5, "k5", "failed"), (6, "k6", "failed")]
+    assert all("KilledWorker" in o["error"] for o in lost)
+    done = [{"index": k, "status": "done"} for k in (4, 5, 6)]
+    assert _point_outcomes({"index": 4, "key": batch.key, "batch": done}, {4: batch}) == done
+    single = {"index": 9, "status": "done"}
+    assert _point_outcomes(single, {}) == [single]
+
+
 def test_unreachable_scheduler_is_an_engine_error():
     pytest.importorskip("distributed")
     engine = sweep_engines.DaskEngine("tcp://127.0.0.1:9", timeout_s=1.0)
