@@ -19,7 +19,9 @@
   the median time of one empty task submitted and waited for alone.
 
 Both runs write their point files and table, so the figures include the sweep's
-own I/O; neither draws the maps.  Both tables must be equal.
+own I/O; neither draws the maps.  Both tables must be equal.  On the cluster the
+``modes`` points go ``points_per_task`` (3) to an engine task, as ``prsa sweep``
+sends them (:func:`comparisons.sweep_jobs.points_per_task`).
 """
 
 from __future__ import annotations
@@ -132,6 +134,7 @@ def measure(quick: bool = False) -> dict[str, Any]:
         "cluster_start_s": cluster_start,
         "efficiency_with_start": serial_wall / (WORKERS * (parallel_wall + cluster_start)),
         "scheduling_efficiency": scheduling[k_median],
+        "points_per_task": parallel.points_per_task,
         "mean_point_s_serial": statistics.mean(serial_points),
         "mean_point_s_parallel": statistics.mean(parallel_points),
         "trivial_tasks": trivial,
