@@ -17,8 +17,8 @@ def _backbone_end(bb: Any) -> str:
     from .hbm import BACKBONE_REACH
 
     if bb.message.startswith(TURNED_BACK):
-        return (f"where its amplitude turned back by more than {100 * TURN_BACK_FRACTION:g} % (internal resonances "
-                "past contact loss; docs/harmonic_balance.md, Backbones)")
+        return (f"where its amplitude turned back by more than {100 * TURN_BACK_FRACTION:g} % "
+                "(docs/harmonic_balance.md, Backbones)")
     if bb.message == "reached response_amplitude_max":
         return f"at {BACKBONE_REACH:g} × the largest forced response"
     return ("" if bb.completed else "stopped early: ") + bb.message
