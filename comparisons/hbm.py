@@ -48,7 +48,7 @@ from mbs_models.presets import DEFAULT_PRESET
 from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
 
 from .runs import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
-from .workers import init_worker, terminate
+from .workers import spawn_pool, terminate
 from .tables import fixed, number
 
 logger = logging.getLogger(__name__)
@@ -447,7 +447,7 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
     frf_spec = spec.frf_spec()
     plans, facts = plan_run(design, frf_spec)
     tasks = sum(len(plan.amplitudes_n) + (1 if spec.backbones else 0) for plan in plans)
-    pool = _start_pool(min(spec.workers, tasks)) if spec.workers > 1 and tasks > 1 else None
+    pool = spawn_pool(min(spec.workers, tasks)) if spec.workers > 1 and tasks > 1 else None
     try:
         options = model_options(frf_spec)
         if spec.model_changes:
@@ -482,15 +482,6 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
                            (br.branch.stop_omega_rad_s or 0.0) / (2 * math.pi), br.branch.message)
     return HBMResult(spec, tuple(plans), facts, tuple(branches), tuple(backbones), coordinates, contacts,
                      time.perf_counter() - started, systems)
-
-
-def _start_pool(workers: int) -> Any:
-    """A spawned ``ProcessPoolExecutor`` of ``workers`` processes (:func:`comparisons.workers.init_worker`)."""
-    import concurrent.futures
-    import multiprocessing
-
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                                  initializer=init_worker)
 
 
 def _solve_here(plans: list[BandPlan], systems: dict[int, ReducedContactSystem], branch_tasks: list[BranchTask],

@@ -12,14 +12,14 @@ from .tables import fixed, markdown_table, number, percent, yes_no
 
 def _backbone_end(bb: Any) -> str:
     """How a backbone ended, for the report's table."""
-    from mbs_models.steady_state.backbone import TURN_BACK_FRACTION, TURNED_BACK
+    from mbs_models.steady_state.backbone import REACHED, TURN_BACK_FRACTION, TURNED_BACK
 
     from .hbm import BACKBONE_REACH
 
     if bb.message.startswith(TURNED_BACK):
         return (f"where its amplitude turned back by more than {100 * TURN_BACK_FRACTION:g} % "
                 "(docs/harmonic_balance.md, Backbones)")
-    if bb.message == "reached response_amplitude_max":
+    if bb.message == REACHED:
         return f"at {BACKBONE_REACH:g} × the largest forced response"
     return ("" if bb.completed else "stopped early: ") + bb.message
 

@@ -389,12 +389,12 @@ def _first_axial_hz(facts: Any) -> float | None:
     return None
 
 
-#: The job kinds of ``prsa sweep`` by name.
 #: Most points per engine task of the sub-second jobs (stiffness, modes).
 MAX_POINTS_PER_TASK = 8
 #: Batches are sized to give each worker at least this many tasks (load balance).
 TASKS_PER_WORKER = 6
 
+#: The job kinds of ``prsa sweep`` by name.
 JOBS: dict[str, JobKind] = {
     "stiffness": JobKind(
         "stiffness",

@@ -86,6 +86,12 @@ def terminate(pool: concurrent.futures.ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
+def spawn_pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
+    """A ``ProcessPoolExecutor`` of ``workers`` spawned processes set up by :func:`init_worker`."""
+    return concurrent.futures.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=init_worker)
+
+
 def map_in_processes(
     function: Callable[[Any], Any], tasks: Sequence[Any], workers: int, on_done: Callable[[Any], None] | None = None
 ) -> list[Any]:
@@ -94,8 +100,7 @@ def map_in_processes(
     An exception in a task is re-raised here; Ctrl-C terminates the workers and
     re-raises KeyboardInterrupt.
     """
-    context = multiprocessing.get_context("spawn")
-    pool = concurrent.futures.ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context, initializer=init_worker)
+    pool = spawn_pool(workers)
     try:
         futures = {pool.submit(function, task): k for k, task in enumerate(tasks)}
         out: list[Any] = [None] * len(tasks)

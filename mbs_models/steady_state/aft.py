@@ -97,7 +97,7 @@ def fourier_matrix(analysis: FloatArray, weights: FloatArray, gap_outer: FloatAr
     """``sum_n P[j, n] (G^T diag(w_n) G)[r, s] E[n, l]`` as an (N, N) matrix, rows ``j R + r``.
 
     The direct sum over samples: the reference that :func:`fourier_matrix_sum` (used
-    by the solver, 3–6 x faster) is tested against.  Only samples with a non-zero
+    by the solver; 1.7 s against 0.8 s in a default ``prsa hbm`` run) is tested against.  Only samples with a non-zero
     weight are summed.
     """
     size = analysis.shape[0]
@@ -137,7 +137,7 @@ def fourier_matrix_sum(basis: FourierBasis, terms: list[tuple[int, FloatArray | 
         weights.append(basis.product_weights(shift))
     if not spectra:
         return np.zeros((size * coordinates, size * coordinates))
-    full = np.hstack(weights) @ np.vstack(spectra) if len(spectra) > 1 else weights[0] @ spectra[0]
+    full = np.hstack(weights) @ np.vstack(spectra)
     full = full.reshape(size, size, coordinates, coordinates)  # (j, l, r, s)
     return full.transpose(0, 2, 1, 3).reshape(size * coordinates, size * coordinates)
 

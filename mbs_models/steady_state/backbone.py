@@ -48,6 +48,8 @@ FloatArray = NDArray[np.float64]
 BACKBONE_OPTIONS = ContinuationOptions(initial_step=0.01, max_step=0.05, min_step=1e-6)
 #: Default ``turn_back_fraction`` of :func:`backbone`.
 TURN_BACK_FRACTION = 0.1
+#: Message of a backbone that reached ``response_amplitude_max``.
+REACHED = "reached response_amplitude_max"
 #: Start of the message of a backbone that ended because its amplitude turned back.
 TURNED_BACK = "the path turned back in amplitude"
 
@@ -208,7 +210,7 @@ def backbone(system: ContactSystem, mode: int | ArrayLike, response_amplitude_ma
     def stop(z: FloatArray) -> str | None:
         q = (z[:n] * q_ref).reshape(basis.size, r)
         if first_harmonic_amplitude(q, system.output_row) >= y_max:
-            return "reached response_amplitude_max"
+            return REACHED
         a = float(z[-1])
         largest[0] = max(largest[0], a)
         if turn_back_fraction is not None and a < (1.0 - turn_back_fraction) * largest[0]:

@@ -137,11 +137,14 @@ class FourierBasis:
         ``cos m (t + d) = cos m t cos m d - sin m t sin m d``, ``sin m (t + d) = sin m t
         cos m d + cos m t sin m d`` with ``d = 2 pi shift / N_t``.
         """
-        return self._product_weights[int(shift)] if int(shift) in self._product_weights else self._shifted(int(shift))
+        shift = int(shift)
+        if shift not in self._product_weights:
+            self._product_weights[shift] = self._shifted(shift)
+        return self._product_weights[shift]
 
     @cached_property
-    def _product_weights(self) -> dict[int, FloatArray]:
-        return {s: self._shifted(s) for s in (-1, 0, 1)}
+    def _product_weights(self) -> dict[int, FloatArray]:  # shift -> W_s, filled on first use
+        return {}
 
     def _shifted(self, shift: int) -> FloatArray:
         h_max = self.harmonics
