@@ -7,7 +7,7 @@
 * :func:`marginal_ms_per_step`: wall time per time step without the fixed
   costs of a run (initial Jacobian, initial accelerations).
 * :func:`run_small_amplitude_sweep`: one sweep of an FRF run (the band, rate,
-  tail and time step of :func:`comparisons.runs.plan_run`) and the single-mode
+  tail and time step of :func:`comparisons.frf.spec.plan_run`) and the single-mode
   fit of its peak.
 * :func:`generalized_alpha_frequency_error`: the relative frequency error of
   Exudyn's generalized-alpha scheme for an undamped oscillator.
@@ -32,7 +32,7 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
 from mbs_models.mesh import MeshSpec  # noqa: E402
 from mbs_models.integrator import generalized_alpha_frequency_error  # noqa: E402,F401
 from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DEFAULT_SCREW_MODES, ModelOptions  # noqa: E402
-from comparisons.runs import FRFRunSpec  # noqa: E402
+from comparisons.frf.spec import FRFRunSpec  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
 
@@ -164,7 +164,7 @@ def sweep_plans(omega_h: float, modes: int = 2) -> list[Any]:
     """The default ``prsa frf`` run's plans of the first two modes (linear model of
     the preset, per-thread contacts): bands, rates, tails, force directions and
     amplitudes, with the time step ``omega_h``; one up sweep per mode."""
-    from comparisons.runs import FRFRunSpec, plan_run
+    from comparisons.frf.spec import FRFRunSpec, plan_run
 
     spec = FRFRunSpec(preset=PRESET, directions=("up",), modes=modes, lumped_contacts=None, omega_h=omega_h)
     plans, _ = plan_run(PRSADesign(), spec)
@@ -188,7 +188,8 @@ def run_small_amplitude_sweep(model: Any, holder: SignalHolder, plan: Any, ampli
     """Simulate one up sweep of ``plan`` and identify its peak (single-mode fit in
     the band; lateral x for the swing mode, axial z for the axial mode).  The
     model's actuation must act in ``plan_direction(plan)``."""
-    from comparisons.frf import frf_from_records, identify_modes
+    from comparisons.frf.processing import frf_from_records
+    from comparisons.frf.identification import identify_modes
     from mbs_models.exudyn import simulate
 
     amplitude = small_amplitude_n(plan) if amplitude_n is None else amplitude_n

@@ -167,7 +167,7 @@ def sweep_task(fidelity: Fidelity, modes: tuple[int, ...] = (1, 2)) -> dict[str,
 def large_amplitude_task(fidelity: Fidelity, mode: int, level: int) -> dict[str, Any]:
     """One up sweep at the plan's ``level``-th default amplitude (1: 0.4 x, 2: 1.0 x the
     contact-loss estimate): tracking-filter peak (frequency, amplitude) and contact loss."""
-    from comparisons.nonlinear import sweep_envelope
+    from comparisons.frf.nonlinear import sweep_envelope
     from mbs_models.exudyn import simulate
 
     started = time.perf_counter()
@@ -197,9 +197,10 @@ def large_amplitude_task(fidelity: Fidelity, mode: int, level: int) -> dict[str,
 def oscillator_task(omega_h: float) -> dict[str, Any]:
     """Small-amplitude sweep of the Hertz oscillator (f0 = 905 Hz) at omega_h,
     spectral radius 0.9 (the FRF runs' integrator); single-mode fit."""
-    from comparisons.excitation import SweptSine, sweep_rate_limit_hz_per_s
-    from comparisons.frf import frf_from_records, identify_modes
-    from comparisons.verify import HertzOscillatorSpec
+    from comparisons.frf.excitation import SweptSine, sweep_rate_limit_hz_per_s
+    from comparisons.frf.processing import frf_from_records
+    from comparisons.frf.identification import identify_modes
+    from comparisons.studies.verify import HertzOscillatorSpec
     from mbs_models.exudyn import Actuation, build_hertz_oscillator, linearized_modes, simulate, solve_preload
 
     spec = HertzOscillatorSpec()

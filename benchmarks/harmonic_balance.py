@@ -2,7 +2,7 @@
 
     python benchmarks/harmonic_balance.py [--only convergence|time-domain|timing] [--print]
 
-1. **convergence**: the Hertz oscillator (comparisons/verify.py defaults, 1 % damping) at
+1. **convergence**: the Hertz oscillator (comparisons/studies/verify.py defaults, 1 % damping) at
    A = 0.03 F0, where the contact opens near the resonance: peak, upper fold and
    contact-loss onset for H = 3 ... 20 and N_t = default ... 1024, both laws, with and
    without the crossing correction, against H = 24, N_t = 4096 (corrected).

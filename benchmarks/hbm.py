@@ -28,16 +28,16 @@ TARGET_RATIO = 10.0
 
 
 def _prsa() -> list[str]:
-    return [sys.executable, "-m", "comparisons.cli"]
+    return [sys.executable, "-m", "comparisons.cli.main"]
 
 
 def measure(quick: bool = False) -> dict[str, Any]:
-    from comparisons.hbm import HBMSpec, run_hbm
+    from comparisons.hbm.solve import HBMSpec, run_hbm
     from mbs_models.parameters import PRSADesign
 
     import threadpoolctl
 
-    from comparisons.workers import keep_freed_memory
+    from comparisons.runtime.workers import keep_freed_memory
 
     keep_freed_memory()  # as prsa's entry point does
     spec = HBMSpec(modes=2)  # one process: the branch times without a second worker beside them

@@ -24,8 +24,8 @@ if str(ROOT) not in sys.path:
 
 import threadpoolctl  # noqa: E402
 
-from comparisons.hbm import DEFAULT_HARMONICS, DEFAULT_REDUCTION, HBMSpec, run_hbm  # noqa: E402
-from comparisons.runs import plan_run  # noqa: E402
+from comparisons.hbm.solve import DEFAULT_HARMONICS, DEFAULT_REDUCTION, HBMSpec, run_hbm  # noqa: E402
+from comparisons.frf.spec import plan_run  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "hbm_convergence.json"

@@ -13,7 +13,7 @@ import json
 import statistics
 import time
 
-from comparisons.studies import parameter_study
+from comparisons.studies.parameter_study import parameter_study
 from mbs_models import PRSADesign
 from mbs_models.linear import build_linear_model, solve_modes
 from mbs_models.presets import get_preset

@@ -177,7 +177,7 @@ class _TreeSampler:
 
 def _prsa() -> list[str]:
     exe = shutil.which("prsa") or str(Path(sys.executable).with_name("prsa"))
-    return [exe] if Path(exe).exists() else [sys.executable, "-m", "comparisons.cli"]
+    return [exe] if Path(exe).exists() else [sys.executable, "-m", "comparisons.cli.main"]
 
 
 def _summarise_run(out_dir: Path, data: dict[str, Any] | None) -> dict[str, Any]:

@@ -19,8 +19,8 @@ Figures (one JSON object, keys of the issue at the top level, details under ``de
   linearisation, reduced against full;
 * ``small_amplitude_peak_error_pct``: the identified natural frequency (single-mode fit)
   of one up sweep per mode at its smallest default amplitude (0.05 x the contact-loss
-  estimate), planned as ``prsa frf`` plans it (:func:`comparisons.runs.plan_run`, one
-  plan for all models: the reference's), run by :func:`comparisons.runs.run_job`;
+  estimate), planned as ``prsa frf`` plans it (:func:`comparisons.frf.spec.plan_run`, one
+  plan for all models: the reference's), run by :func:`comparisons.frf.jobs.run_job`;
 * ``contact_loss_amplitude_error_pct``, ``contact_loss_onset_error_pct``: the axial mode
   at its highest default amplitude (1.0 x the contact-loss estimate, 300 N), up and
   down sweeps: first-harmonic response amplitude at the envelope peak and the
@@ -55,9 +55,10 @@ from benchmarks.common import (
     marginal_ms_per_step,
     peak_rss_mb,
 )
-from comparisons.runs import REDUCED_SCREW_NEWTON_TOLERANCE
+from comparisons.frf.spec import REDUCED_SCREW_NEWTON_TOLERANCE
 from mbs_models.options import DEFAULT_SCREW_MODES
-from mbs_models.parameters import PRSADesign, design_to_toml
+from mbs_models.parameters import PRSADesign
+from mbs_models.design_files import design_to_toml
 
 REDUCED_FIDELITY = replace(DEFAULT_FIDELITY, screw="reduced", screw_modes=DEFAULT_SCREW_MODES)
 FIDELITIES = {"reduced": REDUCED_FIDELITY, "full": REFERENCE_FIDELITY, "default": DEFAULT_FIDELITY}
@@ -124,7 +125,7 @@ def frequencies() -> dict[str, Any]:
 
 
 def _spec(name: str, tolerance: float, rate_factor: float, directions: tuple[str, ...]) -> Any:
-    from comparisons.runs import FRFRunSpec
+    from comparisons.frf.spec import FRFRunSpec
 
     fidelity = FIDELITIES[name]
     return FRFRunSpec(
@@ -135,8 +136,9 @@ def _spec(name: str, tolerance: float, rate_factor: float, directions: tuple[str
 
 
 def _job(task: tuple[str, float, int, float, tuple[str, ...], float]) -> dict[str, Any]:
-    """One :func:`comparisons.runs.run_job` (worker process): model, tolerance, mode, amplitude."""
-    from comparisons.runs import plan_run, run_job
+    """One :func:`comparisons.frf.jobs.run_job` (worker process): model, tolerance, mode, amplitude."""
+    from comparisons.frf.spec import plan_run
+    from comparisons.frf.jobs import run_job
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     name, tolerance, mode, amplitude, directions, rate_factor = task
@@ -146,11 +148,12 @@ def _job(task: tuple[str, float, int, float, tuple[str, ...], float]) -> dict[st
     plan = plans[mode - 1]
     started = time.perf_counter()
     result = run_job(design_to_toml(design), _spec(name, tolerance, rate_factor, directions), plan, amplitude, None)
+    sweeps = result.to_dict()["sweeps"]  # a JobResult: its JSON (public keys) as prsa frf writes it
     keys = ("direction", "frequency_hz", "peak_frequency_hz", "response_amplitude_um", "contact_loss",
             "contact_loss_onset_hz", "completed", "message", "steps", "wall_s")
     return {
         "model": name, "tolerance": tolerance, "mode": mode, "amplitude_n": amplitude,
-        "sweeps": [{k: s.get(k) for k in keys} for s in result["sweeps"]], "wall_s": time.perf_counter() - started,
+        "sweeps": [{k: s.get(k) for k in keys} for s in sweeps], "wall_s": time.perf_counter() - started,
     }
 
 
@@ -162,7 +165,7 @@ def _error_pct(value: float | None, reference: float | None) -> float | None:
 
 def sweeps(quick: bool, workers: int = 2) -> dict[str, Any]:
     """Small-amplitude sweeps of modes 1 and 2, contact-loss sweeps of mode 2 (both directions)."""
-    from comparisons.runs import plan_run
+    from comparisons.frf.spec import plan_run
 
     rate_factor = 2.0 if quick else 1.0
     plans, _ = plan_run(PRSADesign(), _spec("full", 1e-6, rate_factor, ("up",)))

@@ -40,7 +40,9 @@ import scipy.linalg
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from mbs_models.linear import build_linear_model, contact_approach_maps  # noqa: E402
+from mbs_models.linear import build_linear_model  # noqa: E402
+
+from mbs_models.contact_loss import contact_approach_maps
 from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
 from mbs_models.screw_reduction import reduce_screw  # noqa: E402
@@ -117,8 +119,9 @@ def linear_table() -> dict[str, Any]:
 
 def _sweep_task(task: tuple[str, int]) -> dict[str, Any]:
     """300 N axial up and down sweeps of one model (worker process)."""
-    from comparisons.runs import FRFRunSpec, plan_run, run_job
-    from mbs_models.parameters import design_to_toml
+    from comparisons.frf.spec import FRFRunSpec, plan_run
+    from comparisons.frf.jobs import run_job
+    from mbs_models.design_files import design_to_toml
 
     screw, modes, tolerance = task
     design = PRSADesign()

@@ -1,6 +1,6 @@
 """Benchmark of ``prsa sweep``: serial against a 2-worker Dask ``LocalCluster``, same run.
 
-* ``serial_wall_s``: :func:`comparisons.sweeps.run_sweep` with the serial engine
+* ``serial_wall_s``: :func:`comparisons.sweeps.run.run_sweep` with the serial engine
   (this process, warmed up by one point first, freed memory kept for reuse as
   ``prsa``'s entry point does);
 * ``parallel_wall_s``: the same sweep on a 2-worker ``LocalCluster`` that is
@@ -21,7 +21,7 @@
 Both runs write their point files and table, so the figures include the sweep's
 own I/O; neither draws the maps.  Both tables must be equal.  On the cluster the
 ``modes`` points go ``points_per_task`` (3) to an engine task, as ``prsa sweep``
-sends them (:func:`comparisons.sweep_jobs.points_per_task`).
+sends them (:func:`comparisons.sweeps.jobs.points_per_task`).
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def _noop(x: int) -> int:
 
 
 def _warm(task: Any) -> float:
-    from comparisons.sweep_jobs import run_point
+    from comparisons.sweeps.jobs import run_point
 
     return run_point(task)["wall_s"]
 
@@ -58,10 +58,11 @@ def measure(quick: bool = False) -> dict[str, Any]:
     from distributed import Client
 
     from benchmarks.common import peak_rss_mb
-    from comparisons.sweep_engines import local_cluster
-    from comparisons.sweep_jobs import PointTask
-    from comparisons.sweeps import parse_sweep_spec, run_sweep
-    from comparisons.workers import keep_freed_memory
+    from comparisons.sweeps.engines import local_cluster
+    from comparisons.sweeps.jobs import PointTask
+    from comparisons.sweeps.spec import parse_sweep_spec
+    from comparisons.sweeps.run import run_sweep
+    from comparisons.runtime.workers import keep_freed_memory
 
     keep_freed_memory()  # as prsa's main does, for the serial runs in this process
     points = 20 if quick else 40

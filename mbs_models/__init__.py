@@ -15,16 +15,11 @@ presets     named, documented modelling presets
 exudyn      the Exudyn multibody model (the one package that imports exudyn)
 """
 
-from .parameters import (
-    GeometryWarning,
-    ParameterError,
-    PRSADesign,
-    design_from_dict,
-    design_to_toml,
-    geometry_inconsistencies,
-    load_design,
-    save_design,
-)
+from .parameter_ranges import GeometryWarning, ParameterError
+
+from .parameters import PRSADesign, geometry_inconsistencies
+
+from .design_files import design_from_dict, design_to_toml, load_design, save_design
 
 __all__ = [
     "GeometryWarning",

@@ -9,7 +9,7 @@ that state, the linear model's DOF with the supports eliminated)::
 * ``K_s``, ``C_s`` -- everything but the contacts: the beam, carrier springs, nut
   mount, end supports, and the beam's Rayleigh damping (the linear model's K and C
   minus the contact springs ``sum k_t g g^T`` and dampers ``sum c g g^T``);
-* ``G`` -- the contact approach map (:func:`mbs_models.linear.contact_approach_maps`:
+* ``G`` -- the contact approach map (:func:`mbs_models.contact_loss.contact_approach_maps`:
   screw sides, then nut sides; study form: the series springs), the same
   linearised kinematics ``delta = delta0 + G q`` as the Exudyn vectorized contacts;
 * ``F`` -- the unilateral Hertz law of every contact
@@ -38,7 +38,8 @@ from contact_laws import ContactLawSet
 
 from .checks import check_integer
 from .contacts import contact_law_set
-from .linear import LinearModel, contact_approach_maps
+from .linear import LinearModel
+from .contact_loss import contact_approach_maps
 from .reduction import Reduction, modal_reduction
 from .steady_state import ContactSystem
 

@@ -14,6 +14,12 @@ attachment points (rigid cross-sections and rigid bodies:
 ``u(p) = u + theta x (p - c)``).  Fixed support DOF are eliminated.  The generalised
 eigenproblem ``K phi = omega^2 M phi`` is solved with ``scipy.linalg.eigh`` for the
 lowest modes, and the modes are mass-normalised (``phi^T M phi = 1``).
+
+Why this module is long: the assembly of M, K and C (screw beam, rollers, nut body,
+contact and carrier springs, rig mass) shares one private builder with the point maps
+that place every spring, and the eigen-solver's mode labels read the same DOF layout;
+what other floors borrow from the linear model lives in :mod:`mbs_models.receptance`
+and :mod:`mbs_models.contact_loss`.
 """
 
 from __future__ import annotations
@@ -32,7 +38,6 @@ from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz
 from .mesh import ScrewMesh, screw_mesh
 from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
-
 
 
 @dataclass(frozen=True)
@@ -253,7 +258,7 @@ def default_added_mass_kg(design: PRSADesign, options: ModelOptions) -> float:
 def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions()) -> LinearModel:
     """Assemble M and K of ``design`` modelled with ``options``.
 
-    Refuses (:class:`~mbs_models.parameters.ParameterError`) a model that would not
+    Refuses (:class:`~mbs_models.parameter_ranges.ParameterError`) a model that would not
     fit (:func:`mbs_models.validation.check_model_size`) before allocating it."""
     from .validation import check_model_size
 
@@ -611,153 +616,3 @@ def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str,
         "lateral": energy["lateral"] + energy["rotation"],
     }
     return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz)
-
-
-# -- modal frequency response -----------------------------------------------------------
-def modal_damping_ratios(result: ModalResult, damping_ratio: float | np.ndarray | None = None) -> np.ndarray:
-    """Damping ratio per mode: given (scalar or array), or from the model's damping
-    matrix C by the diagonal (proportional-damping) approximation
-    ``zeta_r = phi_r^T C phi_r / (2 w_r)`` (exact for Rayleigh damping
-    ``C = a M + b K``: ``zeta = a / (2 w) + b w / 2``)."""
-    if damping_ratio is not None:
-        return np.broadcast_to(np.asarray(damping_ratio, dtype=float), result.frequencies_hz.shape).copy()
-    phi = result.shapes
-    modal_c = np.einsum("ir,ij,jr->r", phi, result.model.damping, phi)
-    w = 2.0 * math.pi * result.frequencies_hz
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(w > 0, modal_c / (2.0 * w), 0.0)
-
-
-def direct_receptance(
-    model: LinearModel, frequency_hz: np.ndarray, input_map: np.ndarray, output_map: np.ndarray
-) -> np.ndarray:
-    """Receptance from the full solution ``c^T (K - w^2 M + i w C)^-1 b`` (any damping)."""
-    m_red, k_red = model.reduced()
-    c_red = model.reduced_damping()
-    b = input_map[model.free]
-    c = output_map[model.free]
-    out = np.empty(np.size(frequency_hz), dtype=complex)
-    with threadpoolctl.threadpool_limits(1):  # small dense solves: threads only cost (20x under load)
-        for i, f in enumerate(np.atleast_1d(frequency_hz)):
-            w = 2.0 * math.pi * float(f)
-            out[i] = c @ np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, b)
-    return out
-
-
-def modal_receptance(
-    result: ModalResult,
-    frequency_hz: np.ndarray,
-    input_map: np.ndarray,
-    output_map: np.ndarray,
-    damping_ratio: float | np.ndarray | None = None,
-) -> np.ndarray:
-    """Receptance ``H(w) = sum_r (c phi_r)(b phi_r) / (w_r^2 - w^2 + 2 i zeta_r w_r w)``.
-
-    Parameters
-    ----------
-    input_map, output_map : ndarray, shape (ndof_full,)
-        Row vectors b and c: the generalised force of a unit input is ``b^T`` and
-        the output is ``c u`` (e.g. a direction times :meth:`LinearModel.point_map`).
-    damping_ratio : float or ndarray, optional
-        Modal damping; default: from the model's damping matrix
-        (:func:`modal_damping_ratios`).
-
-    Returns
-    -------
-    ndarray, complex
-        Output per unit input [m/N] at each frequency.
-    """
-    w = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float)
-    wr = 2.0 * math.pi * result.frequencies_hz
-    zeta = modal_damping_ratios(result, damping_ratio)
-    participation = (output_map @ result.shapes) * (input_map @ result.shapes)
-    denom = wr[None, :] ** 2 - w[:, None] ** 2 + 2j * zeta[None, :] * wr[None, :] * w[:, None]
-    return (participation[None, :] / denom).sum(axis=1)
-
-
-def rigid_screw_support_matrix(model: LinearModel) -> np.ndarray:
-    """Static stiffness of the modelled supports for rigid-screw motion (5 x 5).
-
-    Rigid-body motions ``(ux, uy, uz, rx, ry)`` of the screw about the centre of
-    the engaged zone, other bodies statically condensed.  Equals the
-    ``contact_laws`` assembly matrix (without torsion) by construction of a correct
-    model.
-    """
-    layout = model.layout
-    zc = float(model.design.nut_centre_m)
-    rigid = np.zeros((layout.screw_dofs, 5))
-    for i, z in enumerate(model.mesh.node_z_m):
-        rows = _rigid_rows(np.array([0.0, 0.0, z - zc]))
-        # node DOF [ux, uy, uz, rx, ry] from rigid [u, theta] about (0, 0, zc)
-        rigid[DOF_PER_NODE * i : DOF_PER_NODE * i + 3] = rows[:, :5]
-        rigid[DOF_PER_NODE * i + 3, 3] = 1.0
-        rigid[DOF_PER_NODE * i + 4, 4] = 1.0
-    k = model.stiffness
-    s = slice(0, layout.screw_dofs)
-    o = slice(layout.screw_dofs, layout.total)
-    k_ss = k[s, s] - model.beam_stiffness[s, s]
-    if layout.total > layout.screw_dofs:
-        k_ss = k_ss - k[s, o] @ np.linalg.solve(k[o, o], k[o, s])
-    return rigid.T @ k_ss @ rigid
-
-
-def contact_approach_maps(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
-    """Rows mapping the full DOF vector to each contact's approach (screw sides, nut sides).
-
-    Study form: one series approach per contact (the nut-side block is empty).
-    """
-    contacts = model.contacts
-    builder = _Builder(model.mesh, model.section, model.options, model.layout, nut_body(model.design, model.options))
-    index, maps = _screw_point_rows_batch(builder, contacts.z_m, contacts.screw_points_m)
-    n = contacts.normals
-    g_screw = np.einsum("ci,cij->cj", n, maps)
-    total = model.layout.total
-    screw = np.zeros((contacts.count, total))
-    np.add.at(screw, (np.arange(contacts.count)[:, None], index), g_screw)
-    body = builder.nut
-    block = model.layout.nut_block
-    if model.options.form == "study":
-        if body is not None:
-            for k in range(contacts.count):
-                screw[k, block] -= n[k] @ body.point_rows(contacts.nut_points_m[k])
-        return screw, np.zeros((0, total))
-    nut = np.zeros((contacts.count, total))
-    centres = contacts.roller_centres_m[contacts.roller_index]
-    for k in range(contacts.count):
-        sl = model.layout.roller_slice(int(contacts.roller_index[k]))
-        screw[k, sl] -= np.concatenate([n[k], np.cross(contacts.screw_points_m[k] - centres[k], n[k])])
-        nut[k, sl] += np.concatenate([n[k], np.cross(contacts.nut_points_m[k] - centres[k], n[k])])
-        if body is not None:
-            nut[k, block] -= n[k] @ body.point_rows(contacts.nut_points_m[k])
-    return screw, nut
-
-
-def contact_loss_force_n(model: LinearModel, frequency_hz: float, input_map: np.ndarray) -> float:
-    """Linear estimate of the force amplitude at which a contact first opens.
-
-    At ``frequency_hz`` the steady-state approach amplitude of every contact per
-    unit force is ``|G x|`` with ``(K - w^2 M + i w C) x = b``; a contact opens
-    when it reaches its approach at the preload, the opening approach of the law
-    actually used: ``delta0 = 1.5 F0 / k_t`` (compliance in the Hertz law), or
-    ``1.5 F0 / k_H + F0 / k_L`` (physical Hertz contact in series with a linear
-    spring; the same tangent ``k_t``, a smaller ``delta0``).  Returns
-    ``min delta0 / |G x|`` [N].  (The Hertz law softens on the opening side, so
-    the real onset is somewhat lower.)
-    """
-    if model.options.spring_model != "flank":
-        raise ValueError("contact_loss_force_n needs spring_model = 'flank' (unilateral contacts)")
-    screw, nut = contact_approach_maps(model)
-    contacts = model.contacts
-    if model.options.form == "study":
-        delta0 = contacts.series_preload_deflection_m
-        maps = screw
-    else:
-        delta0 = np.concatenate([contacts.screw_preload_deflection_m, contacts.nut_preload_deflection_m])
-        maps = np.vstack([screw, nut])
-    m_red, k_red = model.reduced()
-    c_red = model.reduced_damping()
-    w = 2.0 * math.pi * frequency_hz
-    x = np.zeros(model.layout.total, dtype=complex)
-    x[model.free] = np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, input_map[model.free])
-    approach = np.abs(maps @ x)
-    return float(np.min(delta0 / np.maximum(approach, 1e-300)))

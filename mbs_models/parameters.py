@@ -16,13 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import Any, Callable
 
 from contact_laws import (
     ContactLayout,
@@ -35,168 +31,23 @@ from contact_laws import (
 )
 from contact_laws.hertz import HertzMethod
 from contact_laws.load_distribution import (
-    LOADINGS,
     HertzThreadLaw,
     ThreadLoadDistribution,
     thread_load_distribution,
     uniform_thread_loads,
 )
-
-#: How the axial load is shared by the engaged threads (``PRSADesign.load_share``).
-LOAD_SHARES = ("uniform", "elastic")
+from mbs_models.parameter_ranges import (
+    _DEG,
+    CHOICES,
+    MATERIAL_RANGES,
+    RANGES,
+    GeometryWarning,
+    ParameterError,
+    _check_value,
+    _fmt,
+)
 
 STEEL = Material(youngs_modulus_pa=210.0e9, poisson_ratio=0.3, density_kg_per_m3=7850.0)
-
-
-class ParameterError(ValueError):
-    """A design parameter is unknown, of the wrong type or out of range.
-
-    Attributes
-    ----------
-    key : str
-        The offending key as the user gave it (``screw_material.poisson_ratio`` for
-        nested keys; the alias ``roller_radius_mm`` when the file used it).
-    allowed : str
-        Human-readable allowed range or type (the derived range where the limit
-        follows from other parameters, e.g. the roller radius that fits between
-        screw and nut).
-    field : str
-        The design field the key sets (``roller_radius_m``); equals ``key`` unless
-        the error was renamed (:meth:`named`).
-    value_text : str or None
-        The offending value as shown in the message (range errors only).
-    reason : str
-        Why the range is what it is (derived ranges), appended to the message.
-    """
-
-    def __init__(
-        self,
-        key: str,
-        message: str,
-        allowed: str = "",
-        *,
-        value_text: str | None = None,
-        reason: str = "",
-        related: tuple[str, ...] = (),
-        alternative: Any = None,
-    ) -> None:
-        super().__init__(message)
-        self.key = key
-        self.allowed = allowed
-        self.field = key
-        self.value_text = value_text
-        self.reason = reason
-        #: other fields that take part in a derived limit (the user may have given one of them)
-        self.related = related
-        self._alternative = alternative
-
-    @classmethod
-    def out_of_range(
-        cls, key: str, value_text: str, allowed: str, reason: str = "", *, related: tuple[str, ...] = (),
-        alternative: Any = None,
-    ) -> "ParameterError":
-        """``key = value is out of range; allowed RANGE[: reason]``."""
-        return cls(key, range_message(key, value_text, allowed, reason), allowed, value_text=value_text,
-                   reason=reason, related=related, alternative=alternative)
-
-    def named(self, name: str, separator: str = " = ", value_text: str | None = None) -> "ParameterError":
-        """The same error under the name the user gave (a TOML alias key, a CLI option),
-        optionally with the value as the user wrote it."""
-        if self.value_text is not None:
-            message = range_message(name, value_text or self.value_text, self.allowed, self.reason, separator)
-        else:
-            message = str(self).replace(self.key, name, 1)
-        error = ParameterError(name, message, self.allowed, value_text=self.value_text, reason=self.reason,
-                               related=self.related, alternative=self._alternative)
-        error.field = self.field
-        return error
-
-    def for_field(self, field_name: str) -> "ParameterError | None":
-        """The error of a derived limit stated for another field that takes part in it
-        (``related``), e.g. the nut radius instead of the roller radius when the user
-        gave the nut radius; ``None`` if there is no such statement."""
-        if field_name == self.field:
-            return self
-        if self._alternative is None or field_name not in self.related:
-            return None
-        return self._alternative(field_name)
-
-
-def range_message(name: str, value_text: str, allowed: str, reason: str = "", separator: str = " = ") -> str:
-    """The one wording of a range error (parameters, CLI options)."""
-    return f"{name}{separator}{value_text} is out of range; allowed {allowed}" + (f": {reason}" if reason else "")
-
-
-class GeometryWarning(UserWarning):
-    """The design's geometry is not self-consistent (see :func:`geometry_inconsistencies`)."""
-
-
-@dataclass(frozen=True)
-class _Range:
-    low: float
-    high: float
-    low_open: bool = True
-    high_open: bool = False
-    scale: float = 1.0  # display factor (SI -> shown unit)
-    unit: str = ""
-
-    def contains(self, value: float) -> bool:
-        above = value > self.low if self.low_open else value >= self.low
-        below = value < self.high if self.high_open else value <= self.high
-        return above and below and math.isfinite(value)
-
-    def text(self) -> str:
-        lo = "(" if self.low_open else "["
-        hi = ")" if self.high_open else "]"
-        return f"{lo}{_fmt(self.low * self.scale)}, {_fmt(self.high * self.scale)}{hi}" + (
-            f" {self.unit}" if self.unit else ""
-        )
-
-
-def _fmt(value: float) -> str:
-    return f"{value:.6g}"
-
-
-_DEG = 180.0 / math.pi
-_LENGTH = _Range(0.0, 10.0, scale=1e3, unit="mm")
-_HELIX = _Range(0.0, math.radians(45.0), scale=_DEG, unit="deg")
-_COUNT = _Range(1, 1000, low_open=False)
-
-#: Allowed ranges of the design fields (SI values; shown in the unit given).
-RANGES: dict[str, _Range] = {
-    "screw_radius_m": _LENGTH,
-    "screw_length_m": _LENGTH,
-    "screw_starts": _COUNT,
-    "screw_helix_angle_rad": _HELIX,
-    "nut_radius_m": _LENGTH,
-    "nut_length_m": _LENGTH,
-    "nut_starts": _COUNT,
-    "nut_helix_angle_rad": _HELIX,
-    "nut_outer_radius_m": _LENGTH,
-    "roller_radius_m": _LENGTH,
-    "roller_length_m": _LENGTH,
-    "roller_count": _COUNT,
-    "threads_per_roller": _Range(1, 100000, low_open=False),
-    "roller_starts": _COUNT,
-    "roller_helix_angle_rad": _HELIX,
-    "contact_angle_rad": _Range(0.0, math.pi / 2, high_open=True, scale=_DEG, unit="deg"),
-    # below 1 mN the thread contacts (stiffness ~ F^(1/3)) no longer hold the rollers
-    "axial_preload_n": _Range(1e-3, 1e8, low_open=False, unit="N"),
-    "nut_centre_m": _LENGTH,
-    "first_roller_angle_rad": _Range(-2 * math.pi, 2 * math.pi, low_open=False, scale=_DEG, unit="deg"),
-    "roller_profile_radius_m": _LENGTH,
-    "flank_length_m": _LENGTH,
-}
-
-#: Allowed names of the design's text fields.
-CHOICES: dict[str, tuple[str, ...]] = {"load_share": LOAD_SHARES, "loading": LOADINGS}
-
-MATERIAL_RANGES: dict[str, _Range] = {
-    # from stiff polymers (0.1 GPa) to diamond; softer bodies are no thread contacts
-    "youngs_modulus_pa": _Range(1e8, 2e12, low_open=False, scale=1e-9, unit="GPa"),
-    "poisson_ratio": _Range(-1.0, 0.5, high_open=True),
-    "density_kg_per_m3": _Range(0.0, 1e5, unit="kg/m^3"),
-}
 
 
 @dataclass(frozen=True)
@@ -431,8 +282,6 @@ class PRSADesign:
         ``tan(alpha) = N P / (2 pi r)`` (same pitch).  Roller mass and inertia
         follow from the radius, the nut (thinner wall) gets lighter.
         """
-        from .validation import roller_radius_limit_m
-
         limit = roller_radius_limit_m(self, nut_follows=True)
         # the roller helix angle atan(N_r P / (2 pi r_r)) follows too and must stay within its range
         low = self.roller_starts * self.thread_pitch_m / (2.0 * math.pi * math.tan(RANGES["roller_helix_angle_rad"].high))
@@ -459,14 +308,12 @@ def validate_design(design: PRSADesign) -> None:
     """Check types and ranges of every field, then the derived limits; raise
     :class:`ParameterError`.
 
-    The derived limits (:func:`mbs_models.validation.validate_design_physics`)
+    The derived limits (:func:`mbs_models.parameters.validate_design_physics`)
     reject impossible combinations: a nut bore outside the nut or inside the screw,
     rollers that do not fit between screw and nut, rollers longer than the screw,
     an engaged zone off the screw, and contact geometries whose relative curvature
     is not positive definite.
     """
-    from .validation import validate_design_physics
-
     for f in fields(design):
         value = getattr(design, f.name)
         if f.name.endswith("_material"):
@@ -485,20 +332,6 @@ def validate_design(design: PRSADesign) -> None:
         kind = int if f.type in ("int", int) else float
         _check_value(f.name, value, kind, RANGES[f.name])
     validate_design_physics(design)
-
-
-def _check_value(key: str, value: Any, kind: type, allowed: _Range) -> None:
-    if kind is int:
-        ok_type = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-        type_name = "an integer"
-    else:
-        ok_type = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-        type_name = "a number"
-    if not ok_type:
-        raise ParameterError(key, f"{key} must be {type_name}, got {_short(value)}", type_name)
-    if not allowed.contains(float(value)):
-        shown = f"{_fmt(float(value) * allowed.scale)}{' ' + allowed.unit if allowed.unit else ''}"
-        raise ParameterError.out_of_range(key, shown, allowed.text())
 
 
 def geometry_inconsistencies(design: PRSADesign, rel_tol: float = 0.01) -> list[str]:
@@ -575,172 +408,172 @@ def warn_geometry(design: PRSADesign, rel_tol: float = 0.01) -> list[str]:
     return messages
 
 
-# -- TOML ------------------------------------------------------------------------------
-_ALIASES = (("_deg", "_rad", math.radians), ("_mm", "_m", lambda v: v * 1e-3))
+# -- the limits that follow from several fields together ---------------------------------
+#: Relative tolerance of the radial roller fit (``2 r_r`` against ``r_n - r_s``):
+#: the rounding of the table's radii; beyond it the rollers cannot be assembled.
+FIT_TOLERANCE = 0.01
 
 
-def _resolve_keys(table: dict[str, Any], known: set[str], prefix: str,
-                  names: dict[str, str] | None = None) -> dict[str, Any]:
-    """Field name -> SI value; ``names`` (if given) receives field -> the key as written."""
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        target, converted = key, value
-        if key not in known:
-            for suffix, si_suffix, convert in _ALIASES:
-                if key.endswith(suffix) and key[: -len(suffix)] + si_suffix in known:
-                    target = key[: -len(suffix)] + si_suffix
-                    if isinstance(value, bool) or not isinstance(value, (int, float)):
-                        raise ParameterError(prefix + key, f"{prefix + key} must be a number, got {_short(value)}", "a number")
-                    converted = convert(value)
-                    break
-            else:
-                raise ParameterError(
-                    prefix + key,
-                    f"unknown parameter {prefix + key!r}; known: {', '.join(sorted(known))}",
-                    "a known key",
-                )
-        if target in out:
-            first = (names or {}).get(prefix + target, prefix + target)
-            raise ParameterError(prefix + key, f"{prefix + target} given twice (with two units: as {first} and as "
-                                 f"{prefix + key})", "one unit")
-        out[target] = converted
-        if names is not None:
-            names[prefix + target] = prefix + key
-    return out
+def _mm(x: float) -> str:
+    return f"{x * 1e3:.6g}"
 
 
-def _short(value: Any, limit: int = 60) -> str:
-    """``repr`` of a value, cut to one short line for messages."""
-    text = repr(value)
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+def _error(field: str, value_text: str, allowed: str, reason: str, related: tuple[str, ...] = (),
+           alternative: Callable[[str], Any] | None = None) -> Exception:
+    from .parameter_ranges import ParameterError
+
+    return ParameterError.out_of_range(field, value_text, allowed, reason, related=related, alternative=alternative)
 
 
-def design_from_dict(data: dict[str, Any], base: PRSADesign | None = None) -> PRSADesign:
-    """Design from a (TOML-like) mapping; missing keys keep the ``base`` values.
+# -- the rules -------------------------------------------------------------------------------
+def _check_nut(d: "PRSADesign") -> None:
+    if d.nut_outer_radius_m <= d.nut_radius_m:
+        def statement(field: str) -> Exception:
+            if field == "nut_radius_m":
+                return _error("nut_radius_m", f"{_mm(d.nut_radius_m)} mm",
+                              f"({_mm(d.screw_radius_m)}, {_mm(d.nut_outer_radius_m)}) mm",
+                              f"the nut's pitch radius must lie inside its outer radius "
+                              f"nut_outer_radius = {_mm(d.nut_outer_radius_m)} mm", related, statement)
+            return _error("nut_outer_radius_m", f"{_mm(d.nut_outer_radius_m)} mm", f"({_mm(d.nut_radius_m)}, 10000] mm",
+                          f"the nut's outer radius must exceed its pitch radius nut_radius = {_mm(d.nut_radius_m)} mm",
+                          related, statement)
 
-    Errors name the key as written (``roller_radius_mm`` if the file used the
-    alias); a derived limit that several fields take part in is stated for the
-    field the mapping gave (e.g. the nut radius rather than the roller radius).
+        related = ("nut_outer_radius_m", "nut_radius_m")
+        raise statement("nut_outer_radius_m")
+    if d.nut_radius_m <= d.screw_radius_m:
+        def statement2(field: str) -> Exception:
+            if field == "screw_radius_m":
+                return _error("screw_radius_m", f"{_mm(d.screw_radius_m)} mm", f"(0, {_mm(d.nut_radius_m)}) mm",
+                              f"the screw must lie inside the nut (nut_radius = {_mm(d.nut_radius_m)} mm)",
+                              related2, statement2)
+            return _error("nut_radius_m", f"{_mm(d.nut_radius_m)} mm",
+                          f"({_mm(d.screw_radius_m)}, {_mm(d.nut_outer_radius_m)}) mm",
+                          f"the nut must enclose the screw (screw_radius = {_mm(d.screw_radius_m)} mm)",
+                          related2, statement2)
+
+        related2 = ("nut_radius_m", "screw_radius_m")
+        raise statement2("nut_radius_m")
+
+
+def roller_radius_limit_m(design: "PRSADesign", nut_follows: bool = False) -> float:
+    """Largest roller pitch radius of the design [m].
+
+    With the nut fixed, the rollers must fit between the screw and nut pitch
+    circles: ``r_r <= (1 + FIT_TOLERANCE) (r_n - r_s) / 2``.  With the nut
+    following (:meth:`PRSADesign.with_roller_radius`, ``r_n = r_s + 2 r_r``) the nut
+    pitch radius must stay inside the nut's outer radius: ``r_r < (r_no - r_s) / 2``.
     """
-    base = PRSADesign() if base is None else base
-    if not isinstance(data, dict):
-        raise ParameterError("params", f"a design must be a table of parameters, got {type(data).__name__}", "a table")
-    names: dict[str, str] = {}
+    if nut_follows:
+        return 0.5 * (design.nut_outer_radius_m - design.screw_radius_m)
+    return 0.5 * (1.0 + FIT_TOLERANCE) * (design.nut_radius_m - design.screw_radius_m)
+
+
+def _check_roller_fit(d: "PRSADesign") -> None:
+    gap = d.nut_radius_m - d.screw_radius_m
+    if 2.0 * d.roller_radius_m <= (1.0 + FIT_TOLERANCE) * gap:
+        return
+    related = ("roller_radius_m", "nut_radius_m", "screw_radius_m")
+    fits = f"the rollers (diameter 2 r_r) must fit between the screw and nut pitch circles, 2 r_r <= r_n - r_s (+{FIT_TOLERANCE:.0%})"
+
+    def statement(field: str) -> Exception:
+        if field == "nut_radius_m":
+            low = d.screw_radius_m + 2.0 * d.roller_radius_m / (1.0 + FIT_TOLERANCE)
+            return _error(field, f"{_mm(d.nut_radius_m)} mm", f"[{_mm(low)}, {_mm(d.nut_outer_radius_m)}) mm",
+                          f"{fits}, with roller_radius = {_mm(d.roller_radius_m)} mm and screw_radius = "
+                          f"{_mm(d.screw_radius_m)} mm", related, statement)
+        if field == "screw_radius_m":
+            high = d.nut_radius_m - 2.0 * d.roller_radius_m / (1.0 + FIT_TOLERANCE)
+            allowed = f"(0, {_mm(high)}] mm" if high > 0 else "none for this roller and nut radius"
+            return _error(field, f"{_mm(d.screw_radius_m)} mm", allowed,
+                          f"{fits}, with roller_radius = {_mm(d.roller_radius_m)} mm and nut_radius = "
+                          f"{_mm(d.nut_radius_m)} mm", related, statement)
+        return _error("roller_radius_m", f"{_mm(d.roller_radius_m)} mm", f"(0, {_mm(roller_radius_limit_m(d))}] mm",
+                      f"{fits}: r_s = {_mm(d.screw_radius_m)} mm, r_n = {_mm(d.nut_radius_m)} mm", related, statement)
+
+    raise statement("roller_radius_m")
+
+
+def _check_lengths(d: "PRSADesign") -> None:
+    if d.roller_length_m > d.screw_length_m:
+        related = ("screw_length_m", "roller_length_m")
+
+        def statement(field: str) -> Exception:
+            if field == "roller_length_m":
+                return _error(field, f"{_mm(d.roller_length_m)} mm", f"(0, {_mm(d.screw_length_m)}] mm",
+                              f"the rollers must lie on the screw (screw_length = {_mm(d.screw_length_m)} mm)",
+                              related, statement)
+            return _error("screw_length_m", f"{_mm(d.screw_length_m)} mm", f"[{_mm(d.roller_length_m)}, 10000] mm",
+                          f"the screw must be at least as long as the rollers (roller_length = {_mm(d.roller_length_m)} mm)",
+                          related, statement)
+
+        raise statement("screw_length_m")
+    half = 0.5 * d.roller_length_m
+    low, high = half, d.screw_length_m - half
+    if not (low <= d.nut_centre_m <= high):
+        raise _error("nut_centre_m", f"{_mm(d.nut_centre_m)} mm", f"[{_mm(low)}, {_mm(high)}] mm",
+                     f"the engaged zone (roller_length = {_mm(d.roller_length_m)} mm) must lie on the screw; "
+                     f"outside it puts the engaged zone off the screw")
+
+
+def curvature_is_positive_definite(design: "PRSADesign", **changes: float | None) -> bool:
+    """Whether both thread contacts (screw side, nut side) have a positive-definite
+    relative curvature (Hertz theory applies), for the design with ``changes`` to
+    its :class:`~contact_laws.ThreadGeometry`."""
+    from contact_laws.geometry import roller_nut_contact, screw_roller_contact
+
+    geometry = dataclasses.replace(design.thread_geometry(), **changes)
     try:
-        return _design_from_dict(data, base, names)
-    except ParameterError as error:
-        raise _as_given(error, names) from None
+        screw_roller_contact(geometry)
+        roller_nut_contact(geometry)
+    except (ValueError, FloatingPointError, ZeroDivisionError):
+        return False
+    return True
 
 
-def _as_given(error: ParameterError, names: dict[str, str]) -> ParameterError:
-    """``error`` restated for a field the user gave, under the key as written."""
-    if error.field not in names:
-        for other in error.related:
-            if other in names:
-                restated = error.for_field(other)
-                if restated is not None:
-                    error = restated
-                    break
-    name = names.get(error.field)
-    if error.value_text is None:  # type and key errors name the key as written already
-        return error
-    return error.named(name) if name is not None and name != error.key else error
+def contact_angle_limit_rad(design: "PRSADesign") -> float | None:
+    """Largest contact angle with positive-definite relative curvatures [rad], the
+    rest of the design kept; ``None`` if even a small angle (0.1 deg) fails.
 
-
-def _design_from_dict(data: dict[str, Any], base: PRSADesign, names: dict[str, str]) -> PRSADesign:
-    fields_ = {f.name for f in fields(PRSADesign)}
-    resolved = _resolve_keys(data, fields_, "", names)
-    changes: dict[str, Any] = {}
-    for key, value in resolved.items():
-        if key.endswith("_material"):
-            if not isinstance(value, dict):
-                raise ParameterError(key, f"{key} must be a table of material properties, got {_short(value)}", "a table")
-            material_names = {f.name for f in fields(Material)}
-            props = _resolve_keys(value, material_names, key + ".", names)
-            for mkey, mval in props.items():
-                _check_value(f"{key}.{mkey}", mval, float, MATERIAL_RANGES[mkey])
-            changes[key] = replace(getattr(base, key), **props)
+    The flanks' circumferential curvature ``cos(b) / r`` vanishes as ``b -> 90 deg``
+    while the helix terms do not, so above this angle a contact stops being
+    elliptical (89.0 deg for Table 1).  Bisection to 1e-4 deg.
+    """
+    low = math.radians(0.1)
+    if not curvature_is_positive_definite(design, contact_angle_rad=low):
+        return None
+    high = 0.5 * math.pi
+    while high - low > math.radians(1e-4):
+        mid = 0.5 * (low + high)
+        if curvature_is_positive_definite(design, contact_angle_rad=mid):
+            low = mid
         else:
-            changes[key] = value
-    return replace(base, **changes)
+            high = mid
+    return low
 
 
-def load_design(path: str | Path) -> PRSADesign:
-    """Read a design from a TOML file (see the module docstring for keys and units).
+def _check_curvature(d: "PRSADesign") -> None:
+    if curvature_is_positive_definite(d):
+        return
+    related = ("contact_angle_rad", "roller_profile_radius_m")
+    reason = ("the relative curvature of both thread contacts must stay positive definite for elliptical Hertz "
+              "contacts (towards 90 deg the flanks' circumferential curvature cos(b)/r vanishes)")
 
-    Every problem with the file (missing, a directory, unreadable, not UTF-8, not
-    TOML, nested too deeply, too large) raises :class:`ParameterError` with the key
-    ``params`` and a one-line message.
-    """
-    if str(path).strip() == "":
-        raise ParameterError("params", "the parameter file name is empty", "a TOML file")
-    path = Path(path)
+    def statement(field: str) -> Exception:
+        if field == "roller_profile_radius_m" and d.roller_profile_radius_m is not None:
+            return _error(field, f"{_mm(d.roller_profile_radius_m)} mm", "a smaller profile radius (more convex flank)",
+                          reason, related, statement)
+        limit = contact_angle_limit_rad(d)
+        allowed = f"(0, {limit * _DEG:.4g}] deg" if limit is not None else "none for this geometry"
+        return _error("contact_angle_rad", f"{d.contact_angle_rad * _DEG:.6g} deg", allowed, reason, related, statement)
 
-    def fail(what: str, allowed: str = "a readable TOML file") -> ParameterError:
-        return ParameterError("params", f"{path}: {what}", allowed)
-
-    try:
-        if path.is_dir():
-            raise fail("is a directory, not a TOML file")
-        with path.open("rb") as fh:
-            raw = fh.read(MAX_DESIGN_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ParameterError("params", f"parameter file not found: {path}", "an existing TOML file") from None
-    except PermissionError:
-        raise fail("permission denied (cannot read it)") from None
-    except OSError as exc:
-        raise fail(f"cannot be read ({exc.strerror or type(exc).__name__})") from None
-    if len(raw) > MAX_DESIGN_FILE_BYTES:
-        raise fail(f"is larger than {MAX_DESIGN_FILE_BYTES // 1024} KiB; a design file is a short list of keys")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise fail(f"is not UTF-8 text (byte {exc.start}); is it a binary file?", "a UTF-8 TOML file") from None
-    if "\x00" in text:
-        raise fail("holds NUL bytes; is it a binary file?", "a UTF-8 TOML file")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise fail(f"is not valid TOML: {' '.join(str(exc).split())}", "valid TOML") from None
-    except RecursionError:
-        raise fail("is nested too deeply to be a design file", "valid TOML") from None
-    return design_from_dict(data)
+    raise statement("contact_angle_rad")
 
 
-#: A design file is a few dozen keys; anything much larger is not one.
-MAX_DESIGN_FILE_BYTES = 1 << 20
+RULES: tuple[Callable[["PRSADesign"], None], ...] = (_check_nut, _check_roller_fit, _check_lengths, _check_curvature)
 
 
-def design_to_toml(design: PRSADesign) -> str:
-    """TOML text of a design (SI units, every field; ``None`` fields omitted)."""
-    lines = ["# PRSA design parameters, SI units (m, rad, Pa, kg/m^3, N)"]
-    tables = []
-    for f in fields(design):
-        value = getattr(design, f.name)
-        if value is None:
-            continue
-        if isinstance(value, Material):
-            body = [f"[{f.name}]"] + [f"{mf.name} = {_toml_value(getattr(value, mf.name))}" for mf in fields(Material)]
-            tables.append("\n".join(body))
-            continue
-        lines.append(f"{f.name} = {_toml_value(value)}")
-    return "\n".join(lines) + "\n\n" + "\n\n".join(tables) + "\n"
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-        return str(int(value))
-    return repr(float(value))
-
-
-def save_design(design: PRSADesign, path: str | Path) -> None:
-    """Write a design as TOML."""
-    Path(path).write_text(design_to_toml(design))
-
-
-def design_as_dict(design: PRSADesign) -> dict[str, Any]:
-    """Plain-dict view (nested dicts for materials), for JSON output."""
-    return dataclasses.asdict(design)
+def validate_design_physics(design: "PRSADesign") -> None:
+    """Raise :class:`ParameterError` for the first derived limit the design violates
+    (module docstring); the fields are already within their own ranges."""
+    for rule in RULES:
+        rule(design)

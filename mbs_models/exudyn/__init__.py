@@ -157,7 +157,14 @@ from .linearize import LinearizationMethod, linearized_modes
 from .oscillator import build_hertz_oscillator, integrator_frequency_error
 from .preload import solve_preload
 from .simulate import StopRule, ode2_offset_from_linear, simulate
-from .system import CONTACT_LAWS, USER_FUNCTION_KINDS, ContactLaw, UserFunctionKind, quiet_console, rotation_matrices_rxyz
+from .system import (
+    CONTACT_LAWS,
+    USER_FUNCTION_KINDS,
+    ContactLaw,
+    UserFunctionKind,
+    quiet_console,
+    rotation_matrices_rxyz,
+)
 from .types import (
     Actuation,
     EnergyTerms,

@@ -13,7 +13,8 @@ from contact_laws import ContactLawSet
 from ..contacts import ContactSet, contact_law_set
 from ..options import ModelOptions
 from ..parameters import PRSADesign
-from .kinematics import _End, _Kinematics
+from .kinematics import _End
+from .points import _Kinematics
 from .system import ContactLaw, UserFunctionKind, _eii, _exu
 
 

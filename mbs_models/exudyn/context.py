@@ -7,7 +7,7 @@ from typing import Any
 
 from ..mesh import ScrewMesh
 from ..screw_reduction import ReducedScrew
-from .kinematics import _Parts
+from .points import _Parts
 from .system import _eii, _exu
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .linearize import _linearize
+from .tangent import _linearize
 from .types import EnergyTerms, ExudynModel, _state_vectors
 
 

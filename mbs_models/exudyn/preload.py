@@ -9,8 +9,8 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg
 
-from .linearize import _linearize
 from .system import INTERFERENCE_FRACTION, _check_positive, _static_settings
+from .tangent import _linearize
 from .types import ExudynModel, PreloadResult, _state_vectors
 
 

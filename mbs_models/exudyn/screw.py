@@ -12,7 +12,7 @@ from ..mesh import ScrewMesh
 from ..options import EndSupport, ModelOptions
 from ..parameters import PRSADesign
 from .context import _Context, _lock
-from .kinematics import _Parts
+from .points import _Parts
 from .system import SCREW_REFERENCE_ROTATION, _eii, _exu
 
 

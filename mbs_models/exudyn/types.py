@@ -14,7 +14,7 @@ from ..options import ModelOptions
 from ..parameters import PRSADesign
 from ..screw_reduction import ReducedScrew
 from .contacts import _ContactForces, _VectorizedContacts
-from .kinematics import _Kinematics
+from .points import _Kinematics
 from .system import ContactLaw, _exu
 
 

@@ -2,7 +2,7 @@
 
 * :func:`duffing_oscillator`: ``x'' + 2 zeta w0 x' + w0^2 x + gamma x^3 = A cos(Omega t)``;
 * :func:`hertz_oscillator`: ``m x'' + c x' + k (delta0 + x)_+^1.5 = F0 + A cos(Omega t)``
-  with the defaults of ``comparisons/verify.py`` (1 kg, k = 1e10 N/m^1.5, F0 = 100 N,
+  with the defaults of ``comparisons/studies/verify.py`` (1 kg, k = 1e10 N/m^1.5, F0 = 100 N,
   1 % damping at f0);
 * :func:`synthetic_contact_system`: a random, reproducible stand-in for a reduced PRSA
   model (R modal coordinates, n_c preloaded unilateral Hertz contacts).

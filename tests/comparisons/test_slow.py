@@ -3,17 +3,18 @@
 * the Exudyn cross-check of the full model (one contact per thread, study mesh);
 * the default ``prsa frf`` run's small-amplitude peaks against the Exudyn linearisation;
 * the headline: the harmonic balance against Exudyn time-domain steady states for every
-  mode and default amplitude (comparisons/hbm_check.py).
+  mode and default amplitude (comparisons/hbm/check.py).
 """
 
 from __future__ import annotations
 
 import pytest
 
-from comparisons.crosscheck import cross_check
-from comparisons.hbm import HBMSpec, run_hbm
-from comparisons.hbm_check import CheckSettings, run_check
-from comparisons.runs import FRFRunSpec, run_frf
+from comparisons.studies.crosscheck import cross_check
+from comparisons.hbm.solve import HBMSpec, run_hbm
+from comparisons.hbm.check import CheckSettings, run_check
+from comparisons.frf.spec import FRFRunSpec
+from comparisons.frf.runs import run_frf
 from mbs_models.parameters import PRSADesign
 
 pytestmark = pytest.mark.slow
@@ -64,7 +65,7 @@ def test_swing_backbone_ends_where_its_amplitude_turns_back():
     before the last point; with None the path runs on beyond the turn."""
     import numpy as np
 
-    from comparisons.hbm import _backbone_task, conservative, solve_backbone
+    from comparisons.hbm.solve import _backbone_task, conservative, solve_backbone
     from mbs_models.steady_state import backbone
     from mbs_models.steady_state.backbone import TURN_BACK_FRACTION, TURNED_BACK
 

@@ -1,0 +1,399 @@
+"""What every ``prsa`` sub-command shares: argument types that refuse bad values in one
+line naming the option and its range (``_number``, ``_positive``, ``_count``,
+``_input_file``, ``_output_dir``, ``_figure_file``, ...), the common options (``--params``,
+``--json``, the physics and load-share options), the design with its command-line
+overrides (``_design``, messages naming the option or the TOML key), the model-size checks
+(``_check_model``, ``_check_contacts``), ``--allow-long``, and printing the result
+(``_emit``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Callable, NoReturn
+
+from comparisons.output.console import StdoutGuard
+from comparisons.runtime.errors import (
+    InputError,
+    PrsaError,
+    RunFailed,
+)
+from mbs_models.parameter_ranges import ParameterError
+from mbs_models.parameters import PRSADesign, geometry_inconsistencies
+from mbs_models.design_files import load_design
+from mbs_models.presets import DEFAULT_PRESET, PRESETS
+
+_PRESET_HELP = f"modelling preset, one of {', '.join(PRESETS)} (default {DEFAULT_PRESET}; docs/model.md)"
+
+
+class UsageError(InputError):
+    """Bad command-line input (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line and exit with status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message}")
+
+
+#: design field -> (option, display factor, unit) for messages about CLI overrides
+_OPTION_OF_FIELD = {
+    "contact_angle_rad": ("--contact-angle", 180.0 / math.pi, "deg"),
+    "roller_radius_m": ("--roller-radius", 1e3, "mm"),
+    "axial_preload_n": ("--preload", 1.0, "N"),
+}
+
+
+def _positive(name: str, unit: str, high: float = math.inf, why: str = "") -> Callable[[str], float]:
+    """A number in (0, high] (finite)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not (value > 0.0 and math.isfinite(value) and value <= high):
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text} is out of range; allowed (0, {high:g}{']' if math.isfinite(high) else ')'} {unit}"
+                + (f": {why}" if why else "")
+            )
+        return value
+
+    return parse
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _nonempty(option: str, text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{option} is empty; give a path")
+    if "\x00" in text:
+        raise argparse.ArgumentTypeError(f"{option} {text!r} holds a NUL byte")
+    return text
+
+
+def _input_file(option: str) -> Callable[[str], str]:
+    """A path to read (checked when read: :func:`mbs_models.design_files.load_design`)."""
+    return lambda text: _nonempty(option, text)
+
+
+def _writable_place(option: str, path: Path) -> None:
+    """``path`` (a file or directory to be created or replaced) can be written:
+    no file on its way, and its nearest existing directory takes a new file."""
+    ancestor = path.parent
+    while not ancestor.exists():
+        if ancestor == ancestor.parent:
+            break
+        ancestor = ancestor.parent
+    for parent in [path.parent, *path.parent.parents]:
+        if parent.exists() and not parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {path}: {parent} is a file, not a directory")
+    probe_dir = path if path.is_dir() else ancestor
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".prsa-probe-", dir=probe_dir)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{option} {path}: cannot write in {probe_dir} ({exc.strerror})") from None
+
+
+def _output_dir(option: str) -> Callable[[str], str]:
+    """A directory to write into (created if needed)."""
+
+    def parse(text: str) -> str:
+        path = Path(_nonempty(option, text))
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: exists and is not a directory")
+        _writable_place(option, path)
+        return text
+
+    return parse
+
+
+def _figure_file(option: str) -> Callable[[str], str]:
+    """A figure file to write (its extension one of ``plots.FIGURE_FORMATS``)."""
+
+    def parse(text: str) -> str:
+        from comparisons.output.figures import FIGURE_FORMATS
+
+        path = Path(_nonempty(option, text))
+        suffix = path.suffix.lower().lstrip(".")
+        if suffix not in FIGURE_FORMATS:
+            raise argparse.ArgumentTypeError(
+                f"{option} {text}: unsupported figure format {('.' + suffix) if suffix else '(no extension)'}; "
+                f"allowed {', '.join('.' + f for f in FIGURE_FORMATS)}"
+            )
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{option} {text}: is a directory")
+        _writable_place(option, path)
+        return text
+
+    return parse
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", metavar="FILE", type=_input_file("--params"),
+                        help="design parameters (TOML); default: the study's Table 1")
+    parser.add_argument("--json", action="store_true", help="print exactly one JSON object")
+
+
+def _add_load_share(parser: argparse.ArgumentParser) -> None:
+    """Design overrides of the thread load share (docs/contact.md)."""
+    parser.add_argument("--load-share", choices=("uniform", "elastic"), default=None,
+                        help="how the axial preload is shared by the threads (default: the design's, uniform)")
+    parser.add_argument("--loading", choices=("same-side", "opposite-side"), default=None,
+                        help="elastic share: the load leaves the nut at the end where it enters the screw, or at the other")
+    parser.add_argument("--arrangement", choices=("single-flank", "opposed-flanks"), default=None,
+                        help="preload on one flank per thread (default) or on opposed flanks against each other")
+
+
+def _add_physics(parser: argparse.ArgumentParser) -> None:
+    """Model-option overrides of the physics readings (docs/model.md)."""
+    _add_load_share(parser)
+    parser.add_argument("--preload", type=_positive("--preload", "N"), metavar="N", default=None,
+                        help="total axial preload [N] (default: the design's, 5000)")
+    parser.add_argument("--phasing", choices=("off", "helical"), default=None, help="thread phasing (default: off)")
+    parser.add_argument("--compliance", choices=("in-hertz", "series"), default=None,
+                        help="where the calibrated compliance lives (default: in-hertz)")
+    parser.add_argument("--nut", choices=("ground", "rigid", "elastic"), default=None,
+                        help="the nut as ground (mass lumped on the screw), a rigid body or an elastic bar (default: the preset's)")
+
+
+def _physics_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """ModelOptions changes from the physics options."""
+    names = {"phasing": "phasing", "compliance": "compliance", "nut": "nut", "arrangement": "preload_arrangement"}
+    return {field: getattr(args, name) for name, field in names.items() if getattr(args, name, None) is not None}
+
+
+def _physics_design(args: argparse.Namespace) -> PRSADesign:
+    """The design with the load-share and preload overrides."""
+    design = _design(args, axial_preload_n=getattr(args, "preload", None))
+    changes = {k: getattr(args, k) for k in ("load_share", "loading") if getattr(args, k, None) is not None}
+    design = replace(design, **changes) if changes else design
+    if design.load_share == "elastic" and getattr(args, "arrangement", None) == "opposed-flanks":
+        raise UsageError("--load-share elastic needs --arrangement single-flank (opposed flanks share the preload uniformly)")
+    return design
+
+
+def _load(args: argparse.Namespace) -> PRSADesign:
+    """The design of ``--params`` (Table 1 without); errors name ``--params`` and the key."""
+    params = getattr(args, "params", None)
+    if params is None:
+        return PRSADesign()
+    try:
+        return load_design(params)
+    except ParameterError as exc:
+        if exc.key == "params":
+            raise UsageError(f"--params {exc}") from None
+        raise UsageError(f"--params {params}: {exc}") from None
+
+
+def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
+    """Design from ``--params`` with command-line overrides (SI values).
+
+    A derived limit that an override violates is stated for the option (with the
+    real allowed range, e.g. the roller radius that fits), one that the file
+    violates for the TOML key as written."""
+    base = _load(args)
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    try:
+        if "roller_radius_m" in changes:
+            base = base.with_roller_radius(changes.pop("roller_radius_m"))
+        return replace(base, **changes) if changes else base
+    except ParameterError as exc:
+        given = [f for f in overrides if overrides[f] is not None]
+        error = exc
+        if error.field not in given:
+            for field in given:
+                restated = error.for_field(field)
+                if restated is not None:
+                    error = restated
+                    break
+        if error.field in _OPTION_OF_FIELD and error.field in given:
+            option, factor, _ = _OPTION_OF_FIELD[error.field]
+            value = f"{(overrides[error.field] or 0.0) * factor:g}"
+            raise UsageError(str(error.named(option, separator=" ", value_text=value))) from None
+        where = f" (with the design of --params {args.params})" if getattr(args, "params", None) else ""
+        options = ", ".join(_OPTION_OF_FIELD[f][0] for f in given if f in _OPTION_OF_FIELD)
+        raise UsageError(f"{options}: {error}{where}" if options else str(error)) from None
+
+
+def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None) -> None:
+    """Model sizes (:func:`mbs_models.validation.check_model_size`) before building."""
+    from mbs_models.validation import check_model_size
+
+    try:
+        check_model_size(design, options)
+    except ParameterError as exc:
+        raise UsageError(f"{_design_source(args)}{exc}") from None
+
+
+def _design_source(args: argparse.Namespace | None) -> str:
+    params = getattr(args, "params", None)
+    return f"--params {params}: " if params else "the design: "
+
+
+def _emit(args: argparse.Namespace, result: Any) -> None:
+    guard: StdoutGuard | None = getattr(args, "_guard", None)
+    text = json.dumps(result.to_dict(), allow_nan=False) if args.json else result.to_text()
+    if guard is not None:
+        guard.write(text)
+    else:
+        print(text)
+
+
+def _geometry_notes(design: PRSADesign, args: argparse.Namespace) -> None:
+    for message in geometry_inconsistencies(design):
+        print(f"prsa: geometry warning: {message}", file=sys.stderr)
+
+
+def _preset_name(text: str) -> str:
+    from mbs_models.presets import PRESETS
+
+    if text not in PRESETS:
+        raise argparse.ArgumentTypeError(f"unknown preset {text!r}; allowed: {', '.join(PRESETS)}")
+    return text
+
+
+def _count(name: str, low: int, high: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if not (low <= value <= high):
+            raise argparse.ArgumentTypeError(f"{name} = {value} is out of range; allowed [{low}, {high}]")
+        return value
+
+    return parse
+
+
+def _amplitudes(text: str) -> tuple[float, ...]:
+    items = [x.strip() for x in text.split(",")]
+    if not text.strip() or any(not x for x in items):
+        raise argparse.ArgumentTypeError(
+            f"--amplitudes {text!r} is not a list: give forces in N separated by single commas, e.g. 1,2.5,10"
+        )
+    try:
+        values = tuple(float(x) for x in items)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--amplitudes must be a comma-separated list of forces in N, got {text!r}") from None
+    if any(not (v > 0.0 and math.isfinite(v)) for v in values):
+        raise argparse.ArgumentTypeError(f"--amplitudes {text} is out of range; allowed forces in (0, inf) N")
+    repeated = sorted({v for v in values if values.count(v) > 1})
+    if repeated:
+        raise argparse.ArgumentTypeError(f"--amplitudes {text} repeats {', '.join(f'{v:g}' for v in repeated)} N")
+    return values
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        low, high = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--band must be LOW:HIGH in Hz, got {text!r}") from None
+    if not (0.0 < low < high and math.isfinite(high)):
+        raise argparse.ArgumentTypeError(f"--band {text} is out of range; allowed 0 < LOW < HIGH Hz")
+    return low, high
+
+
+def _contacts(text: str) -> int | None:
+    from comparisons.studies.crosscheck import parse_contacts
+
+    try:
+        return parse_contacts(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _screw(text: str) -> tuple[str, int | None]:
+    from comparisons.studies.crosscheck import parse_screw
+
+    try:
+        return parse_screw(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _screw_choice(args: argparse.Namespace, default: str, default_modes: int) -> tuple[str, int]:
+    """(screw, screw_modes) from ``--screw beam|reduced[:R]`` and ``--screw-modes R``."""
+    kind, modes = args.screw if args.screw is not None else (default, None)
+    if args.screw_modes is not None:
+        if kind != "reduced":
+            raise UsageError("--screw-modes applies to --screw reduced only")
+        if modes is not None and modes != args.screw_modes:
+            raise UsageError(f"--screw reduced:{modes} and --screw-modes {args.screw_modes} disagree")
+        modes = args.screw_modes
+    return kind, default_modes if modes is None else modes
+
+
+def _add_screw_options(parser: argparse.ArgumentParser, default: str) -> None:
+    from mbs_models.options import DEFAULT_SCREW_MODES, SCREW_MODES_RANGE
+
+    low, high = SCREW_MODES_RANGE
+    parser.add_argument("--screw", type=_screw, default=None, metavar="beam|reduced[:R]",
+                        help=f"screw of the Exudyn model: the beam elements or the reduced screw with R normal modes (default {default})")
+    parser.add_argument("--screw-modes", type=_count("--screw-modes", low, high), default=None, metavar="R",
+                        help=f"normal modes of the reduced screw, [{low}, {high}] (default {DEFAULT_SCREW_MODES})")
+
+
+def _check_contacts(contacts: int | None, design: PRSADesign) -> None:
+    """``--contacts lumped:N`` needs N <= threads per roller (else it would run per-thread)."""
+    if contacts is not None and contacts > design.threads_per_roller:
+        m = design.threads_per_roller
+        raise UsageError(
+            f"--contacts lumped:{contacts} is out of range; allowed lumped:1 .. lumped:{m} or per-thread: a roller "
+            f"of this design has threads_per_roller = {m} threads to lump"
+        )
+
+
+def _solver_step(what: str, run: Callable[[], Any]) -> Any:
+    """Run a solver step; its numerical failures (RuntimeError, e.g. a static solve
+    that does not converge, an indefinite stiffness matrix) become a failed run."""
+    try:
+        return run()
+    except (RuntimeError, FloatingPointError, _linalg_error()) as exc:
+        if isinstance(exc, PrsaError):
+            raise
+        raise RunFailed(f"{what} failed: {_one_line(exc)}") from exc
+
+
+def _linalg_error() -> type:
+    import numpy as np
+
+    return np.linalg.LinAlgError
+
+
+def _quiet_exudyn() -> None:
+    """Exudyn's console notes off in this process (also under --json, where the
+    StdoutGuard would send them to stderr)."""
+    from mbs_models.exudyn import quiet_console
+
+    quiet_console()
+
+
+def _add_allow_long(parser: argparse.ArgumentParser) -> None:
+    from comparisons.frf.cost import RUN_TIME_LIMIT_S, duration_text
+
+    parser.add_argument("--allow-long", action="store_true",
+                        help=f"run even if the run is estimated beyond {duration_text(RUN_TIME_LIMIT_S)} (README: cost limit)")
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if not isinstance(error, PrsaError) else text

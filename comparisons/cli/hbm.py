@@ -1,0 +1,133 @@
+"""``prsa hbm``: steady-state nonlinear FRFs by harmonic balance.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from comparisons.cli.arguments import (
+    _PRESET_HELP,
+    UsageError,
+    _add_common,
+    _amplitudes,
+    _band,
+    _check_contacts,
+    _check_model,
+    _contacts,
+    _count,
+    _design,
+    _emit,
+    _geometry_notes,
+    _output_dir,
+    _preset_name,
+    _solver_step,
+)
+from comparisons.runtime.errors import (
+    RunFailed,
+)
+from mbs_models.presets import DEFAULT_PRESET
+
+#: (harmonics, reduction) defaults of prsa hbm (comparisons.hbm.solve; cheap to import)
+HBM_DEFAULTS = (5, 10)
+
+
+def _cmd_hbm(args: argparse.Namespace) -> None:
+    from comparisons.frf.spec import check_plans, model_options, plan_run
+    from comparisons.hbm.solve import HBMSpec, run_hbm
+    from comparisons.runtime.checkpoints import atomic_write_text, directory_lock
+
+    design = _design(args)
+    try:
+        spec = HBMSpec(
+            preset=args.preset,
+            amplitudes_n=args.amplitudes,
+            band_hz=args.band,
+            modes=args.modes,
+            harmonics=args.harmonics,
+            reduction=args.reduction,
+            lumped_contacts=args.contacts if args.contacts_given else HBMSpec().lumped_contacts,
+            workers=args.workers or os.cpu_count() or 1,
+        )
+    except ValueError as exc:
+        raise UsageError(_option_message(str(exc))) from None
+    if args.contacts_given:
+        _check_contacts(spec.lumped_contacts, design)
+    _check_model(design, model_options(spec.frf_spec()), args)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        from comparisons.runtime.checkpoints import lock_owner
+
+        owner = lock_owner(out)
+        if owner is not None:
+            raise UsageError(f"--out {args.out} is being written by another prsa run (pid {owner}); wait for it or choose another --out")
+    # bands (a mode inside, enough half-power widths) and amplitudes (above the
+    # solver's resolution) are checked before anything is solved; no FFT-bin limit
+    plans, _ = _solver_step("planning the run", lambda: plan_run(design, spec.frf_spec()))
+    check_plans(plans, replace(spec.frf_spec(), method="stepped"))
+    _geometry_notes(design, args)
+    progress = None if args.json else (lambda label: print(f"prsa hbm: {label}", file=sys.stderr, flush=True))
+    result = _solver_step("the harmonic balance", lambda: run_hbm(design, spec, progress=progress))
+    if out is not None:
+        from comparisons.hbm.plots import branch_rows, plot_hbm
+        from comparisons.measured.files import write_frf_csv, write_uff58
+        from comparisons.output.tables import write_csv
+
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            with directory_lock(out):
+                atomic_write_text(out / "hbm.json", json.dumps(result.to_dict(), allow_nan=False, indent=1))
+                plot_hbm(result, out / "hbm.png")
+                write_csv(out / "hbm_branches.csv", ["mode", "label", "amplitude_n", "frequency_hz", "response_amplitude_um",
+                                                     "stable", "contact_open_fraction"], branch_rows(result))
+                records = result.frf_records()
+                if records:
+                    write_frf_csv(out / "hbm_frf.csv", records)
+                    write_uff58(out / "hbm.uff", records)
+        except OSError as exc:
+            raise RunFailed(f"writing{' ' + exc.filename if exc.filename else ''} failed: {exc.strerror or exc}") from exc
+    _emit(args, result)
+    if result.incomplete:
+        first = result.incomplete[0]
+        more = f" (and {len(result.incomplete) - 1} more)" if len(result.incomplete) > 1 else ""
+        raise RunFailed(
+            f"{len(result.incomplete)} of {len(result.branches)} branches stopped early: mode {first.mode} at "
+            f"{first.amplitude_n:g} N: {first.branch.message}{more}; the points computed are "
+            f"{'in ' + str(args.out) if out is not None else 'printed above'}"
+        )
+
+
+def _option_message(message: str) -> str:
+    """Name the command-line option in a spec error (``harmonics = 0 ...`` -> ``--harmonics 0 ...``)."""
+    for name in ("harmonics", "reduction", "amplitudes_n", "band_hz", "modes", "time_samples"):
+        option = "--" + name.replace("_n", "").replace("_hz", "").replace("_", "-")
+        if message.startswith(name + " "):
+            return option + message[len(name):]
+    return message
+
+
+def _register_hbm(sub: Any) -> None:
+    """Add ``prsa hbm`` to the sub-parsers ``sub``."""
+    p = sub.add_parser("hbm", help="steady-state nonlinear FRFs by harmonic balance: branches, stability, folds, backbones")
+    p.add_argument("--preset", type=_preset_name, default=DEFAULT_PRESET, metavar="NAME", help=_PRESET_HELP)
+    p.add_argument("--modes", type=int, choices=(1, 2), default=2, help="analyse f1 only (1) or f1 and f2 (2, default)")
+    p.add_argument("--amplitudes", type=_amplitudes, default=None, metavar="N,N,..",
+                   help="force amplitudes [N] for every mode (default: as prsa frf, per mode 0.05, 0.4, 1.0 x its contact-loss force estimate)")
+    p.add_argument("--band", type=_band, default=None, metavar="LOW:HIGH", help="one band for all modes [Hz] (default: as prsa frf)")
+    p.add_argument("--harmonics", type=_count("--harmonics", 1, 64), default=HBM_DEFAULTS[0], metavar="H",
+                   help=f"harmonics H, 1-64 (default {HBM_DEFAULTS[0]}; docs/harmonic_balance.md)")
+    p.add_argument("--reduction", type=_count("--reduction", 1, 200), default=HBM_DEFAULTS[1], metavar="R",
+                   help=f"normal modes of the reduced model, 1-200, plus 2 static corrections (default {HBM_DEFAULTS[1]})")
+    p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
+                   help="contact fidelity (default: as prsa frf)")
+    p.add_argument("--out", metavar="DIR", type=_output_dir("--out"),
+                   help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
+    p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
+                   help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
+    _add_common(p)
+    p.set_defaults(handler=_cmd_hbm)

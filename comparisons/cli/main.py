@@ -1,0 +1,211 @@
+"""``prsa`` command line: argument parsing and printing only.
+
+Every sub-command accepts ``--params FILE.toml`` (a design file, see
+:mod:`mbs_models.parameters`) and ``--json`` (print exactly one JSON object).
+
+One error boundary (:func:`main`): every input is checked before any work
+starts (argument types, the design with its derived ranges, model sizes, output
+paths, the run's cost); every expected failure is one line on stderr and an exit
+status (:mod:`comparisons.runtime.errors`): 2 bad input, 3 a failed run, 130 an
+interrupt (SIGINT or SIGTERM), 1 an internal error.  Tracebacks only with
+``--debug``.  Under ``--json`` stdout holds exactly one JSON object, whatever the
+solvers print (:class:`comparisons.output.console.StdoutGuard`).
+
+New sub-commands plug in with the shared argument types (``_number``,
+``_positive``, ``_count``, ``_input_file``, ``_output_dir``, ``_figure_file``),
+``_design`` (design with CLI overrides, messages naming the option or the TOML
+key), ``_check_model`` (model sizes), ``_output_directory`` (locks, run
+directories), :func:`comparisons.frf.cost.check_cost` with ``--allow-long``, and by
+raising :class:`~comparisons.runtime.errors.InputError` / ``RunFailed`` /
+``RunInterrupted``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import traceback
+import warnings
+from typing import Any, Sequence
+
+from comparisons.cli.arguments import _one_line, _Parser
+from comparisons.cli.compare import _register_compare
+from comparisons.cli.crosscheck import _register_crosscheck
+from comparisons.cli.frf import _register_frf
+from comparisons.cli.hbm import _register_hbm
+from comparisons.cli.modes import _register_modes
+from comparisons.cli.report import _register_report
+from comparisons.cli.stiffness import _register_stiffness
+from comparisons.cli.study import _register_study
+from comparisons.cli.sweep import _register_sweep
+from comparisons.cli.verify import _register_verify
+from comparisons.output.console import StdoutGuard
+from comparisons.runtime.errors import (
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_STATUSES,
+    PrsaError,
+    RunFailed,
+    RunInterrupted,
+)
+from mbs_models.parameter_ranges import ParameterError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``prsa`` argument parser."""
+    epilog = "exit status:\n" + "\n".join(f"  {code:>3}  {meaning}" for code, meaning in EXIT_STATUSES)
+    parser = _Parser(prog="prsa", description="Dynamics of planetary roller screw assemblies.", epilog=epilog,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help="show the traceback of a failure (also accepted after the command)")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    _register_stiffness(sub)
+    _register_modes(sub)
+    _register_study(sub)
+    _register_crosscheck(sub)
+    _register_verify(sub)
+    _register_frf(sub)
+    _register_hbm(sub)
+    _register_compare(sub)
+    _register_sweep(sub)
+    _register_report(sub)
+
+    return parser
+
+
+def _value_options(parser: argparse.ArgumentParser) -> tuple[set[str], set[str]]:
+    """(options that take one value, every option string) over all sub-commands."""
+    takes, every = set(), set()
+    parsers = [parser]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            parsers += list(action.choices.values())
+    for p in parsers:
+        for action in p._actions:
+            every.update(action.option_strings)
+            if action.option_strings and action.nargs is None and not isinstance(
+                action, (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._HelpAction)
+            ):
+                takes.update(action.option_strings)
+    return takes, every
+
+
+def _join_dash_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--band -1:100`` -> ``--band=-1:100``: argparse takes a value starting with '-'
+    for an option ("expected one argument"), so it never reaches the range check."""
+    takes, every = _value_options(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        word = argv[i]
+        if word in takes and i + 1 < len(argv) and argv[i + 1].startswith("-") and argv[i + 1] not in every \
+                and argv[i + 1] != "--" and not any(argv[i + 1].startswith(o + "=") for o in every):
+            out.append(f"{word}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(word)
+        i += 1
+    return out
+
+
+def _message(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"prsa: error: {text}".replace("prsa: error: prsa", "prsa")
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM (and SIGINT) in the main process: the KeyboardInterrupt path of every
+    command (finished work is kept, workers are stopped, the exit status is 130);
+    the flag of :mod:`mbs_models.interrupts` stops a running time integration."""
+    from mbs_models import interrupts
+
+    interrupts.request()
+    raise KeyboardInterrupt
+
+
+def _show_warning(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+    print(f"prsa: warning: {category.__name__}: {' '.join(str(message).split())}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``prsa`` console script; returns the exit status.
+
+    The one error boundary: :class:`~comparisons.runtime.errors.PrsaError` (input 2,
+    failed run 3, interrupt 130), design errors (2), interrupts (130), anything
+    else an internal error (1); each one line on stderr, the traceback only with
+    ``--debug``.
+    """
+    raw = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in raw
+    raw = [w for w in raw if w != "--debug"]
+    parser = build_parser()
+    # the models' dense matrices are small (<= ~1000): one BLAS thread is faster, and
+    # several threads spin-wait badly on a loaded machine (measured 20x slower)
+    import threadpoolctl
+
+    from comparisons.runtime.workers import keep_freed_memory
+
+    keep_freed_memory()  # the solvers' inner loops reuse freed arrays (comparisons.runtime.workers)
+    with threadpoolctl.threadpool_limits(1):
+        return _main(parser, raw, debug)
+
+
+def _main(parser: argparse.ArgumentParser, raw: list[str], debug: bool) -> int:
+    in_main_thread = _is_main_thread()
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)} if in_main_thread else {}
+    guard: StdoutGuard | None = None
+    try:
+        args = parser.parse_args(_join_dash_values(parser, raw))
+        args.debug = debug
+        args.argv = raw
+        args.contacts_given = any(a == "--contacts" or a.startswith("--contacts=") for a in raw)
+        if getattr(args, "json", False):
+            guard = StdoutGuard().__enter__()
+            args._guard = guard
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            status = args.handler(args)
+        return EXIT_OK if status is None else int(status)
+    except PrsaError as exc:
+        _report(exc, debug, f"prsa: {' '.join(str(exc).split())}" if isinstance(exc, RunInterrupted) else None)
+        return exc.exit_status
+    except ParameterError as exc:
+        _report(exc, debug)
+        return 2
+    except KeyboardInterrupt:
+        _report(None, debug, "prsa: interrupted")
+        return EXIT_INTERRUPTED
+    except MemoryError as exc:
+        _report(exc, debug, "prsa: error: out of memory; a smaller design or --contacts lumped:N needs less")
+        return RunFailed.exit_status
+    except Exception as exc:  # a bug: one line, the traceback with --debug
+        _report(exc, debug, f"prsa: internal error: {_one_line(exc)} (rerun with --debug for the traceback)")
+        return EXIT_INTERNAL
+    finally:
+        if guard is not None:
+            guard.__exit__(None, None, None)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _report(error: BaseException | None, debug: bool, line: str | None = None) -> None:
+    if debug and error is not None:
+        traceback.print_exception(error, file=sys.stderr)
+    print(line if line is not None else _message(error), file=sys.stderr)  # type: ignore[arg-type]
+    try:
+        sys.stderr.flush()
+    except (OSError, ValueError):  # pragma: no cover
+        pass
+
+
+def _is_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,3 @@
+"""The main job (``prsa report``): what it computes and how it is written (:mod:`.job`),
+and its sections, each built from typed results (:mod:`.sections`,
+:mod:`.hbm_sections`)."""

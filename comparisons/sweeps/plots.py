@@ -1,0 +1,131 @@
+"""Maps of a sweep (matplotlib, Agg): lines for one swept parameter, heat maps for two.
+
+One panel per mapped quantity of the job (:attr:`comparisons.sweeps.jobs.JobKind.map_columns`):
+f1, f2 and the Hertz axial stiffness, and for the FRF job the peak shift at the
+highest amplitude.  Failed points are gaps (lines) or blank cells (heat maps).
+A grid of three or more parameters is not drawn (the table has it all).
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+if TYPE_CHECKING:
+    from comparisons.sweeps.spec import SweepSpec
+
+log = logging.getLogger(__name__)
+
+_LABELS = {
+    "f1_hz": "f1, lowest elastic mode [Hz]",
+    "f2_hz": "f2, lowest axial mode [Hz]",
+    "axial_stiffness_n_per_um": "Hertz axial stiffness [N/µm]",
+    "series_tangent_stiffness_n_per_um": "series stiffness per thread [N/µm]",
+}
+_UNITS = (("_deg", "deg"), ("_rad", "rad"), ("_mm", "mm"), ("_m", "m"), ("_n", "N"))
+
+
+def quantity_label(column: str) -> str:
+    """Axis or colour-bar label of a result column."""
+    if column in _LABELS:
+        return _LABELS[column]
+    if column.endswith("_peak_shift_pct"):
+        mode = column.split("_", 1)[0].replace("mode", "mode ")
+        return f"{mode} peak shift [%]\n(highest vs smallest force)"
+    return column
+
+
+def parameter_label(name: str) -> str:
+    """``contact_angle_deg`` -> ``contact angle [deg]``."""
+    for suffix, unit in _UNITS:
+        if name.endswith(suffix):
+            return f"{name[: -len(suffix)].replace('_', ' ')} [{unit}]"
+    return name.replace("_", " ")
+
+
+def _column(rows: Sequence[dict[str, Any]], column: str, count: int) -> np.ndarray:
+    values = np.full(count, np.nan)
+    for row in rows:
+        value = row.get(column)
+        if row.get("status") == "done" and isinstance(value, (int, float)) and not isinstance(value, bool):
+            values[row["point"]] = float(value)
+    return values
+
+
+def plot_sweep(spec: "SweepSpec", rows: Sequence[dict[str, Any]], path: str | Path) -> Path | None:
+    """Write the sweep's maps to ``path`` (PNG); None when there is nothing to draw.
+
+    One swept parameter (or zipped lists, drawn against the first): lines.  Two
+    parameters on a grid: heat maps with the values in the cells (for up to 12 x
+    12 cells).  Three or more: no figure.
+    """
+    columns = [c for c in spec.kind.map_columns(spec.options) if not np.all(np.isnan(_column(rows, c, spec.point_count)))]
+    if not columns:
+        return None
+    if spec.combine == "zip" or len(spec.axes) == 1:
+        fig = _lines(spec, rows, columns)
+    elif len(spec.axes) == 2:
+        fig = _heat_maps(spec, rows, columns)
+    else:
+        log.info("no maps for a grid of %d parameters; the table has every point", len(spec.axes))
+        return None
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def _title(spec: "SweepSpec") -> str:
+    preset = f", preset {spec.preset}" if spec.preset else ""
+    return f"Sweep {spec.name}: job {spec.job}{preset}"
+
+
+def _lines(spec: "SweepSpec", rows: Sequence[dict[str, Any]], columns: list[str]) -> Any:
+    axis = spec.axes[0]
+    x = np.asarray(axis.values, dtype=float)
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.6), squeeze=False)
+    for ax, column in zip(axes[0], columns):
+        y = _column(rows, column, spec.point_count)
+        ax.plot(x, y, "o-", color="C0")
+        ax.set_xlabel(parameter_label(axis.name))
+        ax.set_ylabel(quantity_label(column), fontsize=9)
+        ax.grid(alpha=0.3)
+    others = [a.name for a in spec.axes[1:]]
+    suffix = f" (zipped with {', '.join(others)})" if others else ""
+    fig.suptitle(_title(spec) + suffix, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _heat_maps(spec: "SweepSpec", rows: Sequence[dict[str, Any]], columns: list[str]) -> Any:
+    a0, a1 = spec.axes
+    n0, n1 = len(a0.values), len(a1.values)
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.8 * len(columns), 4.2), squeeze=False)
+    for ax, column in zip(axes[0], columns):
+        grid = _column(rows, column, spec.point_count).reshape(n0, n1)  # point = i0 * n1 + i1
+        image = ax.pcolormesh(np.arange(n1 + 1) - 0.5, np.arange(n0 + 1) - 0.5, np.ma.masked_invalid(grid), cmap="viridis", shading="flat")
+        fig.colorbar(image, ax=ax, shrink=0.9).set_label(quantity_label(column), fontsize=8)
+        ax.set_xticks(range(n1), [f"{v:g}" for v in a1.values], rotation=45 if n1 > 6 else 0, fontsize=8)
+        ax.set_yticks(range(n0), [f"{v:g}" for v in a0.values], fontsize=8)
+        ax.set_xlabel(parameter_label(a1.name))
+        ax.set_ylabel(parameter_label(a0.name))
+        if n0 <= 12 and n1 <= 12:
+            finite = grid[np.isfinite(grid)]
+            middle = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+            for i in range(n0):
+                for j in range(n1):
+                    if np.isfinite(grid[i, j]):
+                        ax.text(j, i, f"{grid[i, j]:.4g}", ha="center", va="center", fontsize=7,
+                                color="black" if grid[i, j] > middle else "white")
+        ax.set_title(quantity_label(column), fontsize=9)
+    fig.suptitle(_title(spec), fontsize=10)
+    fig.tight_layout()
+    return fig

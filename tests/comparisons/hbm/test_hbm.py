@@ -1,0 +1,150 @@
+"""``prsa hbm`` on the PRSA: small-amplitude peaks against the linear FRF, the JSON
+interface, bad input, the describing-function FRF files."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from comparisons.cli.main import main
+from comparisons.hbm.solve import HBMSpec, run_hbm, sensor_rows
+from comparisons.frf.spec import model_options, plan_run
+from mbs_models.linear import build_linear_model
+from mbs_models.receptance import direct_receptance
+from mbs_models.design_files import design_to_toml
+from tests.reduced import REDUCED
+
+
+def _linear_peak(design, spec, plan) -> tuple[float, float]:
+    """Peak of the full (unreduced) linear model's receptance: a fine grid around the
+    mode, refined by a parabola in the three points around the maximum."""
+    model = build_linear_model(design, model_options(spec))
+    b, c = sensor_rows(model, plan, spec.force_z_m)
+    width = 3 * plan.damping_ratio * plan.linear_hz
+    f = np.linspace(plan.linear_hz - width, plan.linear_hz + width, 1201)
+    h = np.abs(direct_receptance(model, f, b, c))
+    i = int(np.argmax(h))
+    x, y = f[i - 1 : i + 2], h[i - 1 : i + 2]
+    a, bb, cc = np.polyfit(x - x[1], y, 2)
+    return float(x[1] - bb / (2 * a)), float(cc - bb**2 / (4 * a))
+
+
+@pytest.fixture(scope="module")
+def small_amplitude():
+    spec = HBMSpec(amplitudes_n=(1e-3,), backbones=False)
+    return spec, run_hbm(REDUCED, spec)
+
+
+def test_small_amplitude_peaks_equal_the_linear_frf(small_amplitude):
+    """At 1 mN the HB branch is the linear FRF: its peak frequency within 0.05 % of the
+    full linear model's receptance peak (independent: no reduction, direct solves) and
+    its amplitude within 0.5 %; no fold, every point stable, no contact opens."""
+    spec, result = small_amplitude
+    frf_spec = spec.frf_spec()
+    plans, _ = plan_run(REDUCED, frf_spec)
+    for plan in plans:
+        (branch,) = result.branches_of(plan.mode)
+        assert branch.branch.completed and not branch.branch.folds
+        assert bool(np.all(branch.branch.stable)) and float(np.max(branch.branch.open_fraction)) == 0.0
+        f_peak, h_peak = _linear_peak(REDUCED, frf_spec, plan)
+        peak = branch.branch.peak
+        assert peak.frequency_hz == pytest.approx(f_peak, rel=5e-4)
+        assert peak.response_amplitude / 1e-3 == pytest.approx(h_peak, rel=5e-3)
+
+
+def test_describing_function_frf_is_the_linear_receptance_at_small_amplitude(small_amplitude):
+    """The first harmonic per unit force (magnitude and phase) equals the linear
+    receptance on the branch's frequencies."""
+    spec, result = small_amplitude
+    plans, _ = plan_run(REDUCED, spec.frf_spec())
+    model = build_linear_model(REDUCED, model_options(spec.frf_spec()))
+    for plan in plans:
+        (branch,) = result.branches_of(plan.mode)
+        system = result.systems[plan.mode].system
+        h_hb = branch.first_harmonic_frf(system.output_row)
+        b, c = sensor_rows(model, plan, 0.0)
+        h_lin = direct_receptance(model, branch.frequency_hz, b, c)
+        assert np.max(np.abs(h_hb / h_lin - 1)) < 5e-3
+
+
+def test_cli_json_and_files(tmp_path, capsys):
+    params = tmp_path / "reduced.toml"
+    params.write_text(design_to_toml(REDUCED))
+    out = tmp_path / "hbm"
+    code = main(["hbm", "--params", str(params), "--modes", "1", "--amplitudes", "0.001,0.002", "--json", "--out", str(out)])
+    stdout, _ = capsys.readouterr()
+    assert code == 0
+    data = json.loads(stdout)
+    assert {"preset", "harmonics", "reduction", "linear_hz", "branches", "backbones"} <= set(data)
+    assert data["harmonics"] == 5 and data["reduction"] == 10 and data["preset"] == "study-calibrated"
+    branch = data["branches"][0]
+    assert {"mode", "label", "amplitude_n", "points", "peak", "folds", "contact_loss_onset_hz"} <= set(branch)
+    assert {"frequency_hz", "response_amplitude_um", "stable", "contact_open_fraction"} <= set(branch["points"][0])
+    assert {"frequency_hz", "response_amplitude_um"} <= set(branch["peak"]) and branch["contact_loss_onset_hz"] is None
+    assert [b["amplitude_n"] for b in data["branches"]] == [0.001, 0.002]
+    (backbone,) = data["backbones"]
+    assert {"mode", "label", "points"} <= set(backbone) and backbone["points"]
+    for name in ("hbm.json", "hbm.png", "hbm_branches.csv", "hbm_frf.csv", "hbm.uff"):
+        assert (out / name).stat().st_size > 0, name
+    from comparisons.measured.files import read_frf_file
+
+    records = read_frf_file(out / "hbm.uff")
+    assert len(records) == 2 and records[0].channel == "lateral"
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["--harmonics", "0"], "--harmonics"),
+        (["--harmonics", "65"], "--harmonics"),
+        (["--reduction", "0"], "--reduction"),
+        (["--reduction", "1000"], "--reduction"),
+        (["--band", "300:100"], "--band"),
+        (["--amplitudes", "-3"], "--amplitudes"),
+        (["--modes", "3"], "--modes"),
+        (["--contacts", "lumped:0"], "--contacts"),
+        (["--preset", "nope"], "preset"),
+    ],
+)
+def test_bad_input_exits_2_before_solving(capsys, argv, fragment):
+    code = main(["hbm", *argv])
+    _, err = capsys.readouterr()
+    assert code == 2 and fragment in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_branch_that_cannot_start_is_reported_not_raised():
+    """An amplitude far beyond contact loss: the run returns the branch with
+    completed=False, where it stopped and why (no exception)."""
+    result = run_hbm(REDUCED, HBMSpec(modes=1, amplitudes_n=(1e4,), backbones=False))
+    (branch,) = result.branches
+    assert not branch.branch.completed and branch.branch.message
+    assert math.isfinite(branch.branch.stop_omega_rad_s)
+    assert branch.to_dict()["completed"] is False
+
+
+def test_worker_processes_give_exactly_the_one_process_result():
+    """Branches and backbones solved in 2 worker processes equal the one-process run
+    bit for bit (each task is the same function of the same inputs), in the same order."""
+    spec = HBMSpec(modes=2, harmonics=3)
+    here = run_hbm(REDUCED, spec)
+    pooled = run_hbm(REDUCED, replace(spec, workers=2))
+    assert [(b.mode, b.amplitude_n) for b in pooled.branches] == [(b.mode, b.amplitude_n) for b in here.branches]
+    assert [b.mode for b in pooled.backbones] == [b.mode for b in here.backbones] == [1, 2]
+    for a, b in zip(here.branches, pooled.branches):
+        np.testing.assert_array_equal(a.branch.coefficients, b.branch.coefficients)
+        np.testing.assert_array_equal(a.branch.stable, b.branch.stable)
+    for a, b in zip(here.backbones, pooled.backbones):
+        np.testing.assert_array_equal(a.backbone.coefficients, b.backbone.coefficients)
+    assert any(np.any(b.branch.open_fraction > 0) for b in here.branches)  # the nonlinear regime is exercised
+
+
+def test_workers_out_of_range_exit_2(capsys):
+    code = main(["hbm", "--workers", "0"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--workers" in err
+    with pytest.raises(ValueError, match="workers"):
+        HBMSpec(workers=0)
