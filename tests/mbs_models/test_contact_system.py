@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from mbs_models.contact_system import contact_system, receptance, reduce_contact_system, tangent_matrices
-from mbs_models.linear import build_linear_model, direct_receptance, solve_modes
+from mbs_models.linear import build_linear_model, solve_modes
+from mbs_models.receptance import direct_receptance
 from mbs_models.presets import get_preset
 from tests.reduced import REDUCED
 

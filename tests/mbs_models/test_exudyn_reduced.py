@@ -186,8 +186,9 @@ def test_full_size_contact_loss_sweep_within_the_targets() -> None:
     both models, as prsa frf runs them (the reduced screw at its Newton tolerance, the
     beam at 1e-6): first-harmonic amplitude within 2 %, contact-loss onset within 0.5 %
     (benchmark, full rate: 0.13 % and 0)."""
-    from comparisons.runs import FRFRunSpec, plan_run, run_job
-    from mbs_models.parameters import design_to_toml
+    from comparisons.frf.spec import FRFRunSpec, plan_run
+    from comparisons.frf.jobs import run_job
+    from mbs_models.design_files import design_to_toml
 
     design = PRSADesign()
     common = {"directions": ("down",), "rate_factor": 2.0}

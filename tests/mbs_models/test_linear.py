@@ -9,15 +9,9 @@ import scipy.linalg
 
 from contact_laws import Material, assembly_stiffness
 from mbs_models import PRSADesign
-from mbs_models.linear import (
-    build_linear_model,
-    default_added_mass_kg,
-    direct_receptance,
-    modal_damping_ratios,
-    modal_receptance,
-    rigid_screw_support_matrix,
-    solve_modes,
-)
+from mbs_models.linear import build_linear_model, default_added_mass_kg, solve_modes
+from mbs_models.receptance import direct_receptance, modal_damping_ratios, modal_receptance
+from mbs_models.contact_loss import rigid_screw_support_matrix
 from mbs_models.mesh import MeshSpec, screw_mesh
 from mbs_models.options import DampingSpec, ModelOptions
 
@@ -179,7 +173,8 @@ def test_contact_loss_force_against_the_single_mode_closed_form():
     off resonance (1 % allowed); a factor-two error (e.g. a doubled estimate) fails."""
     from mbs_models.contact_system import preload_approach_m
     from mbs_models.contacts import contact_law_set
-    from mbs_models.linear import contact_approach_maps, contact_loss_force_n, modal_damping_ratios
+    from mbs_models.contact_loss import contact_approach_maps, contact_loss_force_n
+    from mbs_models.receptance import modal_damping_ratios
     from mbs_models.presets import get_preset
 
     options = get_preset("study-calibrated").options_for("roller").at_contact_fidelity(15)

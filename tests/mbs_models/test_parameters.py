@@ -5,14 +5,9 @@ import math
 import pytest
 
 from contact_laws import Material
-from mbs_models.parameters import (
-    ParameterError,
-    PRSADesign,
-    design_from_dict,
-    geometry_inconsistencies,
-    load_design,
-    save_design,
-)
+from mbs_models.parameter_ranges import ParameterError
+from mbs_models.parameters import PRSADesign, geometry_inconsistencies
+from mbs_models.design_files import design_from_dict, load_design, save_design
 
 
 def test_defaults_are_table_1():

@@ -13,7 +13,8 @@ import pytest
 from contact_laws import ContactLawSet, assembly_stiffness
 from mbs_models import PRSADesign
 from mbs_models.contacts import build_contacts, contact_law_set
-from mbs_models.linear import build_linear_model, contact_loss_force_n, rigid_screw_support_matrix, solve_modes
+from mbs_models.linear import build_linear_model, solve_modes
+from mbs_models.contact_loss import contact_loss_force_n, rigid_screw_support_matrix
 from mbs_models.options import ModelOptions
 from mbs_models.presets import get_preset
 

@@ -9,16 +9,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from comparisons.cli import main
-from mbs_models.parameters import RANGES, ParameterError, PRSADesign, design_from_dict
+from comparisons.cli.main import main
+from mbs_models.parameter_ranges import RANGES, ParameterError
+from mbs_models.parameters import PRSADesign
+from mbs_models.design_files import design_from_dict
 from mbs_models.presets import get_preset
-from mbs_models.validation import (
-    MAX_LINEAR_DOF,
-    check_model_size,
-    contact_angle_limit_rad,
-    linear_model_dof,
-    roller_radius_limit_m,
-)
+from mbs_models.validation import MAX_LINEAR_DOF, check_model_size, linear_model_dof
+from mbs_models.parameters import contact_angle_limit_rad, roller_radius_limit_m
 
 
 def test_table_1_and_the_study_grids_are_valid():

@@ -2,9 +2,9 @@
 
     m x'' + c x' + k (delta0 + x)_+^1.5 = F0 + A cos(Omega t)
 
-defaults of comparisons/verify.py: m = 1 kg, k = 1e10 N/m^1.5, F0 = 100 N (delta0 = 4.64 um,
+defaults of comparisons/studies/verify.py: m = 1 kg, k = 1e10 N/m^1.5, F0 = 100 N (delta0 = 4.64 um,
 f0 = 904.8 Hz), c = 2 zeta m w0 with zeta = 1 %, all damping in the contact law.
-Backbone (Lindstedt-Poincare, comparisons/nonlinear.py): f / f0 = 1 - (A / delta0)^2 / 24.
+Backbone (Lindstedt-Poincare, comparisons/frf/nonlinear.py): f / f0 = 1 - (A / delta0)^2 / 24.
 """
 
 import math
