@@ -11,6 +11,10 @@
   fit of its peak.
 * :func:`generalized_alpha_frequency_error`: the relative frequency error of
   Exudyn's generalized-alpha scheme for an undamped oscillator.
+* :data:`SIZES`, :func:`benchmark_size`, :func:`size_keys`: the sizes of every
+  benchmark: ``full`` (the figures of ``results.json``), ``quick`` (shorter runs)
+  and ``tiny`` (the smallest runs that go through the same code, for the test
+  suite: :data:`TINY_DESIGN`, :data:`TINY_DAMPING`, :meth:`Fidelity.fitted`).
 """
 
 from __future__ import annotations
@@ -19,9 +23,9 @@ import math
 import resource
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -31,7 +35,7 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
 
 from mbs_models.mesh import MeshSpec  # noqa: E402
 from mbs_models.integrator import generalized_alpha_frequency_error  # noqa: E402,F401
-from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DEFAULT_SCREW_MODES, ModelOptions  # noqa: E402
+from mbs_models.options import DEFAULT_LUMPED_CONTACTS, DEFAULT_SCREW_MODES, DampingSpec, ModelOptions  # noqa: E402
 from comparisons.frf.spec import FRFRunSpec  # noqa: E402
 from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
@@ -41,6 +45,55 @@ PRESET = "study-calibrated"
 FORCE_DIRECTION = (math.sqrt(0.5), 0.0, math.sqrt(0.5))
 #: The frequency up to which the time step must keep peaks within 0.5 % [Hz].
 ACCURACY_LIMIT_HZ = 1000.0
+
+Size = Literal["full", "quick", "tiny"]
+#: The sizes of every benchmark: ``full`` gives the figures of ``results.json``;
+#: ``quick`` shortens the runs (fewer steps and repetitions, faster sweeps);
+#: ``tiny`` is the smallest run through the same functions, result types and JSON
+#: keys (a few seconds; the test suite runs every benchmark at this size, so that
+#: none can break unnoticed).  Its figures are no benchmark figures.
+SIZES: tuple[Size, ...] = ("full", "quick", "tiny")
+
+#: The tiny size's design: the reduced design of the tests (``tests/reduced.py``),
+#: 5 threads per roller on a 2 mm roller, 28 screw nodes, 110 contacts (per thread).
+TINY_DESIGN = replace(PRSADesign(), threads_per_roller=5, roller_length_m=2e-3)
+#: The tiny size's damping where a benchmark sweeps: about 11 % in both modes instead of
+#: about 1 % for the tiny design with the preset's damping.  The sweep rate goes with
+#: zeta^2 and the band (:data:`TINY_BAND_FRACTION`) with zeta, so a sweep takes about
+#: 500 steps at omega h = 0.5 (60 000 at 1 % and omega h = 0.15).
+TINY_DAMPING = DampingSpec(rayleigh_mass_per_s=300.0, contact_damping_ratio=0.10, contact_reference_hz=300.0)
+#: The tiny size's band around each mode, +-25 % (+-12 % elsewhere): 2.3 half-power
+#: half-widths of the tiny damping, as +-12 % at 5 % (which the single-mode fit needs).
+TINY_BAND_FRACTION = 0.25
+#: The tiny size's time step of the sweeps that are not about the time step,
+#: ``omega h`` at the band's top (0.15 elsewhere): 3.3 x fewer steps; the largest that
+#: still identifies both tiny modes (1.0 loses the axial one at 5 % damping).
+TINY_OMEGA_H = 0.5
+#: The tiny size's contact-loss amplitude as a fraction of the axial mode's linear
+#: contact-loss estimate (elsewhere the highest default amplitude, 1.0 x): 1400 N, where
+#: contacts open in the up and the down sweep of the tiny damped design (not at 0.8 x,
+#: 1300 N) without the step cuts and Newton iterations of its impacts at 0.9 x and above
+#: (half the cost of the contact-loss sweeps at 0.9 x).
+TINY_LOSS_FRACTION = 0.85
+
+
+def benchmark_size(size: "Size | bool") -> Size:
+    """``size`` checked (``True`` / ``False``: the former ``quick`` flag, ``quick`` / ``full``)."""
+    if isinstance(size, bool):
+        return "quick" if size else "full"
+    if size not in SIZES:
+        raise ValueError(f"unknown benchmark size {size!r}; known: {', '.join(SIZES)}")
+    return size
+
+
+def size_keys(size: Size) -> dict[str, Any]:
+    """The keys that mark a result's size (in every benchmark's JSON, at every size)."""
+    return {"size": size, "quick": size == "quick", "tiny": size == "tiny"}
+
+
+def size_design(size: Size) -> PRSADesign:
+    """The design a benchmark models at ``size``: the default design, or :data:`TINY_DESIGN`."""
+    return TINY_DESIGN if size == "tiny" else PRSADesign()
 
 
 @dataclass(frozen=True)
@@ -62,6 +115,16 @@ class Fidelity:
     def time_step_s(self, frequency_hz: float = ACCURACY_LIMIT_HZ) -> float:
         """``omega_h / (2 pi f)``: the step at which ``omega h = omega_h`` at ``f``."""
         return self.omega_h / (2.0 * math.pi * frequency_hz)
+
+    def fitted(self, design: PRSADesign) -> "Fidelity":
+        """This fidelity with at most the design's threads per roller as lumped contacts
+        and zone groups (as ``prsa frf`` fits its default, :func:`comparisons.frf.spec.fitted_spec`):
+        the tiny design's 5 threads take N = 5 where the default design takes 15."""
+        cap = design.threads_per_roller
+        lumped = None if self.lumped_contacts is None else min(self.lumped_contacts, cap)
+        zones = None if self.zone_groups is None else min(self.zone_groups, cap)
+        return self if (lumped, zones) == (self.lumped_contacts, self.zone_groups) else \
+            replace(self, lumped_contacts=lumped, zone_groups=zones)
 
     def label(self) -> str:
         contacts = "per-thread" if self.lumped_contacts is None else f"N={self.lumped_contacts}"
@@ -111,15 +174,17 @@ def build_model(
     direction: tuple[float, float, float] = FORCE_DIRECTION,
     design: PRSADesign | None = None,
     preload: bool = True,
+    damping: DampingSpec | None = None,
 ) -> Any:
-    """Exudyn model of the FRF runs at ``fidelity`` with a force at the screw end z = 0."""
+    """Exudyn model of the FRF runs at ``fidelity`` with a force at the screw end z = 0
+    (``damping``: instead of the preset's)."""
     from mbs_models.exudyn import Actuation, build_exudyn_model, solve_preload
 
     design = PRSADesign() if design is None else design
     actuation = None if force is None else Actuation(force, z_m=0.0, direction=tuple(direction))
     model = build_exudyn_model(
         design,
-        exudyn_options(fidelity),
+        exudyn_options(fidelity) if damping is None else exudyn_options(fidelity, damping=damping),
         contact_law=contact_law,  # type: ignore[arg-type]
         actuation=actuation,
         user_function=fidelity.user_function,  # type: ignore[arg-type]
@@ -160,15 +225,25 @@ def marginal_ms_per_step(
     }
 
 
-def sweep_plans(omega_h: float, modes: int = 2) -> list[Any]:
+def sweep_plans(omega_h: float, modes: int = 2, size: Size = "full") -> list[Any]:
     """The default ``prsa frf`` run's plans of the first two modes (linear model of
     the preset, per-thread contacts): bands, rates, tails, force directions and
-    amplitudes, with the time step ``omega_h``; one up sweep per mode."""
+    amplitudes, with the time step ``omega_h``; one up sweep per mode.  ``tiny``:
+    the plans of :data:`TINY_DESIGN` with :data:`TINY_DAMPING` (:func:`tiny_spec_changes`)."""
     from comparisons.frf.spec import FRFRunSpec, plan_run
 
-    spec = FRFRunSpec(preset=PRESET, directions=("up",), modes=modes, lumped_contacts=None, omega_h=omega_h)
-    plans, _ = plan_run(PRSADesign(), spec)
+    spec = FRFRunSpec(preset=PRESET, directions=("up",), modes=modes, lumped_contacts=None, omega_h=omega_h,
+                      **tiny_spec_changes(size))
+    plans, _ = plan_run(size_design(size), spec)
     return plans
+
+
+def tiny_spec_changes(size: Size) -> dict[str, Any]:
+    """The ``FRFRunSpec`` fields a ``tiny`` benchmark changes where it sweeps:
+    :data:`TINY_DAMPING` and :data:`TINY_BAND_FRACTION` (the sweep rate stays
+    ``2 (zeta f)^2``: twice as fast, the tiny records hold too few FFT bins for the
+    single-mode fit); nothing at the other sizes."""
+    return {"damping": TINY_DAMPING, "band_fraction": TINY_BAND_FRACTION} if size == "tiny" else {}
 
 
 def plan_direction(plan: Any) -> tuple[float, float, float]:

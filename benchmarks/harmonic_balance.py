@@ -1,6 +1,6 @@
 """Measurements of the harmonic balance (mbs_models.steady_state) quoted in docs/harmonic_balance.md.
 
-    python benchmarks/harmonic_balance.py [--only convergence|time-domain|timing] [--print]
+    python benchmarks/harmonic_balance.py [--only convergence|time-domain|timing] [--print] [--tiny] [--out FILE]
 
 1. **convergence**: the Hertz oscillator (comparisons/studies/verify.py defaults, 1 % damping) at
    A = 0.03 F0, where the contact opens near the resonance: peak, upper fold and
@@ -14,6 +14,11 @@
    over about 100 points, with and without Hill stability, one BLAS thread.
 
 Writes ``benchmarks/harmonic_balance.json``; about 2-3 minutes on one core.
+
+``--tiny`` (the test suite's size, :func:`measure` ``(size="tiny")``): the same three
+sections with H = 5 at the default N_t against a coarser reference (H = 8, N_t = 256),
+two points of 12 periods in the time domain, and a synthetic model of R = 5, n_c = 30
+(:data:`SIZES`); seconds, written only to ``--out`` (never ``harmonic_balance.json``).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -33,6 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from benchmarks.common import Size, benchmark_size, size_keys  # noqa: E402
 from mbs_models.steady_state import ContinuationOptions, frequency_response, linear_modes, solve_periodic  # noqa: E402
 from mbs_models.steady_state.examples import (  # noqa: E402
     hertz_natural_rad_s,
@@ -47,6 +54,17 @@ W0 = hertz_natural_rad_s(MASS, K, F0)
 LEVEL = 0.03
 BAND = (0.8 * W0, 1.05 * W0)
 OUT = Path(__file__).with_name("harmonic_balance.json")
+#: Per size (``quick`` is ``full``): the convergence reference (H, N_t), its H and N_t;
+#: the time-domain points (omega / omega_0) and periods; the synthetic model (R, n_c)
+#: and its (H, stability) cases.
+SIZES: dict[str, dict[str, Any]] = {
+    "full": {"reference": (24, 4096), "harmonics": (3, 5, 8, 12, 20), "samples": (None, 256, 1024),
+             "ratios": (0.85, 0.935, 0.95, 0.965, 1.0, 1.03), "periods": 60,
+             "synthetic": (20, 330), "cases": ((5, False), (5, True), (8, False))},
+    "tiny": {"reference": (8, 256), "harmonics": (5,), "samples": (None,),
+             "ratios": (0.85, 1.0), "periods": 12, "synthetic": (5, 30), "cases": ((3, False), (3, True))},
+}
+SIZES["quick"] = SIZES["full"]
 
 
 def _summary(branch, seconds):
@@ -65,15 +83,16 @@ def _summary(branch, seconds):
     }
 
 
-def convergence():
+def convergence(size: Size = "full"):
+    sizes = SIZES[size]
     rows = []
     for law in ("viscous", "hunt-crossley"):
         system = hertz_oscillator(law)
         start = time.perf_counter()
-        ref = frequency_response(system, LEVEL * F0, BAND, 24, 4096, stability=False)
+        ref = frequency_response(system, LEVEL * F0, BAND, *sizes["reference"], stability=False)
         reference = _summary(ref, time.perf_counter() - start)
-        for harmonics in (3, 5, 8, 12, 20):
-            for samples in (None, 256, 1024):
+        for harmonics in sizes["harmonics"]:
+            for samples in sizes["samples"]:
                 for corrected in ((True, False) if law == "viscous" else (True,)):
                     start = time.perf_counter()
                     b = frequency_response(system, LEVEL * F0, BAND, harmonics, samples, stability=False,
@@ -116,12 +135,13 @@ def _time_domain_amplitude(law, omega, coefficients, harmonics, periods=60):
     return math.hypot(2 * np.mean(x * np.cos(omega * t)), 2 * np.mean(x * np.sin(omega * t)))
 
 
-def time_domain():
+def time_domain(size: Size = "full"):
+    sizes = SIZES[size]
     rows = []
     for law in ("viscous", "hunt-crossley"):
         system = hertz_oscillator(law)
         branch = frequency_response(system, LEVEL * F0, BAND, 5)
-        for ratio in (0.85, 0.935, 0.95, 0.965, 1.0, 1.03):
+        for ratio in sizes["ratios"]:
             omega = ratio * W0
             for i in range(branch.point_count - 1):
                 a, b = branch.omega_rad_s[i], branch.omega_rad_s[i + 1]
@@ -134,7 +154,7 @@ def time_domain():
                 guess12[:11] = hb5.coefficients
                 hb12 = solve_periodic(system, omega, LEVEL * F0, 12, 512, guess=guess12)
                 start = time.perf_counter()
-                simulated = _time_domain_amplitude(law, omega, hb12.coefficients, 12)
+                simulated = _time_domain_amplitude(law, omega, hb12.coefficients, 12, sizes["periods"])
                 rows.append({
                     "law": law, "omega_ratio": ratio, "open": hb5.open_fraction > 0,
                     "hb_h5_over_delta0": hb5.response_amplitude / DELTA0,
@@ -147,7 +167,8 @@ def time_domain():
     return rows
 
 
-def timing():
+def timing(size: Size = "full"):
+    sizes = SIZES[size]
     rows = []
     for law in ("viscous", "hunt-crossley"):
         system = hertz_oscillator(law)
@@ -157,15 +178,16 @@ def timing():
             rows.append({"case": "hertz-oscillator", "law": law, "R": 1, "n_c": 1, "harmonics": 5,
                          "time_samples": b.time_samples, "stability": stability, "points": b.point_count,
                          "completed": b.completed, "seconds": round(time.perf_counter() - start, 3)})
+    reduction, contacts = sizes["synthetic"]
     for law in ("viscous", "hunt-crossley"):
-        system = synthetic_contact_system(20, 330, seed=0, law=law)
+        system = synthetic_contact_system(reduction, contacts, seed=0, law=law)
         omega, _ = linear_modes(system)
         band = (0.9 * omega[0], 1.1 * omega[0])
-        for harmonics, stability in ((5, False), (5, True), (8, False)):
+        for harmonics, stability in sizes["cases"]:
             options = ContinuationOptions(max_step=0.05)
             start = time.perf_counter()
             b = frequency_response(system, 300.0, band, harmonics, stability=stability, options=options)
-            rows.append({"case": "synthetic", "law": law, "R": 20, "n_c": 330, "harmonics": harmonics,
+            rows.append({"case": "synthetic", "law": law, "R": reduction, "n_c": contacts, "harmonics": harmonics,
                          "time_samples": b.time_samples, "stability": stability, "points": b.point_count,
                          "completed": b.completed, "message": b.message, "max_open_fraction": float(b.open_fraction.max()),
                          "folds": len(b.folds), "newton_iterations_total": int(b.newton_iterations.sum()),
@@ -176,20 +198,36 @@ def timing():
 SECTIONS = {"convergence": convergence, "time-domain": time_domain, "timing": timing}
 
 
+def measure(size: Size | bool = "full", only: str | None = None, results: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The sections (or the section ``only``) at ``size``; ``results``: earlier ones it updates."""
+    size = benchmark_size(size)
+    results = {} if results is None else results
+    with threadpool_limits(1):
+        for name, run in SECTIONS.items():
+            if only and name != only:
+                continue
+            start = time.perf_counter()
+            results[name] = run(size)
+            print(f"{name}: {time.perf_counter() - start:.1f} s", flush=True)
+    results.update(size_keys(size))
+    return results
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", choices=sorted(SECTIONS))
     parser.add_argument("--print", action="store_true", help="print the JSON")
+    parser.add_argument("--tiny", action="store_true", help="the tiny size (about a second; written only to --out)")
+    parser.add_argument("--out", type=Path, default=None, help=f"results file (default {OUT}; --tiny: none)")
     args = parser.parse_args()
-    results = json.loads(OUT.read_text()) if OUT.exists() else {}
-    with threadpool_limits(1):
-        for name, run in SECTIONS.items():
-            if args.only and name != args.only:
-                continue
-            start = time.perf_counter()
-            results[name] = run()
-            print(f"{name}: {time.perf_counter() - start:.1f} s", flush=True)
-    OUT.write_text(json.dumps(results, indent=1, default=float) + "\n")
+    size: Size = "tiny" if args.tiny else "full"
+    out = args.out if args.out is not None else (None if args.tiny else OUT)
+    results = json.loads(out.read_text()) if (out is not None and out.exists()) else {}
+    if results.get("size", "full") != size:
+        results = {}  # never mix the sizes in one file
+    results = measure(size, args.only, results)
+    if out is not None:
+        out.write_text(json.dumps(results, indent=1, default=float) + "\n")
     if args.print:
         print(json.dumps(results, indent=1, default=float))
 

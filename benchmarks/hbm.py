@@ -7,7 +7,9 @@
 * its ratio to the default ``prsa frf`` run measured in the same ``benchmarks/run.py``
   invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- target >= 10.
 
-``--quick``: one mode (f2, the axial mode) only.
+``--quick``: one mode (f2, the axial mode) only.  ``tiny``: :data:`benchmarks.common.TINY_DESIGN`,
+f1 only at its highest default amplitude (a branch with folds) and its backbone, H = 3,
+R = 4, in the library and through the command line (``--params`` the tiny design).
 """
 
 from __future__ import annotations
@@ -16,11 +18,12 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks.common import peak_rss_mb
+from benchmarks.common import TINY_DESIGN, Size, benchmark_size, peak_rss_mb, size_keys
 
 TARGET_BRANCH_S = 5.0
 TARGET_RUN_S = 30.0
@@ -31,19 +34,37 @@ def _prsa() -> list[str]:
     return [sys.executable, "-m", "comparisons.cli.main"]
 
 
-def measure(quick: bool = False) -> dict[str, Any]:
+#: The tiny size's harmonics and reduction (the defaults: 5 and 10).
+TINY_HARMONICS, TINY_REDUCTION = 3, 4
+
+
+def _tiny_spec() -> Any:
+    """The tiny size's run: f1 of the tiny design at its highest default amplitude."""
+    from comparisons.frf.spec import plan_run
+    from comparisons.hbm.solve import HBMSpec
+
+    spec = HBMSpec(modes=1, harmonics=TINY_HARMONICS, reduction=TINY_REDUCTION)
+    (plan,), _ = plan_run(TINY_DESIGN, spec.frf_spec())
+    return HBMSpec(modes=1, harmonics=TINY_HARMONICS, reduction=TINY_REDUCTION, amplitudes_n=(max(plan.amplitudes_n),))
+
+
+def measure(size: Size | bool = "full") -> dict[str, Any]:
     from comparisons.hbm.solve import HBMSpec, run_hbm
+    from mbs_models.design_files import design_to_toml
     from mbs_models.parameters import PRSADesign
 
     import threadpoolctl
 
     from comparisons.runtime.workers import keep_freed_memory
 
+    size = benchmark_size(size)
+    quick = size == "quick"
     keep_freed_memory()  # as prsa's entry point does
-    spec = HBMSpec(modes=2)  # one process: the branch times without a second worker beside them
+    # one process: the branch times without a second worker beside them
+    spec, design = (_tiny_spec(), TINY_DESIGN) if size == "tiny" else (HBMSpec(modes=2), PRSADesign())
     with threadpoolctl.threadpool_limits(1):
         started = time.perf_counter()
-        result = run_hbm(PRSADesign(), spec)
+        result = run_hbm(design, spec)
         library_s = time.perf_counter() - started
     branches = [
         {"mode": b.mode, "label": b.label, "amplitude_n": b.amplitude_n, "wall_s": b.wall_s, "points": int(b.frequency_hz.size),
@@ -53,12 +74,22 @@ def measure(quick: bool = False) -> dict[str, Any]:
     backbones = [{"mode": b.mode, "label": b.label, "wall_s": b.wall_s, "points": int(b.frequency_hz.size),
                   "completed": bool(b.backbone.completed)} for b in result.backbones]
     argv = ["hbm", "--json"] + (["--modes", "1"] if quick else [])
-    started = time.perf_counter()
-    proc = subprocess.run(_prsa() + argv, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
-    cli_s = time.perf_counter() - started
+    with tempfile.TemporaryDirectory(prefix="prsa-hbm-bench-") as folder:
+        extra: list[str] = []
+        if size == "tiny":
+            params = Path(folder) / "tiny.toml"
+            params.write_text(design_to_toml(TINY_DESIGN))
+            argv += ["--modes", "1", "--amplitudes", ",".join(f"{a:g}" for a in spec.amplitudes_n),
+                     "--harmonics", str(spec.harmonics), "--reduction", str(spec.reduction)]
+            extra = ["--params", str(params)]
+        started = time.perf_counter()
+        proc = subprocess.run(_prsa() + argv + extra, capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+        cli_s = time.perf_counter() - started
     if proc.returncode != 0:
         raise RuntimeError(f"prsa hbm failed ({proc.returncode}): {proc.stderr[-2000:]}")
     json.loads(proc.stdout)  # exactly one JSON object
+    if size == "tiny":
+        argv += ["--params", "TINY.toml"]
     worst = max(b["wall_s"] for b in branches)
     return {
         "branches": branches,
@@ -79,6 +110,6 @@ def measure(quick: bool = False) -> dict[str, Any]:
         "contacts": result.contacts,
         "cpu_count": os.cpu_count(),
         "load_average_1min": os.getloadavg()[0],
-        "quick": quick,
+        **size_keys(size),
         "peak_rss_mb": peak_rss_mb(),
     }

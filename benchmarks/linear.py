@@ -3,7 +3,10 @@
 Targets (issue "Linear finite-element eigen-model"): one 490-DOF eigen-solve well
 under 50 ms; both parameter studies together under 2 s.
 
-    python benchmarks/linear.py [--json]
+    python benchmarks/linear.py [--json] [--quick | --tiny]
+
+Sizes: the model and the studies are the same at every size (they take about a
+second); only the repetitions of the eigen-solve change (:data:`REPEATS`).
 """
 
 from __future__ import annotations
@@ -11,15 +14,25 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
+from pathlib import Path
 
-from comparisons.studies.parameter_study import parameter_study
-from mbs_models import PRSADesign
-from mbs_models.linear import build_linear_model, solve_modes
-from mbs_models.presets import get_preset
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # run as a script from anywhere
+    sys.path.insert(0, str(ROOT))
+
+from benchmarks.common import Size  # noqa: E402
+from comparisons.studies.parameter_study import parameter_study  # noqa: E402
+from mbs_models import PRSADesign  # noqa: E402
+from mbs_models.linear import build_linear_model, solve_modes  # noqa: E402
+from mbs_models.presets import get_preset  # noqa: E402
+
+#: Repetitions of the eigen-solve per size.
+REPEATS: dict[Size, int] = {"full": 20, "quick": 5, "tiny": 2}
 
 
-def measure(repeats: int = 20) -> dict[str, float]:
+def measure(repeats: int = REPEATS["full"]) -> dict[str, float]:
     design = PRSADesign()
     options = get_preset("study").options
     model = build_linear_model(design, options)
@@ -49,8 +62,11 @@ def measure(repeats: int = 20) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
+    sizes = parser.add_mutually_exclusive_group()
+    sizes.add_argument("--quick", action="store_true", help=f"{REPEATS['quick']} repetitions")
+    sizes.add_argument("--tiny", action="store_true", help=f"{REPEATS['tiny']} repetitions (the test suite's size)")
     args = parser.parse_args()
-    result = measure()
+    result = measure(REPEATS["tiny" if args.tiny else "quick" if args.quick else "full"])
     if args.json:
         print(json.dumps(result))
     else:

@@ -9,6 +9,12 @@ Each function returns one JSON object (see docs/performance.md for the keys).
   keeps peaks within 0.5 % up to 1 kHz, per-thread and default fidelity.
 * :func:`frf_default`: wall time of the default ``prsa frf`` run, and of the run
   with the beam screw (the default before the reduced screw) in the same benchmark.
+
+Sizes (:data:`benchmarks.common.SIZES`): ``quick`` runs fewer steps (``prsa frf``:
+one amplitude of 1 N, up sweeps only); ``tiny`` models :data:`benchmarks.common.TINY_DESIGN`
+at the fidelities fitted to its 5 threads, over :data:`STEPS` ``["tiny"]`` steps, and
+runs ``prsa frf --params`` :data:`TINY_FRF_DESIGN` for one up sweep of f1 at its smallest
+default amplitude, over a narrow band around it (:func:`tiny_frf_options`).
 """
 
 from __future__ import annotations
@@ -32,16 +38,31 @@ from benchmarks.common import (
     DEFAULT_FIDELITY,
     REFERENCE_FIDELITY,
     Fidelity,
+    Size,
     Timer,
+    benchmark_size,
     build_model,
     generalized_alpha_frequency_error,
     marginal_ms_per_step,
     omega_h_for_error,
     peak_rss_mb,
+    size_design,
+    size_keys,
 )
+from mbs_models.parameters import PRSADesign
 
 #: Time step of the per-step cost benchmark [s] (fixed, so that runs of different versions compare).
 STEP_COST_TIME_STEP_S = 2.0e-5
+#: The two run lengths of a marginal cost per step, per size (``tiny``: 200 steps
+#: apart, enough to keep the difference well above the timing noise of the tiny models).
+STEPS: dict[str, tuple[int, int]] = {"full": (200, 2000), "quick": (100, 500), "tiny": (10, 210)}
+#: The design of the tiny ``prsa frf`` runs (``prsa frf`` takes no damping, so the sweep
+#: is shortened through the design): the default design with a 0.4 m screw, the nut in
+#: its middle.  Same model sizes (306 / 96 coordinates, 330 contacts); its swing mode at
+#: 103 Hz has 3.4 % damping from the preset's mass-proportional damping (the default
+#: design's at 182 Hz: 1.9 %), and a sweep's steps go with 1 / zeta: about 4400 steps
+#: over the narrow band instead of 7700 (the default run: 208 000).
+TINY_FRF_DESIGN = replace(PRSADesign(), screw_length_m=0.4, nut_centre_m=0.2)
 
 
 def _sine(amplitude_n: float = 20.0, frequency_hz: float = 800.0) -> Any:
@@ -49,9 +70,12 @@ def _sine(amplitude_n: float = 20.0, frequency_hz: float = 800.0) -> Any:
     return lambda t: amplitude_n * math.sin(omega * t)
 
 
-def _cost(fidelity: Fidelity, law: str, time_step_s: float, steps: tuple[int, int]) -> dict[str, Any]:
+def _cost(fidelity: Fidelity, law: str, time_step_s: float, steps: tuple[int, int],
+          design: PRSADesign | None = None) -> dict[str, Any]:
+    design = PRSADesign() if design is None else design
+    fidelity = fidelity.fitted(design)
     with Timer() as setup:
-        model = build_model(fidelity, contact_law=law, force=_sine())
+        model = build_model(fidelity, contact_law=law, force=_sine(), design=design)
     out = marginal_ms_per_step(model, time_step_s, steps)
     return {
         "fidelity": fidelity.label(),
@@ -64,18 +88,19 @@ def _cost(fidelity: Fidelity, law: str, time_step_s: float, steps: tuple[int, in
     }
 
 
-def step_cost(quick: bool = False) -> dict[str, Any]:
+def step_cost(size: Size | bool = "full") -> dict[str, Any]:
     """ms per step, h = 2e-5 s, a 20 N / 800 Hz force at the screw end, contacts
     checked after every step (as ``prsa frf`` does); marginal cost per step."""
-    steps = (100, 500) if quick else (200, 2000)
+    size = benchmark_size(size)
+    steps, design = STEPS[size], size_design(size)
     full = replace(REFERENCE_FIDELITY, omega_h=DEFAULT_FIDELITY.omega_h)
     h = STEP_COST_TIME_STEP_S
     runs = {
-        "linear_full": _cost(full, "linear", h, steps),
-        "hertz_full": _cost(full, "hertz", h, steps),
-        "hertz_default": _cost(DEFAULT_FIDELITY, "hertz", h, steps),
-        "hertz_full_connectors": _cost(replace(full, user_function="symbolic"), "hertz", h, (steps[0], steps[1] // 2)),
-        "hertz_default_connectors": _cost(replace(DEFAULT_FIDELITY, user_function="symbolic"), "hertz", h, steps),
+        "linear_full": _cost(full, "linear", h, steps, design),
+        "hertz_full": _cost(full, "hertz", h, steps, design),
+        "hertz_default": _cost(DEFAULT_FIDELITY, "hertz", h, steps, design),
+        "hertz_full_connectors": _cost(replace(full, user_function="symbolic"), "hertz", h, (steps[0], steps[1] // 2), design),
+        "hertz_default_connectors": _cost(replace(DEFAULT_FIDELITY, user_function="symbolic"), "hertz", h, steps, design),
     }
     linear, hertz = runs["linear_full"]["ms_per_step"], runs["hertz_full"]["ms_per_step"]
     return {
@@ -87,23 +112,24 @@ def step_cost(quick: bool = False) -> dict[str, Any]:
         "hertz_connectors_ms_per_step": runs["hertz_full_connectors"]["ms_per_step"],
         "hertz_default_connectors_ms_per_step": runs["hertz_default_connectors"]["ms_per_step"],
         "time_step_s": h,
-        "default_fidelity": asdict(DEFAULT_FIDELITY),
+        "default_fidelity": asdict(DEFAULT_FIDELITY.fitted(design)),
         "runs": runs,
-        "quick": quick,
+        **size_keys(size),
         "peak_rss_mb": peak_rss_mb(),
     }
 
 
-def sim_rate(quick: bool = False) -> dict[str, Any]:
+def sim_rate(size: Size | bool = "full") -> dict[str, Any]:
     """Wall seconds per simulated second at ``h = omega_h / (2 pi 1 kHz)``."""
+    size = benchmark_size(size)
     omega_h = DEFAULT_FIDELITY.omega_h
     h = DEFAULT_FIDELITY.time_step_s(ACCURACY_LIMIT_HZ)
-    steps = (100, 500) if quick else (200, 2000)
+    steps, design = STEPS[size], size_design(size)
     full = replace(REFERENCE_FIDELITY, omega_h=omega_h)
     runs = {
-        "full": _cost(full, "hertz", h, steps),
-        "full_connectors": _cost(replace(full, user_function="symbolic"), "hertz", h, (steps[0], steps[1] // 2)),
-        "default": _cost(DEFAULT_FIDELITY, "hertz", h, steps),
+        "full": _cost(full, "hertz", h, steps, design),
+        "full_connectors": _cost(replace(full, user_function="symbolic"), "hertz", h, (steps[0], steps[1] // 2), design),
+        "default": _cost(DEFAULT_FIDELITY, "hertz", h, steps, design),
     }
     rate = {k: v["ms_per_step"] * 1e-3 / h for k, v in runs.items()}
     return {
@@ -123,7 +149,7 @@ def sim_rate(quick: bool = False) -> dict[str, Any]:
             "spectral_radius": 0.9,
         },
         "runs": runs,
-        "quick": quick,
+        **size_keys(size),
         "peak_rss_mb": peak_rss_mb(),
     }
 
@@ -216,15 +242,40 @@ def _summarise_run(out_dir: Path, data: dict[str, Any] | None) -> dict[str, Any]
     return summary
 
 
-def frf_default(quick: bool = False) -> dict[str, Any]:
+def tiny_frf_options(params: Path) -> list[str]:
+    """The ``prsa frf`` options of the ``tiny`` size (``params``: where
+    :data:`TINY_FRF_DESIGN` is saved): f1 only, one up sweep at its smallest default
+    amplitude, over the band of 2.3 half-power half-widths ``zeta f`` on each side of the
+    mode (``prsa frf`` refuses fewer than 2; 2.3 is the narrowest measured to identify a
+    mode, ``comparisons.frf.spec.MIN_BAND_HALF_WIDTHS``)."""
+    from comparisons.frf.spec import FRFRunSpec, plan_run
+
+    (plan,), _ = plan_run(TINY_FRF_DESIGN, FRFRunSpec(modes=1, directions=("up",)))
+    half = 2.3 * plan.damping_ratio * plan.linear_hz
+    band = f"{math.floor(10 * (plan.linear_hz - half)) / 10:g}:{math.ceil(10 * (plan.linear_hz + half)) / 10:g}"
+    return ["--params", str(params), "--modes", "1", "--direction", "up", "--amplitudes", f"{min(plan.amplitudes_n):g}",
+            "--band", band]
+
+
+def frf_default(size: Size | bool = "full") -> dict[str, Any]:
     """Wall time of ``prsa frf --out DIR --json`` (the default run: three
-    amplitudes, two modes, up and down; ``--quick``: one 1 N amplitude, up), and in
-    the same benchmark the run as it was before the reduced screw became the
-    default (``--screw beam``: the beam screw, relative Newton tolerance 1e-6)
-    under ``before``."""
-    extra = ["--direction", "up", "--amplitudes", "1"] if quick else []
-    before = _frf_run(extra + ["--screw", "beam"], quick)
-    after = _frf_run(extra, quick)
+    amplitudes, two modes, up and down; ``--quick``: one 1 N amplitude, up;
+    ``tiny``: :func:`tiny_frf_options`), and in the same benchmark the run as it
+    was before the reduced screw became the default (``--screw beam``: the beam
+    screw, relative Newton tolerance 1e-6) under ``before``."""
+    from mbs_models.design_files import design_to_toml
+
+    size = benchmark_size(size)
+    with tempfile.TemporaryDirectory(prefix="prsa-frf-bench-params-") as folder:
+        params = Path(folder) / "tiny_frf.toml"
+        extra: list[str] = {"full": [], "quick": ["--direction", "up", "--amplitudes", "1"]}.get(size, [])
+        if size == "tiny":
+            params.write_text(design_to_toml(TINY_FRF_DESIGN))
+            extra = tiny_frf_options(params)
+        before = _frf_run(extra + ["--screw", "beam"], size)
+        after = _frf_run(extra, size)
+    for run in (before, after):  # the command as one would type it
+        run["command"] = run["command"].replace(str(params), "TINY_FRF.toml")
     after["before"] = before
     after["wall_s_screw_beam"] = before["wall_s"]
     after["speedup_vs_screw_beam"] = before["wall_s"] / after["wall_s"]
@@ -232,7 +283,7 @@ def frf_default(quick: bool = False) -> dict[str, Any]:
     return after
 
 
-def _frf_run(extra: list[str], quick: bool) -> dict[str, Any]:
+def _frf_run(extra: list[str], size: Size) -> dict[str, Any]:
     """One ``prsa frf --out DIR --json [extra]`` run, timed."""
     out_dir = Path(tempfile.mkdtemp(prefix="prsa-frf-bench-"))
     try:
@@ -255,7 +306,7 @@ def _frf_run(extra: list[str], quick: bool) -> dict[str, Any]:
             "cpu_count": os.cpu_count(),
             **_summarise_run(out_dir, data),
             "peak_total_rss_mb": sampler.peak,
-            "quick": quick,
+            **size_keys(size),
             "peak_rss_mb": peak_rss_mb(),
         }
     finally:

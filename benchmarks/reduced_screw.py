@@ -33,7 +33,16 @@ Figures (one JSON object, keys of the issue at the top level, details under ``de
 
 ``quick``: fewer repetitions and steps, and sweeps 2 x faster (``rate_factor = 2``) for
 every model alike, so the comparisons stay like for like (the sweeps are shortened,
-not skipped).
+not skipped).  ``tiny`` (the test suite's size): one repetition of a few hundred steps,
+and every model and sweep on :data:`benchmarks.common.TINY_DESIGN` (the fidelities fitted
+to its 5 threads) with :data:`benchmarks.common.TINY_DAMPING` (and its wider bands), the sweeps at
+``omega h = 0.5`` (:data:`benchmarks.common.TINY_OMEGA_H`) and the contact-loss sweeps
+at 0.85 x the estimate (:data:`benchmarks.common.TINY_LOSS_FRACTION`); the same jobs, keys
+and comparisons, in seconds.
+
+A headline figure that cannot be computed is ``null`` with the reason under
+``null_reasons`` (e.g. a sweep whose single-mode fit failed, or a reference that
+loses no contact), never silently.
 """
 
 from __future__ import annotations
@@ -51,18 +60,34 @@ from benchmarks.common import (
     DEFAULT_FIDELITY,
     PRESET,
     REFERENCE_FIDELITY,
+    TINY_LOSS_FRACTION,
+    TINY_OMEGA_H,
+    Size,
+    benchmark_size,
     build_model,
     marginal_ms_per_step,
     peak_rss_mb,
+    size_design,
+    size_keys,
+    tiny_spec_changes,
 )
 from comparisons.frf.spec import REDUCED_SCREW_NEWTON_TOLERANCE
 from mbs_models.options import DEFAULT_SCREW_MODES
-from mbs_models.parameters import PRSADesign
 from mbs_models.design_files import design_to_toml
 
 REDUCED_FIDELITY = replace(DEFAULT_FIDELITY, screw="reduced", screw_modes=DEFAULT_SCREW_MODES)
 FIDELITIES = {"reduced": REDUCED_FIDELITY, "full": REFERENCE_FIDELITY, "default": DEFAULT_FIDELITY}
 REPEATS = 3
+#: Per size: repetitions of the interleaved rates, and the two run lengths of the
+#: full model and of the others.
+RATE_RUNS: dict[str, tuple[int, tuple[int, int], tuple[int, int]]] = {
+    "full": (REPEATS, (200, 1400), (400, 3400)),
+    "quick": (2, (100, 400), (200, 800)),
+    "tiny": (1, (10, 110), (10, 210)),
+}
+#: Sweep rate as a fraction of ``2 (zeta f)^2`` per size.
+RATE_FACTOR = {"full": 1.0, "quick": 2.0, "tiny": 1.0}
+
 FREQUENCIES = 6
 LOOSE_TOLERANCE = 1e-4
 #: the reduced screw's tolerance in the FRF runs (``prsa frf``), measured here
@@ -74,17 +99,26 @@ def _sine(amplitude_n: float = 20.0, frequency_hz: float = 800.0) -> Any:
     return lambda t: amplitude_n * math.sin(omega * t)
 
 
-def sim_rates(quick: bool, tolerances: tuple[float, ...] = (1e-6, LOOSE_TOLERANCE, LOOSER_TOLERANCE)) -> dict[str, Any]:
+def _fidelities(size: Size) -> dict[str, Any]:
+    """The three models' fidelities, fitted to the design of ``size``."""
+    design = size_design(size)
+    return {name: f.fitted(design) for name, f in FIDELITIES.items()}
+
+
+def sim_rates(size: Size | bool = "full", tolerances: tuple[float, ...] = (1e-6, LOOSE_TOLERANCE, LOOSER_TOLERANCE)) -> dict[str, Any]:
     """Wall (and CPU) seconds per simulated second of the three models, interleaved and
     repeated, at the ``simulate`` default Newton tolerance (the keys) and at the looser one."""
+    size = benchmark_size(size)
+    repeats, full_steps, other_steps = RATE_RUNS[size]
     h = DEFAULT_FIDELITY.time_step_s(ACCURACY_LIMIT_HZ)
-    models = {name: build_model(f, force=_sine()) for name, f in FIDELITIES.items()}
+    design = size_design(size)
+    models = {name: build_model(f, force=_sine(), design=design) for name, f in _fidelities(size).items()}
     out: dict[str, Any] = {"time_step_s": h, "targets": {"vs_full": 10.0, "vs_default": 3.0}}
     for tolerance in tolerances:
         runs: dict[str, list[dict[str, float]]] = {name: [] for name in models}
-        for _ in range(2 if quick else REPEATS):
+        for _ in range(repeats):
             for name, model in models.items():
-                steps = ((100, 400) if quick else (200, 1400)) if name == "full" else ((200, 800) if quick else (400, 3400))
+                steps = full_steps if name == "full" else other_steps
                 runs[name].append(marginal_ms_per_step(model, h, steps, relative_tolerance=tolerance))
         wall = {name: min(r["ms_per_step"] for r in rs) * 1e-3 / h for name, rs in runs.items()}
         cpu = {name: min(r["cpu_ms_per_step"] for r in rs) * 1e-3 / h for name, rs in runs.items()}
@@ -107,13 +141,14 @@ def sim_rates(quick: bool, tolerances: tuple[float, ...] = (1e-6, LOOSE_TOLERANC
     return out
 
 
-def frequencies() -> dict[str, Any]:
+def frequencies(size: Size | bool = "full") -> dict[str, Any]:
     """First elastic frequencies of the Exudyn linearisations (central differences)."""
     from mbs_models.exudyn import linearized_modes
 
+    size = benchmark_size(size)
     out: dict[str, Any] = {}
-    for name, fidelity in FIDELITIES.items():
-        model = build_model(fidelity)
+    for name, fidelity in _fidelities(size).items():
+        model = build_model(fidelity, design=size_design(size))
         modes = linearized_modes(model, FREQUENCIES + 2)
         out[name] = {"frequencies_hz": [float(f) for f in modes.frequencies_hz], "labels": list(modes.labels)}
     ref = out["full"]["frequencies_hz"][:FREQUENCIES]
@@ -124,33 +159,46 @@ def frequencies() -> dict[str, Any]:
     return out
 
 
-def _spec(name: str, tolerance: float, rate_factor: float, directions: tuple[str, ...]) -> Any:
+def _spec(name: str, tolerance: float, directions: tuple[str, ...], size: Size) -> Any:
+    """The FRF run of model ``name`` at ``size`` (its fidelity, the size's sweep rate and,
+    ``tiny``, the tiny damping)."""
     from comparisons.frf.spec import FRFRunSpec
 
-    fidelity = FIDELITIES[name]
+    fidelity = _fidelities(size)[name]
+    changes = {"rate_factor": RATE_FACTOR[size], **tiny_spec_changes(size)}
+    if size == "tiny":
+        changes["omega_h"] = TINY_OMEGA_H
     return FRFRunSpec(
         preset=PRESET, lumped_contacts=fidelity.lumped_contacts, screw=fidelity.screw,  # type: ignore[arg-type]
-        screw_modes=fidelity.screw_modes, newton_relative_tolerance=tolerance, rate_factor=rate_factor,
-        directions=directions,  # type: ignore[arg-type]
+        screw_modes=fidelity.screw_modes, newton_relative_tolerance=tolerance,
+        directions=directions, **changes,  # type: ignore[arg-type]
     )
 
 
-def _job(task: tuple[str, float, int, float, tuple[str, ...], float]) -> dict[str, Any]:
-    """One :func:`comparisons.frf.jobs.run_job` (worker process): model, tolerance, mode, amplitude."""
+#: The keys of a sweep that the benchmark keeps (public JSON keys of ``prsa frf``).
+SWEEP_KEYS = ("direction", "frequency_hz", "peak_frequency_hz", "response_amplitude_um", "contact_loss",
+              "contact_loss_onset_hz", "completed", "status", "identification", "message", "steps", "wall_s")
+
+
+def _job(task: tuple[str, float, int, float, tuple[str, ...], str]) -> dict[str, Any]:
+    """One :func:`comparisons.frf.jobs.run_job` (worker process): model, tolerance, mode, amplitude, directions, size."""
     from comparisons.frf.spec import plan_run
     from comparisons.frf.jobs import run_job
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    name, tolerance, mode, amplitude, directions, rate_factor = task
-    design = PRSADesign()
+    name, tolerance, mode, amplitude, directions, size = task
+    size = benchmark_size(size)  # type: ignore[arg-type]
+    design = size_design(size)
     # one plan for every model: the reference's (per-thread linear model)
-    plans, _ = plan_run(design, _spec("full", 1e-6, rate_factor, directions))
+    plans, _ = plan_run(design, _spec("full", 1e-6, directions, size))
     plan = plans[mode - 1]
     started = time.perf_counter()
-    result = run_job(design_to_toml(design), _spec(name, tolerance, rate_factor, directions), plan, amplitude, None)
+    result = run_job(design_to_toml(design), _spec(name, tolerance, directions, size), plan, amplitude, None)
     sweeps = result.to_dict()["sweeps"]  # a JobResult: its JSON (public keys) as prsa frf writes it
-    keys = ("direction", "frequency_hz", "peak_frequency_hz", "response_amplitude_um", "contact_loss",
-            "contact_loss_onset_hz", "completed", "message", "steps", "wall_s")
+    missing = sorted(set(SWEEP_KEYS) - set(sweeps[0])) if sweeps else ["sweeps"]
+    if missing:  # a renamed key would otherwise read as a silent null
+        raise KeyError(f"run_job's sweeps lack the keys {missing}")
+    keys = SWEEP_KEYS
     return {
         "model": name, "tolerance": tolerance, "mode": mode, "amplitude_n": amplitude,
         "sweeps": [{k: s.get(k) for k in keys} for s in sweeps], "wall_s": time.perf_counter() - started,
@@ -158,24 +206,33 @@ def _job(task: tuple[str, float, int, float, tuple[str, ...], float]) -> dict[st
 
 
 def _error_pct(value: float | None, reference: float | None) -> float | None:
-    if value is None or reference is None:
+    if value is None or not reference:
         return None
     return 100.0 * (value / reference - 1.0)
 
 
-def sweeps(quick: bool, workers: int = 2) -> dict[str, Any]:
+def _no_frequency(model: str, sweep: dict[str, Any]) -> str:
+    """Why a sweep has no identified frequency."""
+    if not sweep.get("completed"):
+        return f"the {model} model's sweep stopped early ({sweep.get('message')})"
+    return f"the single-mode fit of the {model} model's sweep failed ({sweep.get('identification')})"
+
+
+def sweeps(size: Size | bool = "full", workers: int = 2) -> dict[str, Any]:
     """Small-amplitude sweeps of modes 1 and 2, contact-loss sweeps of mode 2 (both directions)."""
     from comparisons.frf.spec import plan_run
 
-    rate_factor = 2.0 if quick else 1.0
-    plans, _ = plan_run(PRSADesign(), _spec("full", 1e-6, rate_factor, ("up",)))
+    size = benchmark_size(size)
+    plans, _ = plan_run(size_design(size), _spec("full", 1e-6, ("up",), size))
     small = {plan.mode: min(plan.amplitudes_n) for plan in plans}
     loss_amplitude = max(plans[1].amplitudes_n)
-    tasks = [(name, 1e-6, mode, small[mode], ("up",), rate_factor) for name in ("full", "reduced") for mode in (1, 2)]
-    tasks += [(name, 1e-6, 2, loss_amplitude, ("up", "down"), rate_factor) for name in ("full", "reduced")]
-    tasks += [(name, LOOSE_TOLERANCE, 2, loss_amplitude, ("up", "down"), rate_factor) for name in ("reduced", "default")]
-    tasks += [("reduced", LOOSER_TOLERANCE, 2, loss_amplitude, ("up", "down"), rate_factor)]
-    tasks += [("reduced", LOOSER_TOLERANCE, mode, small[mode], ("up",), rate_factor) for mode in (1, 2)]
+    if size == "tiny":
+        loss_amplitude = float(f"{TINY_LOSS_FRACTION * plans[1].contact_loss_force_n:.2g}")
+    tasks = [(name, 1e-6, mode, small[mode], ("up",), size) for name in ("full", "reduced") for mode in (1, 2)]
+    tasks += [(name, 1e-6, 2, loss_amplitude, ("up", "down"), size) for name in ("full", "reduced")]
+    tasks += [(name, LOOSE_TOLERANCE, 2, loss_amplitude, ("up", "down"), size) for name in ("reduced", "default")]
+    tasks += [("reduced", LOOSER_TOLERANCE, 2, loss_amplitude, ("up", "down"), size)]
+    tasks += [("reduced", LOOSER_TOLERANCE, mode, small[mode], ("up",), size) for mode in (1, 2)]
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         results = list(pool.map(_job, sorted(tasks, key=lambda t: t[0] != "full")))  # the long ones first
@@ -194,6 +251,10 @@ def sweeps(quick: bool, workers: int = 2) -> dict[str, Any]:
                 "peak_full_hz": ref["peak_frequency_hz"], "peak_reduced_hz": got["peak_frequency_hz"],
                 "peak_error_pct": _error_pct(got["peak_frequency_hz"], ref["peak_frequency_hz"]),
             }
+            if peaks[str(mode)]["error_pct"] is None:
+                peaks[str(mode)]["why_null"] = "; ".join(
+                    _no_frequency(model, s) for model, s in (("full", ref), ("reduced", got)) if s["frequency_hz"] is None
+                )
         return peaks
 
     def loss_errors(name: str, tolerance: float) -> dict[str, Any]:
@@ -224,10 +285,20 @@ def sweeps(quick: bool, workers: int = 2) -> dict[str, Any]:
                 onset.append(math.inf)
         out["onset_directions"] = [d for d in ("up", "down") if out[d]["onset_full_hz"] is not None]
         out["max_onset_error_pct"] = max(onset) if onset else None
+        why: dict[str, str] = {}
+        if out["max_amplitude_error_pct"] is None:
+            why["max_amplitude_error_pct"] = "; ".join(
+                f"{d}: no envelope peak of the {m} model's sweep ({s['status']}: {s['message']})"
+                for d in ("up", "down") for m, s in (("full", ref[d]), (name, got[d])) if s["response_amplitude_um"] is None
+            )
+        if out["max_onset_error_pct"] is None:
+            why["max_onset_error_pct"] = (f"no contact opens in the full model's up or down sweep at {loss_amplitude:g} N "
+                                          f"(nor in the {name} model's): no onset to compare")
+        out["why_null"] = why
         return out
 
     return {
-        "rate_factor": rate_factor,
+        "rate_factor": RATE_FACTOR[size],
         "small_amplitude_peaks": peak_errors(1e-6),
         "contact_loss_amplitude_n": loss_amplitude,
         "contact_loss": loss_errors("reduced", 1e-6),
@@ -245,23 +316,33 @@ def sweeps(quick: bool, workers: int = 2) -> dict[str, Any]:
     }
 
 
-def reduced_screw(quick: bool = False) -> dict[str, Any]:
+def reduced_screw(size: Size | bool = "full") -> dict[str, Any]:
     """The ``reduced_screw`` entry of ``benchmarks/results.json`` (module docstring)."""
-    rates = sim_rates(quick)
-    freqs = frequencies()
-    runs = sweeps(quick)
-    peaks = [abs(p["error_pct"]) for p in runs["small_amplitude_peaks"].values() if p["error_pct"] is not None]
+    size = benchmark_size(size)
+    rates = sim_rates(size)
+    freqs = frequencies(size)
+    runs = sweeps(size)
+    small = runs["small_amplitude_peaks"]
+    peaks = [abs(p["error_pct"]) for p in small.values() if p["error_pct"] is not None]
     loss = runs["contact_loss"]
     keys = rates["1e-06"]
-    return {
+    out = {
         "wall_s_per_sim_s_reduced": keys["wall_s_per_sim_s"]["reduced"],
         "wall_s_per_sim_s_full": keys["wall_s_per_sim_s"]["full"],
         "wall_s_per_sim_s_default": keys["wall_s_per_sim_s"]["default"],
         "max_frequency_error_pct": max(abs(e) for e in freqs["reduced"]["error_pct"]),
-        "small_amplitude_peak_error_pct": max(peaks) if len(peaks) == 2 else None,
+        "small_amplitude_peak_error_pct": max(peaks) if len(peaks) == len(small) else None,
         "contact_loss_amplitude_error_pct": loss["max_amplitude_error_pct"],
         "contact_loss_onset_error_pct": loss["max_onset_error_pct"],
-        "details": {"sim_rate": rates, "frequencies": freqs, "sweeps": runs, "fidelities": {k: f.label() for k, f in FIDELITIES.items()}},
-        "quick": quick,
+    }
+    reasons = {"small_amplitude_peak_error_pct": "; ".join(f"mode {m}: {p['why_null']}" for m, p in small.items() if "why_null" in p)}
+    reasons["contact_loss_amplitude_error_pct"] = loss["why_null"].get("max_amplitude_error_pct", "")
+    reasons["contact_loss_onset_error_pct"] = loss["why_null"].get("max_onset_error_pct", "")
+    return {
+        **out,
+        "null_reasons": {key: why for key, why in reasons.items() if out[key] is None},
+        "details": {"sim_rate": rates, "frequencies": freqs, "sweeps": runs,
+                    "fidelities": {k: f.label() for k, f in _fidelities(size).items()}},
+        **size_keys(size),
         "peak_rss_mb": peak_rss_mb(),
     }

@@ -1,6 +1,6 @@
 """Run the benchmarks, print their figures and write ``benchmarks/results.json``.
 
-    python benchmarks/run.py [--quick] [--only NAME,NAME] [--out FILE]
+    python benchmarks/run.py [--quick | --tiny] [--only NAME,NAME] [--out FILE]
 
 Benchmarks (one JSON object each, keys in docs/performance.md), every one in its
 own subprocess so that its peak memory is its own (``peak_rss_mb``: the largest
@@ -28,7 +28,28 @@ resident set of the benchmark process and of any process it waited for):
 
 ``--quick`` shortens every benchmark (fewer steps; ``prsa frf`` with one
 amplitude of 1 N, up sweeps only) and is marked in the output.  The full set
-takes about 7 minutes on 2 cores, ``--quick`` under 2.
+took about 7 minutes on 2 cores before ``reduced_screw`` and the ``--screw beam``
+run of ``frf_default`` were added; with them, 22 minutes on the 2-core machine
+shared with other jobs (load 4-6, 2026-12-22: ``frf_default`` 606 s, ``reduced_screw``
+442 s, ``step_cost`` 143 s, ``sim_rate`` 79 s, the rest under a minute).
+
+``--tiny`` runs every benchmark at its smallest size through the same functions,
+result types and JSON keys (few steps; the reduced design of the tests,
+``benchmarks.common.TINY_DESIGN``, where a benchmark's cost is the model's, and for
+the two ``prsa frf`` runs one narrow-band sweep of a design with a longer screw,
+``benchmarks.nonlinear.TINY_FRF_DESIGN``; each module's docstring says what it
+shrinks), in seconds each (the whole test file about a minute on 2 cores).  It is what the test
+suite runs (``tests/benchmarks/``), so that no benchmark can break unnoticed.  Its
+figures are no benchmark figures: every result says ``"size": "tiny"`` (and the
+printout "(tiny)"), and it is written only to an explicit ``--out FILE``, never to
+``benchmarks/results.json``.  The studies beside this file take ``--tiny`` too
+(``convergence.py``, ``screw_convergence.py``, ``hbm_convergence.py``,
+``harmonic_balance.py``; also ``linear.py`` and ``sweep.py`` run alone), each with a
+``measure(size)`` function, and write their JSON files only at their full size.
+
+Every result carries ``size`` (``full``, ``quick`` or ``tiny``) and the booleans
+``quick`` and ``tiny``.  A headline figure that cannot be computed is ``null``
+with its reason under ``null_reasons`` (``reduced_screw``), never silently.
 """
 
 from __future__ import annotations
@@ -48,43 +69,68 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 RESULTS = HERE / "results.json"
-BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "hbm", "linear", "sweep", "reduced_screw")
+BENCHMARKS = ("step_cost", "sim_rate", "frf_default", "hbm", "linear", "sweep", "reduced_screw", "stiffness_chain",
+              "tolerance")
 
 
-def _child(name: str, quick: bool) -> dict[str, Any]:
-    """Run one benchmark in this process and return its JSON object."""
+def measure(name: str, size: str = "full") -> dict[str, Any]:
+    """Run the benchmark ``name`` at ``size`` (``full``, ``quick``, ``tiny``) in this
+    process and return its JSON object (what ``run_in_subprocess`` runs in a child)."""
+    from benchmarks.common import benchmark_size, size_keys
+
+    size = benchmark_size(size)  # type: ignore[arg-type]
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     if name == "linear":
         from benchmarks.common import peak_rss_mb
-        from benchmarks.linear import measure
+        from benchmarks.linear import REPEATS, measure as measure_linear
 
-        return {**measure(5 if quick else 20), "quick": quick, "peak_rss_mb": peak_rss_mb()}
+        return {**measure_linear(REPEATS[size]), **size_keys(size), "peak_rss_mb": peak_rss_mb()}
     if name == "sweep":
         from benchmarks.sweep import measure as measure_sweep
 
-        return measure_sweep(quick)
+        return measure_sweep(size)
     if name == "reduced_screw":
         from benchmarks.reduced_screw import reduced_screw
 
-        return reduced_screw(quick)
+        return reduced_screw(size)
+    if name == "stiffness_chain":
+        from benchmarks.stiffness_chain import measure as measure_chain
+
+        return measure_chain(size)
+    if name == "tolerance":
+        from benchmarks.tolerance import measure as measure_tolerance
+
+        return measure_tolerance(size)
     from benchmarks import nonlinear
 
     if name == "hbm":
         from benchmarks import hbm
 
-        return hbm.measure(quick)
+        return hbm.measure(size)
     if name == "step_cost":
-        return nonlinear.step_cost(quick)
+        return nonlinear.step_cost(size)
     if name == "sim_rate":
-        return nonlinear.sim_rate(quick)
+        return nonlinear.sim_rate(size)
     if name == "frf_default":
-        return nonlinear.frf_default(quick)
+        return nonlinear.frf_default(size)
     raise ValueError(f"unknown benchmark {name!r}")
 
 
-def run_in_subprocess(name: str, quick: bool) -> dict[str, Any]:
+def _child(name: str, size: str) -> dict[str, Any]:
+    """Run one benchmark in this process and return its JSON object."""
+    return measure(name, size)
+
+
+def _size_flags(size: str) -> list[str]:
+    return [] if size == "full" else [f"--{size}"]
+
+
+def run_in_subprocess(name: str, size: str | bool = "full") -> dict[str, Any]:
+    """Run the benchmark ``name`` at ``size`` in a child process (its peak memory its
+    own) and return its JSON object, or ``{"error": ..., "returncode": ...}``."""
+    size = ("quick" if size else "full") if isinstance(size, bool) else size
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    command = [sys.executable, str(Path(__file__).resolve()), "--child", name] + (["--quick"] if quick else [])
+    command = [sys.executable, str(Path(__file__).resolve()), "--child", name] + _size_flags(size)
     started = time.perf_counter()
     proc = subprocess.run(command, capture_output=True, text=True, env=env, cwd=ROOT)
     if proc.returncode != 0:
@@ -99,7 +145,23 @@ def _print(name: str, r: dict[str, Any]) -> None:
     if "error" in r:
         print(f"{name}: FAILED\n{r['error']}")
         return
-    q = " (quick)" if r.get("quick") else ""
+    q = f" ({r['size']})" if r.get("size", "full") != "full" else (" (quick)" if r.get("quick") else "")
+    if name == "stiffness_chain":
+        ok = "met" if r["three_body_ms"] <= r["target_three_body_ms"] else "MISSED"
+        print(f"stiffness_chain{q}: three-body share {r['threads']} threads x {r['rollers']} rollers per roller with "
+              f"tooth springs {r['three_body_ms']:.1f} ms (target <= {r['target_three_body_ms']:g} ms: {ok}); lumped "
+              f"{r['three_body_lumped_ms']:.1f} ms; whole chain {r['chain_ms']:.1f} ms")
+        ok = "met" if r["slowest_preset_eigen_solve_s"] <= r["target_eigen_solve_s"] else "MISSED"
+        print("  eigen-solve per preset: " + ", ".join(f"{k} {v:.2f} s" for k, v in r["preset_eigen_solve_s"].items())
+              + f" (slowest {r['slowest_preset_eigen_solve_s']:.2f} s, target <= {r['target_eigen_solve_s']:g} s: {ok})")
+        return
+    if name == "tolerance":
+        ok = "met" if r["total_wall_s"] <= r["target_wall_s"] else "MISSED"
+        ok_e = "met" if r["efficiency"] >= r["target_efficiency"] else "MISSED"
+        print(f"tolerance{q}: {r['samples']} {r['class']} {r['job']} samples on {r['workers']} workers "
+              f"{r['total_wall_s']:.1f} s (target <= {r['target_wall_s']:g} s: {ok}); parallel efficiency "
+              f"{r['efficiency']:.2f} (median of {r['rounds']}; target >= {r['target_efficiency']:g}: {ok_e})")
+        return
     if name == "step_cost":
         print(f"step_cost{q}: ms per step at h = {r['time_step_s']:g} s (marginal, contacts checked every step)")
         for key, run in r["runs"].items():
@@ -168,7 +230,8 @@ def _print(name: str, r: dict[str, Any]) -> None:
                             ("contact_loss_amplitude_error_pct", 2.0), ("contact_loss_onset_error_pct", 0.5)):
             value = r[key]
             ok = "n/a" if value is None else ("met" if abs(value) <= target else "MISSED")
-            print(f"  {key:34s} {'-' if value is None else format(value, '.4f')} (target <= {target}: {ok})")
+            why = f"; not computed: {r.get('null_reasons', {}).get(key, 'no reason given')}" if value is None else ""
+            print(f"  {key:34s} {'-' if value is None else format(value, '.4f')} (target <= {target}: {ok}{why})")
         loose = r["details"]["sweeps"]["newton_tolerance"]
         for tol, key, errors in ((loose["relative_tolerance"], "reduced", loose["reduced"]),
                                  (loose["relative_tolerance"], "default", loose["default"]),
@@ -196,31 +259,37 @@ def _print(name: str, r: dict[str, Any]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="shorter runs (marked quick)")
+    sizes = parser.add_mutually_exclusive_group()
+    sizes.add_argument("--quick", action="store_true", help="shorter runs (marked quick)")
+    sizes.add_argument("--tiny", action="store_true",
+                       help="the smallest runs through the same code, seconds each (marked tiny; written only to --out)")
     parser.add_argument("--only", help=f"comma-separated subset of {', '.join(BENCHMARKS)}")
-    parser.add_argument("--out", type=Path, default=RESULTS, help=f"results file (default {RESULTS})")
+    parser.add_argument("--out", type=Path, default=None, help=f"results file (default {RESULTS}; --tiny: none)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    size = "tiny" if args.tiny else "quick" if args.quick else "full"
     if args.child:
-        print(json.dumps(_child(args.child, args.quick)))
+        print(json.dumps(_child(args.child, size)))
         return
     names = BENCHMARKS if not args.only else tuple(n.strip() for n in args.only.split(","))
     unknown = [n for n in names if n not in BENCHMARKS]
     if unknown:
         parser.error(f"unknown benchmark(s) {unknown}; known: {', '.join(BENCHMARKS)}")
-    out: Path = args.out
-    results: dict[str, Any] = json.loads(out.read_text()) if (args.only and out.exists()) else {}
+    out: Path | None = args.out if args.out is not None else (None if size == "tiny" else RESULTS)
+    results: dict[str, Any] = json.loads(out.read_text()) if (args.only and out is not None and out.exists()) else {}
     ran: set[str] = set()
+    mark = "" if size == "full" else f" ({size})"
     for name in names:
-        print(f"running {name}{' (quick)' if args.quick else ''} ...", flush=True)
-        results[name] = run_in_subprocess(name, args.quick)
+        print(f"running {name}{mark} ...", flush=True)
+        results[name] = run_in_subprocess(name, size)
         ran.add(name)
         if name == "hbm" and "frf_default" in ran and "error" not in results[name] and "error" not in results["frf_default"]:
             # the ratio only from two measurements of this invocation
             results[name]["ratio_to_frf_default"] = results["frf_default"]["wall_s"] / results[name]["cli_run_wall_s"]
         _print(name, results[name])
-        out.write_text(json.dumps(results, indent=1, default=float) + "\n")
-    print(f"wrote {out}")
+        if out is not None:
+            out.write_text(json.dumps(results, indent=1, default=float) + "\n")
+    print(f"wrote {out}" if out is not None else f"{size} size: nothing written (--out FILE keeps the results)")
 
 
 if __name__ == "__main__":

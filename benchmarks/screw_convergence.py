@@ -1,6 +1,6 @@
 """Convergence study of the reduced screw: reduction size, zone-load degree, beam element.
 
-    python benchmarks/screw_convergence.py [--only linear|sweeps] [--print]
+    python benchmarks/screw_convergence.py [--only linear|sweeps] [--print] [--tiny] [--out FILE]
 
 1. **Linear** (seconds): the FRF runs' model (preset ``study-calibrated``, roller form,
    15 lumped contacts on the zone mesh) with the screw replaced by its reduction
@@ -21,6 +21,13 @@
    full beam, and the CPU time per step.
 
 Writes ``benchmarks/screw_convergence.json`` and prints the tables of docs/performance.md.
+
+``--tiny`` (the test suite's size, :func:`measure` ``(size="tiny")``): the same tables on
+:data:`benchmarks.common.TINY_DESIGN` (5 lumped contacts, its 5 threads) for 2 reduction
+sizes, 2 zone-load degrees and both elements, and the sweeps of the full beam and the
+reduced screw (its default size; no looser tolerances) with
+:data:`benchmarks.common.TINY_DAMPING` at ``omega h = 0.5`` and 0.85 x the contact-loss
+estimate; seconds, written only to ``--out`` (never ``screw_convergence.json``).
 """
 
 from __future__ import annotations
@@ -40,10 +47,17 @@ import scipy.linalg
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.common import (  # noqa: E402
+    TINY_LOSS_FRACTION,
+    TINY_OMEGA_H,
+    Size,
+    benchmark_size,
+    size_design,
+    size_keys,
+    tiny_spec_changes,
+)
+from mbs_models.contact_loss import contact_approach_maps  # noqa: E402
 from mbs_models.linear import build_linear_model  # noqa: E402
-
-from mbs_models.contact_loss import contact_approach_maps
-from mbs_models.parameters import PRSADesign  # noqa: E402
 from mbs_models.presets import get_preset  # noqa: E402
 from mbs_models.screw_reduction import reduce_screw  # noqa: E402
 
@@ -56,6 +70,13 @@ SWEEP_MODES = (5, 7, 9, 13)
 #: looser relative Newton tolerances tried on the reduced screw (default size)
 TOLERANCES = (1e-4, 1e-3)
 RATE_FACTOR = 2.0
+#: Per size: reduction sizes, zone-load degrees and lumped contacts of the linear table;
+#: reduction sizes and Newton tolerances of the sweeps (``quick`` is ``full``).
+SIZES: dict[str, dict[str, Any]] = {
+    "full": {"modes": MODES, "degrees": DEGREES, "lumped": 15, "sweep_modes": SWEEP_MODES, "tolerances": TOLERANCES},
+    "quick": {"modes": MODES, "degrees": DEGREES, "lumped": 15, "sweep_modes": SWEEP_MODES, "tolerances": TOLERANCES},
+    "tiny": {"modes": (5, 9), "degrees": (-1, 2), "lumped": 5, "sweep_modes": (9,), "tolerances": ()},
+}
 
 
 def _options(element: str, lumped: int | None = 15) -> Any:
@@ -78,14 +99,15 @@ def _screw_basis(model: Any, basis: np.ndarray) -> np.ndarray:
     return t
 
 
-def linear_table() -> dict[str, Any]:
-    design = PRSADesign()
+def linear_table(size: Size = "full") -> dict[str, Any]:
+    sizes = SIZES[size]
+    design = size_design(size)
     reference = build_linear_model(design, _options("exudyn-linear", None))
     m_ref, k_ref = reference.reduced()
     ref_hz = _elastic_hz(m_ref, k_ref)
     rows = []
     for element in ELEMENTS:
-        model = build_linear_model(design, _options(element))
+        model = build_linear_model(design, _options(element, sizes["lumped"]))
         m, k = model.reduced()
         unreduced_hz = _elastic_hz(m, k)
         screw, nut = contact_approach_maps(model)
@@ -93,10 +115,11 @@ def linear_table() -> dict[str, Any]:
         z_response = float(model.mesh.thread_z_m[-1])
         loads = [np.array([0.0, 0.0, 1.0]) @ model.point_map(0.0), np.array([1.0, 0.0, 0.0]) @ model.point_map(0.0)]
         exact = [gap[:, model.free] @ np.linalg.solve(k, f[model.free]) for f in loads]
-        for degree in DEGREES:
-            for modes in MODES:
+        for degree in sizes["degrees"]:
+            for modes in sizes["modes"]:
                 started = time.perf_counter()
-                reduced = reduce_screw(design, _options(element).with_(screw_modes=modes), (0.0, z_response), degree)
+                reduced = reduce_screw(design, _options(element, sizes["lumped"]).with_(screw_modes=modes),
+                                       (0.0, z_response), degree)
                 t = _screw_basis(model, reduced.basis)
                 m_r, k_r = t.T @ model.mass @ t, t.T @ model.stiffness @ t
                 hz = _elastic_hz(0.5 * (m_r + m_r.T), 0.5 * (k_r + k_r.T))
@@ -117,35 +140,40 @@ def linear_table() -> dict[str, Any]:
     return {"reference_hz": ref_hz.tolist(), "rows": rows}
 
 
-def _sweep_task(task: tuple[str, int]) -> dict[str, Any]:
+def _sweep_task(task: tuple[str, int, float, Size]) -> dict[str, Any]:
     """300 N axial up and down sweeps of one model (worker process)."""
-    from comparisons.frf.spec import FRFRunSpec, plan_run
+    from comparisons.frf.spec import FRFRunSpec, fitted_spec, plan_run
     from comparisons.frf.jobs import run_job
     from mbs_models.design_files import design_to_toml
 
-    screw, modes, tolerance = task
-    design = PRSADesign()
-    reference = FRFRunSpec(lumped_contacts=None, rate_factor=RATE_FACTOR, screw="beam", newton_relative_tolerance=1e-6)
+    screw, modes, tolerance, size = task
+    design = size_design(size)
+    tiny = {**tiny_spec_changes(size), "omega_h": TINY_OMEGA_H} if size == "tiny" else {}
+    reference = FRFRunSpec(lumped_contacts=None, rate_factor=RATE_FACTOR, screw="beam", newton_relative_tolerance=1e-6, **tiny)
     plan = plan_run(design, reference)[0][1]
     amplitude = max(plan.amplitudes_n)
-    spec = reference if screw == "beam" else FRFRunSpec(
-        screw="reduced", screw_modes=modes, rate_factor=RATE_FACTOR, newton_relative_tolerance=tolerance
-    )
+    if size == "tiny":
+        amplitude = float(f"{TINY_LOSS_FRACTION * plan.contact_loss_force_n:.2g}")
+    spec = reference if screw == "beam" else fitted_spec(FRFRunSpec(
+        screw="reduced", screw_modes=modes, rate_factor=RATE_FACTOR, newton_relative_tolerance=tolerance, **tiny
+    ), design)
     cpu = time.process_time()
     result = run_job(design_to_toml(design), spec, plan, amplitude, None)
     cpu = time.process_time() - cpu
-    steps = sum(s["steps"] for s in result["sweeps"])
+    sweeps = result.to_dict()["sweeps"]  # a JobResult: its JSON (the public keys of prsa frf)
+    steps = sum(s["steps"] for s in sweeps)
     return {
         "screw": screw, "screw_modes": modes, "tolerance": tolerance, "amplitude_n": amplitude,
         "cpu_ms_per_step": 1e3 * cpu / steps,
-        "sweeps": [{k: s.get(k) for k in ("direction", "response_amplitude_um", "peak_frequency_hz", "contact_loss_onset_hz",
-                                         "completed", "steps")} for s in result["sweeps"]],
+        "sweeps": [{k: s[k] for k in ("direction", "response_amplitude_um", "peak_frequency_hz", "contact_loss_onset_hz",
+                                      "completed", "steps")} for s in sweeps],
     }
 
 
-def sweep_table(workers: int = 2) -> list[dict[str, Any]]:
-    tasks = [("beam", 0, 1e-6)] + [("reduced", m, 1e-6) for m in SWEEP_MODES]
-    tasks += [("reduced", 9, tolerance) for tolerance in TOLERANCES]
+def sweep_table(workers: int = 2, size: Size = "full") -> list[dict[str, Any]]:
+    sizes = SIZES[size]
+    tasks = [("beam", 0, 1e-6, size)] + [("reduced", m, 1e-6, size) for m in sizes["sweep_modes"]]
+    tasks += [("reduced", 9, tolerance, size) for tolerance in sizes["tolerances"]]
     context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         return list(pool.map(_sweep_task, tasks))
@@ -182,18 +210,34 @@ def print_tables(data: dict[str, Any]) -> None:
                   f"{err('up', 'contact_loss_onset_hz')} / {err('down', 'contact_loss_onset_hz')} | {r['cpu_ms_per_step']:.3f} |")
 
 
+def measure(size: Size | bool = "full", only: str | None = None, data: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The study (or the part ``only``) at ``size``; ``data``: earlier results it updates."""
+    size = benchmark_size(size)
+    data = {} if data is None else data
+    if only in (None, "linear"):
+        data["linear"] = linear_table(size)
+    if only in (None, "sweeps"):
+        data["sweeps"] = sweep_table(size=size)
+    data.update(size_keys(size))
+    return data
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", choices=("linear", "sweeps"))
     parser.add_argument("--print", action="store_true", help="reprint the tables from the JSON file")
+    parser.add_argument("--tiny", action="store_true", help="the tiny size (seconds; written only to --out)")
+    parser.add_argument("--out", type=Path, default=None, help=f"results file (default {OUT}; --tiny: none)")
     args = parser.parse_args()
-    data: dict[str, Any] = json.loads(OUT.read_text()) if OUT.exists() else {}
+    size: Size = "tiny" if args.tiny else "full"
+    out = args.out if args.out is not None else (None if args.tiny else OUT)
+    data: dict[str, Any] = json.loads(out.read_text()) if (out is not None and out.exists()) else {}
     if not args.print:
-        if args.only in (None, "linear"):
-            data["linear"] = linear_table()
-        if args.only in (None, "sweeps"):
-            data["sweeps"] = sweep_table()
-        OUT.write_text(json.dumps(data, indent=1) + "\n")
+        if data.get("size", "full") != size:
+            data = {}  # never mix the sizes in one file
+        data = measure(size, args.only, data)
+        if out is not None:
+            out.write_text(json.dumps(data, indent=1) + "\n")
     print_tables(data)
 
 

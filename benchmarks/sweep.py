@@ -22,6 +22,13 @@ Both runs write their point files and table, so the figures include the sweep's
 own I/O; neither draws the maps.  Both tables must be equal.  On the cluster the
 ``modes`` points go ``points_per_task`` (3) to an engine task, as ``prsa sweep``
 sends them (:func:`comparisons.sweeps.jobs.points_per_task`).
+
+Sizes (:data:`SIZES`): points, rounds and empty tasks; ``tiny`` still starts the
+2-worker ``LocalCluster`` (half of its few seconds); with its 4 points
+``points_per_task`` is 1 (it batches from 24 points on 2 workers; the batching is
+tested in ``tests/comparisons/sweeps/``).
+
+    python benchmarks/sweep.py [--quick | --tiny]
 """
 
 from __future__ import annotations
@@ -42,6 +49,12 @@ TARGET_EFFICIENCY = 0.8
 WORKERS = 2
 #: Serial and parallel runs, interleaved (1 with --quick); the figures are the median round's.
 ROUNDS = 3
+#: Per size: sweep points, rounds, empty tasks of the overhead figure, timed round trips.
+SIZES: dict[str, dict[str, int]] = {
+    "full": {"points": 40, "rounds": ROUNDS, "trivial": 1000, "trips": 20},
+    "quick": {"points": 20, "rounds": 1, "trivial": 200, "trips": 20},
+    "tiny": {"points": 4, "rounds": 1, "trivial": 20, "trips": 5},
+}
 
 
 def _noop(x: int) -> int:
@@ -54,19 +67,21 @@ def _warm(task: Any) -> float:
     return run_point(task)["wall_s"]
 
 
-def measure(quick: bool = False) -> dict[str, Any]:
+def measure(size: Any = "full") -> dict[str, Any]:
+    """The ``sweep`` entry of ``benchmarks/results.json`` (module docstring); ``size``
+    one of ``full``, ``quick``, ``tiny`` (``True`` / ``False``: ``quick`` / ``full``)."""
     from distributed import Client
 
-    from benchmarks.common import peak_rss_mb
+    from benchmarks.common import benchmark_size, peak_rss_mb, size_keys
     from comparisons.sweeps.engines import local_cluster
     from comparisons.sweeps.jobs import PointTask
     from comparisons.sweeps.spec import parse_sweep_spec
     from comparisons.sweeps.run import run_sweep
     from comparisons.runtime.workers import keep_freed_memory
 
+    size = benchmark_size(size)
     keep_freed_memory()  # as prsa's main does, for the serial runs in this process
-    points = 20 if quick else 40
-    rounds = 1 if quick else ROUNDS
+    points, rounds = SIZES[size]["points"], SIZES[size]["rounds"]
     spec = parse_sweep_spec({"job": "modes", "sweep": {"contact_angle_deg": {"start": 30, "stop": 60, "num": points}}})
     first = spec.points[0]
     warm_task = PointTask(first.index, first.key, spec.job, spec.preset, spec.options, first.design)
@@ -104,12 +119,12 @@ def measure(quick: bool = False) -> dict[str, Any]:
             tables_equal &= serial.table.read_text() == parallel.table.read_text()
             all_done &= serial.done == parallel.done == points
 
-        trivial = 200 if quick else 1000
+        trivial = SIZES[size]["trivial"]
         started = time.perf_counter()
         client.gather(client.map(_noop, range(trivial), pure=False))
         trivial_wall = time.perf_counter() - started
         trips = []
-        for k in range(20):
+        for k in range(SIZES[size]["trips"]):
             t0 = time.perf_counter()
             client.submit(_noop, k, pure=False).result()
             trips.append(time.perf_counter() - t0)
@@ -146,7 +161,7 @@ def measure(quick: bool = False) -> dict[str, Any]:
         "cpu_count": os.cpu_count(),
         "load_average_1min_before": load_before,
         "load_average_1min_after": os.getloadavg()[0],
-        "quick": quick,
+        **size_keys(size),
         "peak_rss_mb": peak_rss_mb(),
     }
 
@@ -154,4 +169,4 @@ def measure(quick: bool = False) -> dict[str, Any]:
 if __name__ == "__main__":
     import json
 
-    print(json.dumps(measure("--quick" in sys.argv), indent=1))
+    print(json.dumps(measure("tiny" if "--tiny" in sys.argv else "quick" if "--quick" in sys.argv else "full"), indent=1))
