@@ -10,7 +10,6 @@ overrides (``_design``, messages naming the option or the TOML key), the model-s
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -19,14 +18,13 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, NoReturn
 
-from comparisons.output.console import StdoutGuard
 from comparisons.runtime.errors import (
     InputError,
     PrsaError,
     RunFailed,
 )
 from mbs_models.parameter_ranges import ParameterError
-from mbs_models.parameters import PRSADesign, geometry_inconsistencies
+from mbs_models.parameters import PRSADesign, check_roller_spacing, geometry_inconsistencies
 from mbs_models.design_files import load_design
 from mbs_models.presets import DEFAULT_PRESET, PRESETS
 
@@ -155,10 +153,14 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 
 def _add_load_share(parser: argparse.ArgumentParser) -> None:
     """Design overrides of the thread load share (docs/contact.md)."""
-    parser.add_argument("--load-share", choices=("uniform", "elastic"), default=None,
-                        help="how the axial preload is shared by the threads (default: the design's, uniform)")
+    parser.add_argument("--load-share", choices=("uniform", "elastic", "three-body"), default=None,
+                        help="how the axial preload is shared by the threads: uniform, elastic (screw and nut as bars, "
+                             "the two-bar model) or three-body (screw, rollers and nut as bars) (default: the design's, uniform)")
     parser.add_argument("--loading", choices=("same-side", "opposite-side"), default=None,
-                        help="elastic share: the load leaves the nut at the end where it enters the screw, or at the other")
+                        help="elastic and three-body shares: the load leaves the nut at the end where it enters the screw, or at the other")
+    parser.add_argument("--tooth", choices=("off", "closed-form"), default=None,
+                        help="tooth and ring compliance in series with every Hertz contact: off (rigid teeth) or "
+                             "closed-form (Yamamoto's tooth terms and Lame rings; docs/teeth.md) (default: the design's, off)")
     parser.add_argument("--arrangement", choices=("single-flank", "opposed-flanks"), default=None,
                         help="preload on one flank per thread (default) or on opposed flanks against each other")
 
@@ -185,10 +187,61 @@ def _physics_design(args: argparse.Namespace) -> PRSADesign:
     """The design with the load-share and preload overrides."""
     design = _design(args, axial_preload_n=getattr(args, "preload", None))
     changes = {k: getattr(args, k) for k in ("load_share", "loading") if getattr(args, k, None) is not None}
+    if getattr(args, "tooth", None) is not None:
+        changes["tooth_compliance"] = args.tooth
     design = replace(design, **changes) if changes else design
+    _check_loading(design, args)
     if design.load_share == "elastic" and getattr(args, "arrangement", None) == "opposed-flanks":
         raise UsageError("--load-share elastic needs --arrangement single-flank (opposed flanks share the preload uniformly)")
     return design
+
+
+def _check_loading(design: PRSADesign, args: argparse.Namespace) -> None:
+    """``--loading`` says where the load leaves the nut, which only a share computed
+    along the threads uses: under the uniform share it would be ignored, so it is
+    refused (exit 2)."""
+    if getattr(args, "loading", None) is None or design.load_share != "uniform":
+        return
+    if getattr(args, "load_share", None) == "uniform":
+        source = "--load-share uniform"
+    elif getattr(args, "params", None):
+        source = f"the load share of --params {args.params} (load_share = 'uniform')"
+    else:
+        source = "the default load share (uniform)"
+    raise UsageError(f"--loading {args.loading} has no effect with {source}: every thread carries the same load; "
+                     "add --load-share elastic (or another share along the threads), or drop --loading")
+
+
+def _add_damping(parser: argparse.ArgumentParser) -> None:
+    """Contact-damping overrides of the nonlinear runs (``prsa frf``, ``prsa hbm``; docs/frf.md)."""
+    from mbs_models.options import CONTACT_DAMPING_MODELS
+
+    parser.add_argument("--damping-model", choices=CONTACT_DAMPING_MODELS, default=None,
+                        help="how the contact damping acts: viscous, <k d^1.5 + c d'>+, or hunt-crossley, "
+                             "<k d^1.5 (1 + c d'/F0)>+, with the same small-amplitude damping c (default: the preset's, "
+                             "viscous; docs/harmonic_balance.md)")
+    parser.add_argument("--damping-ratio", type=_positive("--damping-ratio", "", high=1.0), default=None, metavar="ZETA",
+                        help="contact damping ratio zeta_c in (0, 1]: c = 2 zeta_c k_t / (2 pi f_ref) per contact, "
+                             "f_ref the preset's contact reference frequency (default: the preset's, 0.02 at 781 Hz)")
+
+
+def _damping_changes(args: argparse.Namespace, base: Any) -> Any:
+    """The :class:`~mbs_models.options.DampingSpec` ``base`` with ``--damping-model`` and
+    ``--damping-ratio``; ``None`` when neither is given."""
+    changes = {}
+    if getattr(args, "damping_model", None) is not None:
+        changes["contact_damping_model"] = args.damping_model
+    if getattr(args, "damping_ratio", None) is not None:
+        changes["contact_damping_ratio"] = args.damping_ratio
+    return replace(base, **changes) if changes else None
+
+
+def _physics_options_text(args: argparse.Namespace) -> str:
+    """The physics and damping options given, as typed (for messages)."""
+    names = ("phasing", "compliance", "nut", "arrangement", "damping_model", "damping_ratio")
+    given = [f"--{n.replace('_', '-')} {getattr(args, n):g}" if isinstance(getattr(args, n), float)
+             else f"--{n.replace('_', '-')} {getattr(args, n)}" for n in names if getattr(args, n, None) is not None]
+    return ", ".join(given) or "the preset's options"
 
 
 def _load(args: argparse.Namespace) -> PRSADesign:
@@ -215,9 +268,13 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
     try:
         if "roller_radius_m" in changes:
             base = base.with_roller_radius(changes.pop("roller_radius_m"))
-        return replace(base, **changes) if changes else base
+        design = replace(base, **changes) if changes else base
+        check_roller_spacing(design)  # rollers that overlap (a derived rule for the designs a user gives)
+        return design
     except ParameterError as exc:
         given = [f for f in overrides if overrides[f] is not None]
+        if not given:  # the design of --params (or the default) as it is: the TOML key
+            raise UsageError(f"{_design_source(args)}{exc}") from None
         error = exc
         if error.field not in given:
             for field in given:
@@ -234,14 +291,21 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
         raise UsageError(f"{options}: {error}{where}" if options else str(error)) from None
 
 
-def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None) -> None:
-    """Model sizes (:func:`mbs_models.validation.check_model_size`) before building."""
+def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None,
+                 nonlinear: bool = False) -> None:
+    """Model sizes (:func:`mbs_models.validation.check_model_size`) before building; with
+    ``nonlinear``, also what the nonlinear models cannot take
+    (:func:`mbs_models.contacts.nonlinear_model_refusal`)."""
+    from mbs_models.contacts import nonlinear_model_refusal
     from mbs_models.validation import check_model_size
 
     try:
         check_model_size(design, options)
     except ParameterError as exc:
         raise UsageError(f"{_design_source(args)}{exc}") from None
+    refusal = nonlinear_model_refusal(design) if nonlinear else None
+    if refusal is not None:
+        raise UsageError(f"{_design_source(args)}{refusal}")
 
 
 def _design_source(args: argparse.Namespace | None) -> str:
@@ -250,23 +314,65 @@ def _design_source(args: argparse.Namespace | None) -> str:
 
 
 def _emit(args: argparse.Namespace, result: Any) -> None:
-    guard: StdoutGuard | None = getattr(args, "_guard", None)
-    text = json.dumps(result.to_dict(), allow_nan=False) if args.json else result.to_text()
-    if guard is not None:
-        guard.write(text)
-    else:
-        print(text)
+    """Print the result: its text, or under ``--json`` its JSON object, which
+    :func:`comparisons.cli.main.main` writes when the command ends, with the
+    ``warnings`` that stderr showed and, if the command then fails, its ``error`` and
+    ``exit_status`` (one object on stdout either way)."""
+    if args.json:
+        args._json_result = result.to_dict()
+        return
+    print(result.to_text())
 
 
-def _geometry_notes(design: PRSADesign, args: argparse.Namespace) -> None:
-    for message in geometry_inconsistencies(design):
+def _json_object(args: argparse.Namespace, error: str | None = None, status: int | None = None) -> dict[str, Any] | None:
+    """The one JSON object of a ``--json`` run: the result (if any) with the warnings
+    stderr showed (``warnings``: the result's own first, then the rest), and on a
+    failure ``error`` (the one line of stderr) and ``exit_status``; ``None`` if there
+    is nothing to print (a command that succeeded without a result)."""
+    data: dict[str, Any] | None = getattr(args, "_json_result", None)
+    if data is None and error is None:
+        return None
+    has_result = data is not None
+    data = dict(data or {})
+    shown = list(getattr(args, "_warnings", None) or [])
+    if shown or (has_result and getattr(args, "_design_warnings", False)):
+        own = data.get("warnings")
+        own = list(own) if isinstance(own, list) else []
+        data["warnings"] = own + [m for m in shown if m not in own]
+    if error is not None:
+        data["error"] = error
+        data["exit_status"] = status
+    return data
+
+
+def _note_warnings(args: argparse.Namespace, messages: list[str]) -> None:
+    """Keep warnings shown on stderr for the JSON object (``warnings``)."""
+    collected = getattr(args, "_warnings", None)
+    if collected is None:
+        collected = []
+        args._warnings = collected
+    collected.extend(m for m in messages if m not in collected)
+
+
+def _geometry_notes(design: PRSADesign, args: argparse.Namespace) -> list[str]:
+    """Print the design's geometry warnings on stderr (and keep them for ``--json``)."""
+    messages = geometry_inconsistencies(design)
+    for message in messages:
         print(f"prsa: geometry warning: {message}", file=sys.stderr)
+    args._design_warnings = True  # the JSON object has a warnings list, also when empty
+    _note_warnings(args, messages)
+    return messages
 
 
 def _preset_name(text: str) -> str:
-    from mbs_models.presets import PRESETS
+    from mbs_models.presets import PRESETS, get_preset
 
     if text not in PRESETS:
+        try:
+            get_preset(text)  # a preset the issues name but this design cannot offer says why
+        except ValueError as exc:
+            if text == "physical-identified":
+                raise argparse.ArgumentTypeError(str(exc)) from None
         raise argparse.ArgumentTypeError(f"unknown preset {text!r}; allowed: {', '.join(PRESETS)}")
     return text
 

@@ -14,6 +14,7 @@ from comparisons.cli.arguments import (
     _add_common,
     _design,
     _emit,
+    _geometry_notes,
     _input_file,
     _output_dir,
     _preset_name,
@@ -31,6 +32,7 @@ def _cmd_compare(args: argparse.Namespace) -> None:
     from comparisons.runtime.checkpoints import atomic_write_text
 
     design = _design(args)
+    _geometry_notes(design, args)
     try:
         comparison = _solver_step("the comparison", lambda: compare_measured(design, args.measured, args.preset))
     except MeasuredFileError as exc:

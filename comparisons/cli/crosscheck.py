@@ -44,7 +44,7 @@ def _cmd_crosscheck(args: argparse.Namespace) -> None:
         options = get_preset(args.preset).options_for("roller", **changes).at_contact_fidelity(args.contacts)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    _check_model(design, options, args)
+    _check_model(design, options, args, nonlinear=True)
     if args.contacts is not None:
         _check_model(design, options.at_contact_fidelity(None), args)  # the per-thread linear reference
     cost = crosscheck_cost(design, exudyn_coordinates(design, options), contact_count(design, options))

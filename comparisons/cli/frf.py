@@ -8,6 +8,7 @@ import argparse
 import json
 import shlex
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -16,6 +17,8 @@ from comparisons.cli.arguments import (
     UsageError,
     _add_allow_long,
     _add_common,
+    _add_damping,
+    _add_physics,
     _add_screw_options,
     _amplitudes,
     _band,
@@ -23,10 +26,13 @@ from comparisons.cli.arguments import (
     _check_model,
     _contacts,
     _count,
-    _design,
+    _damping_changes,
     _emit,
     _geometry_notes,
     _output_dir,
+    _physics_changes,
+    _physics_design,
+    _physics_options_text,
     _preset_name,
     _quiet_exudyn,
     _screw_choice,
@@ -69,7 +75,15 @@ def _cmd_frf(args: argparse.Namespace) -> None:
 
     default = FRFRunSpec()
     screw, modes = _screw_choice(args, default.screw, default.screw_modes)
-    design = _design(args)
+    design = _physics_design(args)
+    changes = _physics_changes(args)
+    if changes.get("nut") == "elastic":
+        raise UsageError("--nut elastic is implemented in the linear model only; prsa frf (Exudyn) allows --nut ground or rigid")
+    damping = _damping_changes(args, model_options(FRFRunSpec(preset=args.preset)).damping)
+    try:
+        replace(model_options(FRFRunSpec(preset=args.preset)), **changes)
+    except ValueError as exc:
+        raise UsageError(f"{_physics_options_text(args)}: {exc}") from None
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
     try:
         spec = FRFRunSpec(
@@ -82,6 +96,8 @@ def _cmd_frf(args: argparse.Namespace) -> None:
             lumped_contacts=args.contacts if args.contacts_given else FRFRunSpec().lumped_contacts,
             screw=screw,  # type: ignore[arg-type]
             screw_modes=modes,
+            damping=damping,
+            model_changes=tuple(changes.items()),
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
@@ -94,7 +110,7 @@ def _cmd_frf(args: argparse.Namespace) -> None:
         spec = fitted_spec(spec, design)
         notes.append(f"the design has {design.threads_per_roller} threads per roller, fewer than the default "
                      f"{FRFRunSpec().lumped_contacts} lumped contacts: running lumped:{spec.lumped_contacts} (one per thread)")
-    _check_model(design, model_options(spec), args)
+    _check_model(design, model_options(spec), args, nonlinear=True)
     out = _output_directory(args)
     # bands, amplitudes and cost are checked before anything is simulated
     plans, facts, _ = _solver_step("planning the run", lambda: prepare_frf_run(design, spec, args.workers, args.allow_long))
@@ -170,12 +186,19 @@ def _register_frf(sub: Any) -> None:
     p.add_argument("--amplitudes", type=_amplitudes, default=None, metavar="N,N,..",
                    help="force amplitudes [N] for every mode (default: per mode 0.05, 0.4, 1.0 x its contact-loss force estimate)")
     p.add_argument("--band", type=_band, default=None, metavar="LOW:HIGH", help="one band for all modes [Hz] (default: +-12 %% around each mode)")
-    p.add_argument("--method", choices=("sweep", "stepped"), default="sweep")
-    p.add_argument("--direction", choices=("up", "down", "both"), default="both")
+    p.add_argument("--method", choices=("sweep", "stepped"), default="sweep",
+                   help="excitation: sweep, a linear swept sine at the rate 2 (zeta f)^2 with its free-decay tail "
+                        "(FFT-ratio FRF and tracking-filter envelope), or stepped, a stepped sine that settles at "
+                        "each of 21 frequencies (first-harmonic FRF points) (default sweep; docs/frf.md)")
+    p.add_argument("--direction", choices=("up", "down", "both"), default="both",
+                   help="sweep or step the band upwards, downwards or both ways (default both: up and down "
+                        "differ where the response jumps)")
     p.add_argument("--modes", type=int, choices=(1, 2), default=2, help="analyse f1 only (1) or f1 and f2 (2, default)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
                    help="contact fidelity of the Exudyn model (default: the benchmarked default fidelity)")
     _add_screw_options(p, _frf_default_screw())
+    _add_physics(p)  # the physics options of modes/study/crosscheck (--nut elastic: linear model only)
+    _add_damping(p)
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
     p.add_argument("--out", metavar="DIR", type=_output_dir("--out"), help="write every finished amplitude, frf.json and figures here")
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")

@@ -15,16 +15,21 @@ from comparisons.cli.arguments import (
     _PRESET_HELP,
     UsageError,
     _add_common,
+    _add_damping,
+    _add_physics,
     _amplitudes,
     _band,
     _check_contacts,
     _check_model,
     _contacts,
     _count,
-    _design,
+    _damping_changes,
     _emit,
     _geometry_notes,
     _output_dir,
+    _physics_changes,
+    _physics_design,
+    _physics_options_text,
     _preset_name,
     _solver_step,
 )
@@ -38,11 +43,18 @@ HBM_DEFAULTS = (5, 10)
 
 
 def _cmd_hbm(args: argparse.Namespace) -> None:
-    from comparisons.frf.spec import check_plans, model_options, plan_run
+    from comparisons.frf.spec import FRFRunSpec, check_plans, model_options, plan_run
     from comparisons.hbm.solve import HBMSpec, run_hbm
     from comparisons.runtime.checkpoints import atomic_write_text, directory_lock
 
-    design = _design(args)
+    design = _physics_design(args)
+    # physics and damping options change the model the HB solves; the bands and default
+    # forces come from the preset's plan (as the report's compliance readings), so that
+    # readings are driven by the same forces (comparisons/report/hbm_sections.py)
+    changes = _physics_changes(args)
+    damping = _damping_changes(args, model_options(FRFRunSpec(preset=args.preset)).damping)
+    if damping is not None:
+        changes["damping"] = damping
     try:
         spec = HBMSpec(
             preset=args.preset,
@@ -53,12 +65,17 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
             reduction=args.reduction,
             lumped_contacts=args.contacts if args.contacts_given else HBMSpec().lumped_contacts,
             workers=args.workers or os.cpu_count() or 1,
+            model_changes=tuple(changes.items()),
         )
     except ValueError as exc:
         raise UsageError(_option_message(str(exc))) from None
     if args.contacts_given:
         _check_contacts(spec.lumped_contacts, design)
-    _check_model(design, model_options(spec.frf_spec()), args)
+    try:
+        options = replace(model_options(spec.frf_spec()), **changes)
+    except ValueError as exc:
+        raise UsageError(f"{_physics_options_text(args)}: {exc}") from None
+    _check_model(design, options, args, nonlinear=True)
     out = Path(args.out) if args.out else None
     if out is not None:
         from comparisons.runtime.checkpoints import lock_owner
@@ -69,7 +86,8 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
     # bands (a mode inside, enough half-power widths) and amplitudes (above the
     # solver's resolution) are checked before anything is solved; no FFT-bin limit
     plans, _ = _solver_step("planning the run", lambda: plan_run(design, spec.frf_spec()))
-    check_plans(plans, replace(spec.frf_spec(), method="stepped"))
+    check_plans(plans, replace(spec.frf_spec(), method="stepped"), time_domain=False)
+    _check_bands_hold_the_changed_modes(design, spec, plans, changes, args)
     _geometry_notes(design, args)
     progress = None if args.json else (lambda label: print(f"prsa hbm: {label}", file=sys.stderr, flush=True))
     result = _solver_step("the harmonic balance", lambda: run_hbm(design, spec, progress=progress))
@@ -102,6 +120,28 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
         )
 
 
+def _check_bands_hold_the_changed_modes(design: Any, spec: Any, plans: Any, changes: dict[str, Any],
+                                         args: argparse.Namespace) -> None:
+    """Options that move the linear modes (thread phasing, the nut, the flank
+    arrangement) must leave each analysed mode inside its band, which comes from the
+    preset's plan; otherwise the branches would miss the resonance (exit 2)."""
+    from comparisons.frf.spec import plan_run
+
+    moving = {k: v for k, v in changes.items() if k not in ("compliance", "damping")}
+    if not moving:
+        return
+    frf_spec = replace(spec.frf_spec(), model_changes=tuple(moving.items()))
+    changed, _ = _solver_step("planning the run", lambda: plan_run(design, frf_spec))
+    for plan, moved in zip(plans, changed):
+        if not (plan.low_hz < moved.linear_hz < plan.high_hz):
+            raise UsageError(
+                f"{_physics_options_text(args)} moves mode {plan.mode} ({plan.label}) from {plan.linear_hz:.4g} Hz "
+                f"to {moved.linear_hz:.4g} Hz ({moved.label}), outside its band {plan.low_hz:.4g}:{plan.high_hz:.4g} Hz "
+                f"(the bands and default forces come from the preset's model); give a --band around it, e.g. --band "
+                f"{moved.low_hz:.4g}:{moved.high_hz:.4g}"
+            )
+
+
 def _option_message(message: str) -> str:
     """Name the command-line option in a spec error (``harmonics = 0 ...`` -> ``--harmonics 0 ...``)."""
     for name in ("harmonics", "reduction", "amplitudes_n", "band_hz", "modes", "time_samples"):
@@ -129,5 +169,9 @@ def _register_hbm(sub: Any) -> None:
                    help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
                    help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
+    # the physics options of modes/study/crosscheck and the contact damping: the model the
+    # HB solves (the bands and default forces stay the preset's, as in the report's readings)
+    _add_physics(p)
+    _add_damping(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_hbm)

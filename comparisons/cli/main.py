@@ -23,22 +23,26 @@ raising :class:`~comparisons.runtime.errors.InputError` / ``RunFailed`` /
 from __future__ import annotations
 
 import argparse
+import json
 import signal
 import sys
 import traceback
 import warnings
 from typing import Any, Sequence
 
-from comparisons.cli.arguments import _one_line, _Parser
+from comparisons.cli.arguments import _json_object, _note_warnings, _one_line, _Parser
 from comparisons.cli.compare import _register_compare
 from comparisons.cli.crosscheck import _register_crosscheck
+from comparisons.cli.efficiency import _register_efficiency
 from comparisons.cli.frf import _register_frf
 from comparisons.cli.hbm import _register_hbm
 from comparisons.cli.modes import _register_modes
 from comparisons.cli.report import _register_report
+from comparisons.cli.statespace import _register_statespace
 from comparisons.cli.stiffness import _register_stiffness
 from comparisons.cli.study import _register_study
 from comparisons.cli.sweep import _register_sweep
+from comparisons.cli.tolerance import _register_tolerance
 from comparisons.cli.verify import _register_verify
 from comparisons.output.console import StdoutGuard
 from comparisons.runtime.errors import (
@@ -70,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     _register_hbm(sub)
     _register_compare(sub)
     _register_sweep(sub)
+    _register_tolerance(sub)
+    _register_efficiency(sub)
+    _register_statespace(sub)
     _register_report(sub)
 
     return parser
@@ -129,6 +136,23 @@ def _show_warning(message: Any, category: type, filename: str, lineno: int, file
     print(f"prsa: warning: {category.__name__}: {' '.join(str(message).split())}", file=sys.stderr)
 
 
+def _warning_keeper(args: argparse.Namespace) -> Any:
+    """``warnings.showwarning`` of a command: one line on stderr, and the message kept
+    for the ``warnings`` of its JSON object."""
+
+    def show(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+        _show_warning(message, category, filename, lineno, file, line)
+        _note_warnings(args, [" ".join(str(message).split())])
+
+    return show
+
+
+def _json_requested(raw: list[str]) -> bool:
+    """``--json`` among the words before ``--`` (for errors before the arguments parse)."""
+    words = raw[: raw.index("--")] if "--" in raw else raw
+    return "--json" in words
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``prsa`` console script; returns the exit status.
 
@@ -156,34 +180,44 @@ def _main(parser: argparse.ArgumentParser, raw: list[str], debug: bool) -> int:
     in_main_thread = _is_main_thread()
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)} if in_main_thread else {}
     guard: StdoutGuard | None = None
+    args: argparse.Namespace | None = None
+    as_json = _json_requested(raw)
     try:
-        args = parser.parse_args(_join_dash_values(parser, raw))
-        args.debug = debug
-        args.argv = raw
-        args.contacts_given = any(a == "--contacts" or a.startswith("--contacts=") for a in raw)
-        if getattr(args, "json", False):
-            guard = StdoutGuard().__enter__()
-            args._guard = guard
-        with warnings.catch_warnings():
-            warnings.simplefilter("default")
-            warnings.showwarning = _show_warning
-            status = args.handler(args)
-        return EXIT_OK if status is None else int(status)
-    except PrsaError as exc:
-        _report(exc, debug, f"prsa: {' '.join(str(exc).split())}" if isinstance(exc, RunInterrupted) else None)
-        return exc.exit_status
-    except ParameterError as exc:
-        _report(exc, debug)
-        return 2
-    except KeyboardInterrupt:
-        _report(None, debug, "prsa: interrupted")
-        return EXIT_INTERRUPTED
-    except MemoryError as exc:
-        _report(exc, debug, "prsa: error: out of memory; a smaller design or --contacts lumped:N needs less")
-        return RunFailed.exit_status
-    except Exception as exc:  # a bug: one line, the traceback with --debug
-        _report(exc, debug, f"prsa: internal error: {_one_line(exc)} (rerun with --debug for the traceback)")
-        return EXIT_INTERNAL
+        try:
+            args = parser.parse_args(_join_dash_values(parser, raw))
+            args.debug = debug
+            args.argv = raw
+            args.contacts_given = any(a == "--contacts" or a.startswith("--contacts=") for a in raw)
+            as_json = bool(getattr(args, "json", False))
+            if as_json:
+                guard = StdoutGuard().__enter__()
+                args._guard = guard
+            with warnings.catch_warnings():
+                warnings.simplefilter("default")
+                warnings.showwarning = _warning_keeper(args)
+                status = args.handler(args)
+            status = EXIT_OK if status is None else int(status)
+            if as_json:
+                _print_json(guard, _json_object(args))
+            return status
+        except PrsaError as exc:
+            line = _report(exc, debug, f"prsa: {' '.join(str(exc).split())}" if isinstance(exc, RunInterrupted) else None)
+            status = exc.exit_status
+        except ParameterError as exc:
+            line = _report(exc, debug)
+            status = 2
+        except KeyboardInterrupt:
+            line = _report(None, debug, "prsa: interrupted")
+            status = EXIT_INTERRUPTED
+        except MemoryError as exc:
+            line = _report(exc, debug, "prsa: error: out of memory; a smaller design or --contacts lumped:N needs less")
+            status = RunFailed.exit_status
+        except Exception as exc:  # a bug: one line, the traceback with --debug
+            line = _report(exc, debug, f"prsa: internal error: {_one_line(exc)} (rerun with --debug for the traceback)")
+            status = EXIT_INTERNAL
+        if as_json:  # the failure as the one JSON object on stdout (with the result so far, if any)
+            _print_json(guard, _json_object(args if args is not None else argparse.Namespace(), line, status))
+        return status
     finally:
         if guard is not None:
             guard.__exit__(None, None, None)
@@ -191,14 +225,34 @@ def _main(parser: argparse.ArgumentParser, raw: list[str], debug: bool) -> int:
             signal.signal(sig, handler)
 
 
-def _report(error: BaseException | None, debug: bool, line: str | None = None) -> None:
+def _print_json(guard: StdoutGuard | None, data: dict[str, Any] | None) -> None:
+    """The one JSON object of a ``--json`` run on the real stdout."""
+    if data is None:
+        return
+    try:
+        text = json.dumps(data, allow_nan=False)
+    except (TypeError, ValueError):
+        if "error" not in data:
+            raise  # the command's own result does not serialise: an internal error
+        text = json.dumps({"error": data["error"], "exit_status": data["exit_status"]})
+    if guard is not None:
+        guard.write(text)
+    else:
+        print(text)
+        sys.stdout.flush()
+
+
+def _report(error: BaseException | None, debug: bool, line: str | None = None) -> str:
+    """Print the one line of a failure on stderr (after the traceback with ``--debug``); returns it."""
     if debug and error is not None:
         traceback.print_exception(error, file=sys.stderr)
-    print(line if line is not None else _message(error), file=sys.stderr)  # type: ignore[arg-type]
+    text = line if line is not None else _message(error)  # type: ignore[arg-type]
+    print(text, file=sys.stderr)
     try:
         sys.stderr.flush()
     except (OSError, ValueError):  # pragma: no cover
         pass
+    return text
 
 
 def _is_main_thread() -> bool:

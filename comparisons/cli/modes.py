@@ -22,6 +22,7 @@ from comparisons.cli.arguments import (
     _preset_name,
     _solver_step,
 )
+from comparisons.cli.statespace import _add_drive_options, _check_driven_nut, _drive_changes
 from mbs_models.presets import DEFAULT_PRESET
 
 
@@ -31,10 +32,16 @@ def _cmd_modes(args: argparse.Namespace) -> None:
 
     design = _physics_design(args)
     changes = _physics_changes(args)
+    changes.update(_drive_changes(args))
     try:
         options = get_preset(args.preset).options_for(args.form, **changes)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    _check_driven_nut(options)
+    if args.thread_stiffness is not None and options.compliance == "series":
+        raise UsageError("--thread-stiffness is the whole series tangent stiffness of a thread, used as given; "
+                         "--compliance series (the preset's calibrated compliance as a spring in series) does not apply "
+                         "to it: drop one of them")
     _check_model(design, options.as_bare() if args.bare else options, args)
     _geometry_notes(design, args)
     stiffness = None if args.thread_stiffness is None else args.thread_stiffness * 1e6
@@ -60,11 +67,15 @@ def _register_modes(sub: Any) -> None:
         type=_positive("--thread-stiffness", "N/µm", high=1e6,
                        why="above 1e6 N/µm the threads act as rigid (the modes change by < 0.01 %) and round-off takes over"),
         metavar="N_PER_UM",
-        help="series tangent stiffness per thread [N/µm] instead of Hertz at the preload",
+        help="series tangent stiffness per thread [N/µm] (screw and nut side in series, as `prsa stiffness` prints "
+             "it: 7.47 for Table 1 at the preload), used as given for every thread spring instead of Hertz at the "
+             "preload: the preset's stiffness scale is not applied to it (under an elastic share the threads keep "
+             "Hertz's variation with their loads around it; the JSON's thread_stiffness says what the springs are)",
     )
     p.add_argument("--bare", action="store_true", help="bare screw: no springs, no added masses, free ends")
     p.add_argument("--n", type=_count("--n", 1, 400), default=12, help="number of modes (default 12)")
     p.add_argument("--plot", metavar="FILE", type=_figure_file("--plot"), help="write mode shapes (PNG, PDF, SVG, ...)")
     _add_physics(p)
+    _add_drive_options(p)
     _add_common(p)
     p.set_defaults(handler=_cmd_modes)

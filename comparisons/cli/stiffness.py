@@ -12,6 +12,7 @@ from comparisons.cli.arguments import (
     UsageError,
     _add_common,
     _add_load_share,
+    _check_loading,
     _design,
     _design_source,
     _emit,
@@ -33,7 +34,10 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
         roller_radius_m=None if args.roller_radius is None else args.roller_radius * 1e-3,
     )
     changes = {k: getattr(args, k) for k in ("load_share", "loading") if getattr(args, k) is not None}
+    if args.tooth is not None:
+        changes["tooth_compliance"] = args.tooth
     design = replace(design, **changes) if changes else design
+    _check_loading(design, args)  # --loading under the uniform share would be ignored
     arrangement = args.arrangement or "single-flank"
     if design.load_share == "elastic" and arrangement == "opposed-flanks":
         raise UsageError("--load-share elastic needs --arrangement single-flank (opposed flanks share the preload uniformly)")

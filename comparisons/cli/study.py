@@ -14,6 +14,7 @@ from comparisons.cli.arguments import (
     _check_model,
     _emit,
     _figure_file,
+    _geometry_notes,
     _physics_changes,
     _physics_design,
     _preset_name,
@@ -42,6 +43,7 @@ def _cmd_study(args: argparse.Namespace) -> None:
             where = f" of --params {args.params}" if args.params else ""
             raise UsageError(f"study {args.parameter}: the row {value:g} fails for the design{where}: {exc}") from None
         _check_model(row, get_preset(args.preset).options, args)
+    _geometry_notes(design, args)  # of the base design (each row lists its own warnings too)
     try:
         table = _solver_step("the eigen-solution", lambda: parameter_study(args.parameter, args.preset, design, changes=changes))
     except ValueError as exc:

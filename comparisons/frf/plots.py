@@ -26,13 +26,15 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
                  colours: "dict[tuple[int, float], str] | None" = None) -> Path:
     """FRF magnitude and phase near each analysed mode, per amplitude (up: solid, down: dashed).
 
+    Each mode's legend sits under its phase panel, outside the data.
+
     ``linear`` maps a mode number to (frequency_hz, receptance) of the linear model
     with the same damping, drawn as a dotted black reference.  ``colours`` maps
     (mode, amplitude [N]) to a colour, so that a report draws each force in the same
     colour in every figure (default: the run's own order).
     """
     plans = list(run.plans)
-    fig, axes = plt.subplots(2, len(plans), figsize=(5.6 * len(plans), 6.2), sharex="col", squeeze=False)
+    fig, axes = plt.subplots(2, len(plans), figsize=(5.6 * len(plans), 7.0), sharex="col", squeeze=False)
     for col, plan in enumerate(plans):
         ax_m, ax_p = axes[0, col], axes[1, col]
         jobs = sorted((j for j in run.jobs if j.mode == plan.mode), key=lambda j: j.amplitude_n)
@@ -57,7 +59,8 @@ def plot_frf_run(run: "Any", path: str | Path, linear: dict[int, tuple[np.ndarra
         for ax in (ax_m, ax_p):
             ax.grid(alpha=0.3)
             ax.axvline(plan.linear_hz, color="0.6", lw=0.8, ls="-.")
-        ax_m.legend(fontsize=7)
+        handles, labels = ax_m.get_legend_handles_labels()
+        ax_p.legend(handles, labels, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False)
     fig.suptitle(f"Nonlinear FRFs (FFT ratio of the sweep records, per unit force), preset {run.spec.preset}", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)

@@ -77,10 +77,7 @@ from mbs_models import interrupts
 from mbs_models.linear import build_linear_model
 from mbs_models.parameters import PRSADesign
 from mbs_models.design_files import design_to_toml
-from mbs_models.presets import (
-    STUDY_EXPERIMENT_HZ,
-    STUDY_MODEL_HZ,
-)
+from mbs_models.presets import STUDY_EXPERIMENT_HZ, STUDY_MODEL_HZ, get_preset
 
 logger = logging.getLogger(__name__)
 
@@ -197,6 +194,8 @@ class FRFRunResult:
         """JSON object of ``prsa frf --json`` (public keys: linear_hz, peaks)."""
         return {
             "linear_hz": self.linear_hz,
+            "preset": self.spec.preset,
+            "fitted_parameters": get_preset(self.spec.preset).fitted_parameters(),
             "peaks": self.peaks(),
             "jumps": self.jumps(),
             "contact_loss_onset_n": self.contact_loss_onset_n(),

@@ -69,6 +69,20 @@ RESPONSE_FLOOR_M = 1e-14
 AMPLITUDE_CEILING_FACTOR = 1000.0
 
 
+#: Largest amplitude of a *time-domain* run (``prsa frf``), as a multiple of the mode's
+#: linear contact-loss force estimate.  Beyond contact loss the integrator cuts steps at
+#: the contact impacts, and the record (sized for the nominal steps, sampled every
+#: ``output_every`` steps) fills before the sweep ends: the tracking filter then finds
+#: no samples ("record too coarsely sampled") after the whole simulation.  Measured on
+#: the default design (``prsa frf`` defaults): the swing at 2x and 4x runs (the 4x down
+#: sweep only just: 2908 cut steps, 2720 spare ones in the tail), 8x and 16.7x (100 N)
+#: fail; the axial mode at 2.95x runs (718 cut steps of 2484 spare), 3.9x and 7.9x fail.
+#: At the limit itself both run with a margin: swing 18 N 599 / 1544 (up / down) cut steps
+#: of 2720 spare, axial 914 N 803 / 828 of 2484.
+#: ``prsa hbm`` (harmonic balance) has no such limit.
+TIME_DOMAIN_AMPLITUDE_FACTOR = 3.0
+
+
 #: Fewest FFT bins (1 / record length) a sweep band must hold: the single-mode fit
 #: needs 5, and the regression tests identify to 0.5 % from 15.
 MIN_BAND_BINS = 8
@@ -163,9 +177,17 @@ class FRFRunSpec:
     screw: ScrewKind = "reduced"
     screw_modes: int = DEFAULT_SCREW_MODES
     newton_relative_tolerance: float | None = None
+    model_changes: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         get_preset(self.preset)
+        changes = tuple((str(k), v) for k, v in (dict(self.model_changes).items() if self.model_changes else ()))
+        if any(k in ("damping", "screw", "screw_modes", "form", "lumped_contacts", "mesh") for k, _ in changes):
+            raise ValueError("model_changes may not set damping, screw, screw_modes, form, lumped_contacts or mesh "
+                             "(their own fields and the run's fidelity say them)")
+        object.__setattr__(self, "model_changes", changes)
+        if changes:
+            model_options(self)  # unknown fields and values the preset's options refuse raise here
         fractions = tuple(float(f) for f in self.amplitude_fractions)
         if not fractions or any(not (0.0 < f <= 100.0) for f in fractions):
             raise ValueError(f"amplitude_fractions = {self.amplitude_fractions!r} is out of range; allowed one or more in (0, 100]")
@@ -224,6 +246,11 @@ class FRFRunSpec:
         spec = self.to_dict()
         spec.pop("amplitudes_n")  # adding an amplitude does not invalidate the others
         spec.pop("modes")
+        if not spec.get("model_changes"):
+            spec.pop("model_changes", None)  # runs without changes keep their keys from before the field
+        # the preset's modelling options themselves, not only its name: a re-calibrated preset
+        # (other fitted scalars) must not reuse checkpoints of the old one
+        spec["model_options"] = repr(model_options(self))
         text = json.dumps(spec, sort_keys=True) + design_to_toml(design)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -280,7 +307,7 @@ def model_options(spec: FRFRunSpec) -> ModelOptions:
     the small-amplitude peaks within 0.5 % of the per-thread, study-mesh model).
     """
     options = get_preset(spec.preset).options_for("roller").at_contact_fidelity(spec.lumped_contacts)
-    options = replace(options, screw=spec.screw, screw_modes=spec.screw_modes)
+    options = replace(options, screw=spec.screw, screw_modes=spec.screw_modes, **dict(spec.model_changes))
     return options if spec.damping is None else replace(options, damping=spec.damping)
 
 
@@ -383,7 +410,7 @@ def minimum_band_width_hz(plan: BandPlan, spec: FRFRunSpec) -> float:
     return 0.5 * rate * (-tail + math.sqrt(tail * tail + 4.0 * MIN_BAND_BINS / rate))
 
 
-def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
+def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec, time_domain: bool = True) -> None:
     """Refuse, before anything is simulated, a run that cannot give a result
     (:class:`RunSpecError` naming the option):
 
@@ -393,7 +420,9 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
     * a sweep band narrower than ``MIN_BAND_BINS`` FFT bins of its record;
     * an amplitude whose linear peak response is below ``RESPONSE_FLOOR_M`` (a fit
       to round-off noise) or above ``AMPLITUDE_CEILING_FACTOR`` times the mode's
-      contact-loss estimate.
+      contact-loss estimate -- for a time-domain run (``time_domain``, not the
+      harmonic balance) above ``TIME_DOMAIN_AMPLITUDE_FACTOR`` times it, whose
+      record would end before its sweep.
     """
     band = _band_text(spec)
     for plan in plans:
@@ -428,7 +457,8 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
                     f"a band at least {need:.3g} Hz wide around {plan.linear_hz:.4g} Hz",
                 )
         low = RESPONSE_FLOOR_M / plan.peak_receptance_m_per_n if plan.peak_receptance_m_per_n else 0.0
-        high = AMPLITUDE_CEILING_FACTOR * plan.contact_loss_force_n
+        factor = TIME_DOMAIN_AMPLITUDE_FACTOR if time_domain else AMPLITUDE_CEILING_FACTOR
+        high = factor * plan.contact_loss_force_n
         source = "--amplitudes" if spec.amplitudes_n is not None else (
             f"the default amplitudes ({', '.join(f'{x:g}' for x in AMPLITUDE_FRACTIONS)} x the contact-loss estimate "
             f"{plan.contact_loss_force_n:.3g} N; give --amplitudes)"
@@ -438,8 +468,11 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec) -> None:
                 why = (
                     f"its linear peak response {amplitude * (plan.peak_receptance_m_per_n or 0.0):.3g} m is below the "
                     f"solver's resolution ({RESPONSE_FLOOR_M:g} m)" if amplitude < low else
-                    f"it is more than {AMPLITUDE_CEILING_FACTOR:g} x mode {plan.mode}'s linear contact-loss force "
-                    f"{plan.contact_loss_force_n:.3g} N"
+                    f"it is more than {factor:g} x mode {plan.mode}'s linear contact-loss force "
+                    f"{plan.contact_loss_force_n:.3g} N" + (
+                        ", beyond which the time integration cuts so many steps at the contact impacts that its record "
+                        "ends before the sweep does (prsa hbm computes the steady state at such forces)"
+                        if time_domain else "")
                 )
                 raise RunSpecError(
                     "--amplitudes",

@@ -41,7 +41,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
@@ -392,6 +392,10 @@ def run_check(
 
     started = time.perf_counter()
     frf_spec = result.spec.frf_spec()
+    if result.spec.model_changes:
+        # the checked run's own model (a reading's compliance, ...): its plan stays the base run's,
+        # as the harmonic balance planned it; the time-domain model carries the changes
+        frf_spec = replace(frf_spec, model_changes=result.spec.model_changes)
     model = build_linear_model(design, model_options(frf_spec))
     text = design_to_toml(design)
     tasks: list[_Task] = []

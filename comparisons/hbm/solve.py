@@ -44,7 +44,7 @@ from mbs_models.checks import check_integer
 from mbs_models.contact_system import ReducedContactSystem, contact_system, reduce_contact_system, tangent_matrices
 from mbs_models.linear import LinearModel, build_linear_model
 from mbs_models.parameters import PRSADesign
-from mbs_models.presets import DEFAULT_PRESET
+from mbs_models.presets import DEFAULT_PRESET, get_preset
 from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
@@ -116,8 +116,23 @@ class HBMSpec:
             "reduction": self.reduction,
             "lumped_contacts": self.lumped_contacts,
             "time_samples": self.time_samples,
-            "model_changes": {k: v for k, v in self.model_changes},
+            "model_changes": {k: _json_value(v) for k, v in self.model_changes},
         }
+
+
+def _json_value(value: Any) -> Any:
+    """A model-option value as JSON (a :class:`~mbs_models.options.DampingSpec` as its fields)."""
+    import dataclasses
+
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) and not isinstance(value, type) else value
+
+
+def _change_text(value: Any) -> str:
+    import dataclasses
+
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return "(" + ", ".join(f"{f.name} {getattr(value, f.name)!r}" for f in dataclasses.fields(value)) + ")"
+    return str(value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +164,8 @@ class HBMBranch:
         ``Re(H e^{i Omega t})``, the force ``A cos(Omega t)``)."""
         b = self.branch
         n_h = 2 * b.harmonics + 1
+        if b.coefficients.shape[0] == 0:  # a branch that found no start solution has no points
+            return np.zeros(0, dtype=complex)
         q = b.coefficients.reshape(b.coefficients.shape[0], n_h, -1)
         return (q[:, 1, :] @ output_row - 1j * (q[:, 2, :] @ output_row)) / self.amplitude_n
 
@@ -265,6 +282,7 @@ class HBMResult:
         """JSON object of ``prsa hbm --json`` (public keys of the issue first)."""
         return {
             "preset": self.spec.preset,
+            "fitted_parameters": get_preset(self.spec.preset).fitted_parameters(),
             "harmonics": self.spec.harmonics,
             "reduction": self.spec.reduction,
             "linear_hz": self.linear_hz,
@@ -286,19 +304,24 @@ class HBMResult:
             f"{self.spec.reduction} modes + 2 static corrections ({self.coordinates} coordinates), {self.contacts} contacts, "
             f"{self.wall_s:.1f} s",
         ]
+        if self.spec.model_changes:
+            lines.append("  model changes (the bands and default forces are the preset's): " + ", ".join(
+                f"{k} = {_change_text(v)}" for k, v in self.spec.model_changes))
         for plan in self.plans:
-            lines.append(f"  f{plan.mode} ({plan.label}): linear {fixed(plan.linear_hz, 2)} Hz, band "
+            preset = " (the preset's model)" if self.spec.model_changes else ""
+            lines.append(f"  f{plan.mode} ({plan.label}): linear{preset} {fixed(plan.linear_hz, 2)} Hz, band "
                          f"{fixed(plan.low_hz, 1)}–{fixed(plan.high_hz, 1)} Hz")
             for b in self.branches_of(plan.mode):
                 br = b.branch
                 peak = br.peak
-                folds = ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none"
-                onset = "none" if b.contact_loss_onset_hz is None else f"{fixed(b.contact_loss_onset_hz, 1)} Hz"
+                folds = ("folds at " + ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) + " Hz") if br.folds else "no fold"
+                onset = ("no contact loss" if b.contact_loss_onset_hz is None
+                         else f"contact loss from {fixed(b.contact_loss_onset_hz, 1)} Hz")
                 status = "" if br.completed else f"  [stopped at {fixed((br.stop_omega_rad_s or 0) / (2 * math.pi), 1)} Hz: {br.message}]"
                 lines.append(
                     f"    {number(b.amplitude_n):>6} N: peak {fixed(peak.frequency_hz if peak else None, 2)} Hz, "
-                    f"{number(1e6 * peak.response_amplitude if peak else None)} µm; folds at {folds} Hz; "
-                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}; contact loss from {onset}{status}"
+                    f"{number(1e6 * peak.response_amplitude if peak else None)} µm; {folds}; "
+                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}; {onset}{status}"
                 )
         for bb in self.backbones:
             f = bb.frequency_hz

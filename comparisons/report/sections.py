@@ -172,32 +172,56 @@ def studies_section(data: Any, files: Files) -> str:
         headers = [f"{parameter} [{base.unit}]", "K_H [N/µm]", "K_H(Q_ref) [N/µm]", "K_ax [N/µm]"]
         for table in tables:
             headers += [f"f1 {table.preset} [Hz]", f"f2 {table.preset} [Hz]"]
-        rows = []
+        rows, geometry, notes = [], [], []
         for k, row in enumerate(base.rows):
             line = [row.value, row.series_stiffness_n_per_m * 1e-6, row.series_stiffness_fixed_load_n_per_m * 1e-6,
                     row.axial_stiffness_n_per_m * 1e-6]
             for table in tables:
                 line += [table.rows[k].f1_hz, table.rows[k].f2_hz]
             rows.append(line)
-        files.csv(f"study_{parameter}.csv", f"{parameter} study (SI stiffness in N/µm, frequencies in Hz)", headers, rows)
+            # the design's own warnings (the same design in every preset's row)
+            if row.warnings:
+                notes.append(f"{len(notes) + 1}. {number(row.value)} {base.unit}: " + "; ".join(
+                    ("**infeasible**: " if m in row.infeasible_reasons else "") + m for m in row.warnings))
+            geometry.append(("**infeasible**" if not row.feasible else "warning" if row.warnings else "ok")
+                            + (f" ({len(notes)})" if row.warnings else ""))
+        files.csv(f"study_{parameter}.csv", f"{parameter} study (SI stiffness in N/µm, frequencies in Hz; feasible, "
+                  "and the design's geometry and contact warnings)", headers + ["feasible", "warnings"],
+                  [line + [row.feasible, "; ".join(row.warnings)] for line, row in zip(rows, base.rows)])
         f1 = [r.f1_hz for r in base.rows]
         trend = "rises" if f1[-1] > f1[0] else "falls"
         coincide = np.allclose([r.series_stiffness_n_per_m for r in base.rows],
                                [r.series_stiffness_fixed_load_n_per_m for r in base.rows], rtol=1e-9)
         note = (" K_H and K_H(Q_ref) coincide in this study (the normal load per thread does not change with the parameter)."
                 if coincide else "")
+        infeasible = [r for r in base.rows if not r.feasible]
+        feasible = [r for r in base.rows if r.feasible]
+        caveat = ""
+        if infeasible:
+            caveat = (" **Infeasible** (computed, but the design cannot be built): "
+                      + "; ".join(f"{number(r.value)} {base.unit} ({'; '.join(r.infeasible_reasons)})" for r in infeasible) + ".")
+            if len(feasible) >= 2:
+                caveat += (f" Over the feasible rows, f1 goes from {fixed(feasible[0].f1_hz, 1)} to {fixed(feasible[-1].f1_hz, 1)} Hz "
+                           f"({number(feasible[0].value)}–{number(feasible[-1].value)} {base.unit}).")
+        table_rows = [[number(x) if isinstance(x, float) else x for x in r] + [g] for r, g in zip(rows, geometry)]
         parts.append(
-            f"### {parameter}\n\n" + markdown_table(headers, [[number(x) if isinstance(x, float) else x for x in r] for r in rows])
+            f"### {parameter}\n\n" + markdown_table(headers + ["geometry"], table_rows)
+            + ("\n\nGeometry and contact warnings of the rows (the design's own checks, "
+               "`mbs_models.parameters.geometry_inconsistencies`):\n\n" + "\n".join(notes) if notes else "")
             + f"\n\nWith `{base.preset}`, f1 {trend} from {fixed(f1[0], 1)} to {fixed(f1[-1], 1)} Hz over "
-            f"{number(base.rows[0].value)}–{number(base.rows[-1].value)} {base.unit}.{note}\n\n"
-            + files.figure(name, f"{parameter} study")
+            f"{number(base.rows[0].value)}–{number(base.rows[-1].value)} {base.unit}.{caveat}{note}\n\n"
+            + files.figure(name, f"{parameter} study" + (" (infeasible rows hatched)" if infeasible else ""))
         )
     load = next(iter(data.studies.values()))[0].reference_thread_load_n
     return (
         "## Parameter studies (predictions; the study's Tables 4 and 5 are held out)\n\n"
         "K_H: series tangent stiffness per thread at the design's axial preload; K_H(Q_ref): at the fixed normal load "
         f"{number(load)} N (the design's own load per thread); K_ax: Hertz assembly axial stiffness. Each row changes only the "
-        "studied parameter and what the geometry forces (docs/model.md).\n\n" + "\n\n".join(parts)
+        "studied parameter and what the geometry forces (docs/model.md). 'geometry': **infeasible** marks a row whose "
+        "design cannot be built (e.g. overlapping rollers; it is computed anyway), 'warning' one whose design is "
+        "inconsistent but not impossible (e.g. roller and nut helix angles that differ, so that the rollers would migrate "
+        "axially).\n\n"
+        + "\n\n".join(parts)
     )
 
 
@@ -268,7 +292,6 @@ def frf_section(data: Any, files: Files) -> str:
     )
     jumps = [j for j in run.jumps() if j["detected"]]
     onset = run.contact_loss_onset_n()
-    regression = _small_amplitude_rows(data)
     band = f"±{number(100 * spec.band_fraction)} % around each mode" if spec.band_hz is None else \
         f"{number(spec.band_hz[0])}–{number(spec.band_hz[1])} Hz"
     return (
@@ -291,18 +314,34 @@ def frf_section(data: Any, files: Files) -> str:
         + ". Contact loss from: " + ", ".join(f"f{m}: {'–' if v is None else number(v) + ' N'}" for m, v in onset.items())
         + (". Incomplete jobs: " + ", ".join(f"f{m} at {number(a)} N" for m, a in run.missing) if run.missing else "")
         + ".\n\n" + files.figure("frf.png", "time-domain FRFs") + "\n\n" + files.figure("backbones.png", "sweep backbones")
-        + "\n\n### Small amplitude against the linear models and the study\n\n"
-        + markdown_table(["mode", "f identified [Hz]", "Exudyn linearised [Hz]", "linear FE [Hz]", "vs Exudyn lin.",
-                          "vs linear FE", "\\|H\\| peak vs linear FE", "study model [Hz]", "study experiment [Hz]"], regression)
+        + "\n\n" + small_amplitude_text(data)
     )
+
+
+#: A time-domain run is small-amplitude (linear) if its force is at most this fraction of
+#: its mode's linear contact-loss force estimate, every sweep completed and no thread
+#: contact opened.  The report's small level is 0.05 (``REPORT_AMPLITUDE_FRACTIONS``):
+#: on the default design the harmonic balance there moves the peaks by 0.03-0.05 %,
+#: against 0.3-0.7 % at the 0.4 level and 1.7-8.7 % at the contact-loss level.
+SMALL_AMPLITUDE_FRACTION = 0.1
+
+
+def small_amplitude_job(run: Any, plan: Any) -> Any | None:
+    """The smallest-force job of ``plan``'s mode that is small-amplitude
+    (:data:`SMALL_AMPLITUDE_FRACTION`), or None when the run has none."""
+    for job in sorted((j for j in run.jobs if j.mode == plan.mode), key=lambda j: j.amplitude_n):
+        sweeps = [s for s in run.sweeps(plan.mode) if s.amplitude_n == job.amplitude_n]
+        if (job.amplitude_n <= SMALL_AMPLITUDE_FRACTION * plan.contact_loss_force_n and sweeps
+                and all(s.completed and not s.contact_loss and not s.caveats for s in sweeps)):
+            return job
+    return None
 
 
 def _small_amplitude_rows(data: Any) -> list[list[Any]]:
     run = data.frf
     rows = []
     for plan in run.plans:
-        smallest = min(plan.amplitudes_n)
-        job = next((j for j in run.jobs if j.mode == plan.mode and j.amplitude_n == smallest), None)
+        job = small_amplitude_job(run, plan)
         if job is None:
             continue
         sweeps = [s for s in job.sweeps if s.natural_frequency_hz is not None]
@@ -317,10 +356,40 @@ def _small_amplitude_rows(data: Any) -> list[list[Any]]:
             h = first.frf.response_per_force
             k = int(np.argmax(np.abs(h)))
             ratio = float(np.abs(h[k]) / np.interp(first.frf.frequency_hz[k], f_ref, np.abs(h_ref))) - 1.0
-        rows.append([f"f{plan.mode} ({plan.label})", fixed(f_id, 2), fixed(f_exu, 2), fixed(plan.linear_hz, 2),
-                     percent(None if f_exu is None else f_id / f_exu - 1, 3), percent(f_id / plan.linear_hz - 1, 3), percent(ratio),
+        rows.append([f"f{plan.mode} ({plan.label})", number(job.amplitude_n), fixed(f_id, 2), fixed(f_exu, 2),
+                     fixed(plan.linear_hz, 2), percent(None if f_exu is None else f_id / f_exu - 1, 3),
+                     percent(f_id / plan.linear_hz - 1, 3), percent(ratio),
                      number(STUDY_MODEL_HZ[plan.mode - 1]), number(STUDY_EXPERIMENT_HZ[plan.mode - 1])])
     return rows
+
+
+def small_amplitude_text(data: Any) -> str:
+    """The small-amplitude subsection: the table of the runs that are small-amplitude,
+    and what the run lacks (no contact-loss run is shown as a small-amplitude result)."""
+    run = data.frf
+    rows = _small_amplitude_rows(data)
+    shown = {int(r[0][1]) for r in rows}
+    missing = [p for p in run.plans if p.mode not in shown]
+    criterion = (f"a force of at most {number(SMALL_AMPLITUDE_FRACTION)} × the mode's linear contact-loss estimate, "
+                 "every sweep completed and no thread contact opened")
+    lack = ""
+    if missing:
+        forces = "; ".join(
+            f"f{p.mode} ({p.label}) at " + (", ".join(f"{number(j.amplitude_n)} N" for j in sorted(
+                (j for j in run.jobs if j.mode == p.mode), key=lambda j: j.amplitude_n)) or "no finished force")
+            + f" (contact-loss estimate {number(p.contact_loss_force_n, 3)} N)" for p in missing)
+        lack = (("No" if not rows else "For " + ", ".join(f"f{p.mode}" for p in missing) + " no")
+                + f" time-domain run of this report is small-amplitude: {forces}. These sweeps are not in the linear range, "
+                "so their identified frequencies are not set against the linear models or the study's experiment. The "
+                "linear-range frequencies of the model are the linear FE modes and the harmonic balance at its smallest "
+                "force, above" + (" (`prsa report` without `--quick` runs the small forces too)" if data.quick else "") + ".")
+    table = ""
+    if rows:
+        table = markdown_table(["mode", "F [N]", "f identified [Hz]", "Exudyn linearised [Hz]", "linear FE [Hz]",
+                                "vs Exudyn lin.", "vs linear FE", "\\|H\\| peak vs linear FE", "study model [Hz]",
+                                "study experiment [Hz]"], rows) + "\n\n"
+    return ("### Small amplitude against the linear models and the study\n\n"
+            f"Small-amplitude (linear) runs only: {criterion}.\n\n" + table + lack).rstrip()
 
 
 # -- verification ---------------------------------------------------------------------------

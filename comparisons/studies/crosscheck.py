@@ -91,6 +91,7 @@ class CrossCheck:
         """JSON object of ``prsa crosscheck --json`` (public keys first)."""
         out: dict[str, Any] = {
             "preset": self.preset,
+            "fitted_parameters": get_preset(self.preset).fitted_parameters(),
             "contacts": self.contacts,
             "rollers": self.rollers,
             "contact_elements": self.contact_elements,

@@ -21,6 +21,26 @@ class ModesReport:
     form: str
     bare: bool
     result: ModalResult
+    #: whether the thread springs are a user-given stiffness (``--thread-stiffness``)
+    thread_stiffness_given: bool = False
+
+    @property
+    def thread_stiffness_n_per_m(self) -> float | None:
+        """Series tangent stiffness per thread of the model's springs as applied [N/m]
+        (the mean over the threads; ``None`` for the bare screw)."""
+        if self.bare:
+            return None
+        model = self.result.model
+        options = model.options
+        if options.spring_model == "study-literal":
+            from mbs_models.contacts import study_literal_springs
+
+            _, k = study_literal_springs(model.design, options, model.mesh.thread_z_m)
+            return float(np.mean(k))
+        contacts = model.contacts
+        per_thread = contacts.series_tangent_n_per_m / contacts.thread_count
+        loaded = slice(None) if contacts.flank_index is None else contacts.flank_index == 0
+        return float(np.mean(per_thread[loaded]))
 
     @property
     def f1_hz(self) -> float | None:
@@ -40,6 +60,7 @@ class ModesReport:
         energy = self.result.energy
         return {
             "preset": self.preset,
+            "fitted_parameters": get_preset(self.preset).fitted_parameters(),
             "form": self.form,
             "bare": self.bare,
             "dof": model.dof_count,
@@ -58,6 +79,13 @@ class ModesReport:
             "rigid_body_limit_hz": self.result.rigid_body_limit_hz,
             "stiffness_scale": model.options.stiffness_scale,
             "thread_normal_preload_n": model.design.thread_normal_preload_n,
+            # what the thread springs are: the given stiffness as it is, or Hertz at the
+            # preload times the preset's stiffness scale
+            "thread_stiffness": None if self.bare else {
+                "source": "given" if self.thread_stiffness_given else "hertz",
+                "series_tangent_n_per_um": (self.thread_stiffness_n_per_m or 0.0) * 1e-6,
+                "stiffness_scale_applied": 1.0 if self.thread_stiffness_given else model.options.stiffness_scale,
+            },
         }
 
     def to_text(self) -> str:
@@ -78,6 +106,13 @@ class ModesReport:
             f"  rigid-body: modes below {self.result.rigid_body_limit_hz:.3g} Hz, the round-off level of this "
             "model's eigenvalues (frequency 0)"
         )
+        if not self.bare:
+            k = (self.thread_stiffness_n_per_m or 0.0) * 1e-6
+            lines.append(
+                f"  thread springs: {k:.4g} N/µm per thread (series tangent), "
+                + ("as given by --thread-stiffness, not scaled" if self.thread_stiffness_given else
+                   f"Hertz at the preload x stiffness scale {self.result.model.options.stiffness_scale:.4g}")
+            )
         if not self.bare and self.f1_hz is None:
             lines.append("  no elastic mode among these modes (raise --n)")
         if not self.bare and self.f1_hz is not None:
@@ -101,14 +136,23 @@ def modes_report(
     changes: dict[str, Any] | None = None,
 ) -> ModesReport:
     """Solve the lowest ``count`` modes of ``design`` under a preset (``changes``:
-    changes of its :class:`~mbs_models.options.ModelOptions`)."""
+    changes of its :class:`~mbs_models.options.ModelOptions`).
+
+    ``thread_stiffness_n_per_m``: the series tangent stiffness of every thread spring
+    as it is, instead of Hertz at the preload; the preset's ``stiffness_scale`` (which
+    calibrates the Hertz springs) is not applied to it."""
     options = get_preset(preset).options_for(form, **(changes or {}))
     if thread_stiffness_n_per_m is not None:
-        options = replace(options, thread_stiffness_n_per_m=thread_stiffness_n_per_m)
+        if options.compliance == "series":
+            raise ValueError(
+                "a given thread stiffness is the whole series tangent stiffness of a thread; compliance = 'series' "
+                "(the calibrated compliance as a linear spring in series with Hertz) does not apply to it"
+            )
+        options = replace(options, thread_stiffness_n_per_m=thread_stiffness_n_per_m, stiffness_scale=1.0)
     if bare:
         options = options.as_bare()
     result = solve_modes(build_linear_model(design, options), count)
-    return ModesReport(preset, options.form, bare, result)
+    return ModesReport(preset, options.form, bare, result, thread_stiffness_n_per_m is not None)
 
 
 def lateral_axial_shapes(result: ModalResult, mode: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -12,6 +12,13 @@ are held out.
 The assembly stiffness of each row uses the design's load share
 (``PRSADesign.load_share``): the physical Hertz threads with the uniform or the
 elastic share of screw and nut bars.
+
+Each row carries the design's own geometry and contact-validity warnings
+(:func:`mbs_models.parameters.geometry_inconsistencies`).  Those that say the design
+cannot be built as specified (:func:`infeasible_reasons`: overlapping rollers,
+rollers that cannot touch the nut) make the row *infeasible*: it is still computed,
+and the tables and figures mark it.  The others (e.g. roller and nut helix angles
+that differ off r_r = 3.5 mm with the study's starts) are caveats.
 """
 
 from __future__ import annotations
@@ -19,17 +26,37 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, replace
-from typing import Any, Literal
+from typing import Any, Literal, Sequence
 
 import numpy as np
 
 from contact_laws import assembly_stiffness
 from mbs_models.linear import build_linear_model, solve_modes
 from mbs_models.contact_loss import rigid_screw_support_matrix
+from mbs_models.contacts import model_thread_share
 from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 from mbs_models.presets import DEFAULT_PRESET, get_preset
 
 StudyParameter = Literal["contact-angle", "roller-radius", "preload"]
+
+#: Fragments of the geometry warnings (:func:`mbs_models.parameters.geometry_inconsistencies`)
+#: that make a design impossible to build as specified, not only inconsistent:
+#: neighbouring rollers overlap, or the nut's pitch radius is not r_s + 2 r_r (the
+#: rollers cannot touch screw and nut at once).  tests/comparisons/studies check them
+#: against the messages the checker writes.
+INFEASIBLE_FRAGMENTS = (" overlap: ", "differs from r_s + 2 r_r")
+
+
+def infeasible_reasons(messages: Sequence[str] | str | None) -> tuple[str, ...]:
+    """The warnings among ``messages`` that make a design infeasible (:data:`INFEASIBLE_FRAGMENTS`).
+
+    ``messages``: the warnings of one design, as a sequence or as the "; "-joined
+    ``warnings`` cell of a sweep table.
+    """
+    if not messages:
+        return ()
+    items = messages.split("; ") if isinstance(messages, str) else list(messages)
+    return tuple(m for m in items if any(fragment in m for fragment in INFEASIBLE_FRAGMENTS))
 
 #: Study grids (the study's own values): contact angle [deg], roller radius [mm];
 #: and the axial preloads of the preload study [kN] (the study gives none).
@@ -59,6 +86,15 @@ class StudyRow:
     f1_axial_energy_fraction: float = 0.0
     rigid_body_limit_hz: float | None = None
 
+    @property
+    def infeasible_reasons(self) -> tuple[str, ...]:
+        """The warnings that make this row's design infeasible (:func:`infeasible_reasons`)."""
+        return infeasible_reasons(self.warnings)
+
+    @property
+    def feasible(self) -> bool:
+        return not self.infeasible_reasons
+
 
 @dataclass(frozen=True)
 class StudyTable:
@@ -78,6 +114,7 @@ class StudyTable:
             "parameter": self.parameter,
             "unit": self.unit,
             "preset": self.preset,
+            "fitted_parameters": get_preset(self.preset).fitted_parameters(),
             "load_share": self.load_share,
             "loading": self.loading,
             "reference_thread_load_n": self.reference_thread_load_n,
@@ -96,6 +133,8 @@ class StudyTable:
                     "load_ratio_max_to_mean": r.load_ratio_max_to_mean,
                     "f1_axial_energy_fraction": r.f1_axial_energy_fraction,
                     "warnings": list(r.warnings),
+                    "feasible": r.feasible,
+                    "infeasible_reasons": list(r.infeasible_reasons),
                     "rigid_body_limit_hz": r.rigid_body_limit_hz,
                 }
                 for r in self.rows
@@ -109,7 +148,10 @@ class StudyTable:
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
             f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness; "
             f"f1: lowest mode above the rigid-body limit (round-off level, "
-            f"{max((r.rigid_body_limit_hz or 0.0) for r in self.rows) if self.rows else 0.0:.3g} Hz)\n\n"
+            f"{max((r.rigid_body_limit_hz or 0.0) for r in self.rows) if self.rows else 0.0:.3g} Hz)\n"
+            + ("  INFEASIBLE: the row is computed, but its design cannot be built (the reason follows the row)\n"
+               if any(not r.feasible for r in self.rows) else "")
+            + "\n"
             f"  {'value':>6} {'Q [N]':>7} {'K_H [N/µm]':>11} {'K_H(Q_ref)':>11} {'K_ax [N/µm]':>12}"
             f" {'f1 [Hz]':>9} {'f2 [Hz]':>9}  mode 1 / mode of f2"
         )
@@ -121,9 +163,11 @@ class StudyTable:
                 f"  {r.value:>6.4g} {r.thread_normal_load_n:>7.3g} {r.series_stiffness_n_per_m * 1e-6:>11.4g}"
                 f" {r.series_stiffness_fixed_load_n_per_m * 1e-6:>11.4g} {r.axial_stiffness_n_per_m * 1e-6:>12.5g}"
                 f" {r.f1_hz:>9.1f} {f2}  {r.labels[0]} / {axial_label}"
+                + ("" if r.feasible else "  INFEASIBLE")
             )
             for message in r.warnings:
-                lines.append(f"         warning: {message}")
+                kind = "infeasible" if message in r.infeasible_reasons else "warning"
+                lines.append(f"         {kind}: {message}")
         return "\n".join(lines)
 
 
@@ -176,9 +220,14 @@ def parameter_study(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             messages = geometry_inconsistencies(d) + meshing.validity_messages(q, d.usable_flank_length_m)
-        share = d.thread_load_distribution()
-        layout = d.contact_layout()
-        totals = assembly_stiffness(meshing, layout, d.axial_preload_n, share.share[layout.thread_index])
+        # the share the model's contacts carry (its stiffness scale applied) and its flanks
+        share = model_thread_share(d, options)
+        layout = d.contact_layout(arrangement=options.preload_arrangement)
+        mean = float(np.mean(share.screw_side_normal_loads_n))
+        nut_share = share.nut_side_normal_loads_n / mean if share.sides_differ else None
+        totals = assembly_stiffness(meshing, layout, d.axial_preload_n,
+                                    (share.screw_side_normal_loads_n / mean)[layout.thread_index],
+                                    None if nut_share is None else nut_share[layout.thread_index])
         model = build_linear_model(d, options)
         result = solve_modes(model, mode_count)
         elastic = result.elastic
@@ -201,7 +250,7 @@ def parameter_study(
                 labels=tuple(result.labels[i] for i in elastic),
                 frequencies_hz=tuple(float(result.frequencies_hz[i]) for i in elastic),
                 warnings=tuple(messages),
-                load_ratio_max_to_mean=share.load_ratio_max_to_mean,
+                load_ratio_max_to_mean=share.screw_side_load_ratio_max_to_mean,
                 f1_axial_energy_fraction=float(result.energy["axial"][elastic[0]]),
                 rigid_body_limit_hz=result.rigid_body_limit_hz,
             )

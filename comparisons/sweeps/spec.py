@@ -40,7 +40,7 @@ from comparisons.sweeps.store import (
 from mbs_models.parameter_ranges import RANGES, ParameterError
 from mbs_models.parameters import PRSADesign
 from mbs_models.design_files import design_from_dict, design_to_toml, load_design
-from mbs_models.presets import PRESETS
+from mbs_models.presets import PRESETS, get_preset
 
 Combine = Literal["grid", "zip"]
 
@@ -345,7 +345,10 @@ def _expand(spec: SweepSpec) -> Iterator[SweepPoint]:
         combos: Any = zip(*(zip(a.values, a.si_values) for a in spec.axes))
     else:
         combos = itertools.product(*(tuple(zip(a.values, a.si_values)) for a in spec.axes))
-    job = canonical_json({"job": spec.job, "preset": spec.preset, "options": options_as_dict(spec.options)})
+    # the preset's modelling options themselves, not only its name (a re-calibrated preset)
+    preset_options = None if spec.preset is None else repr(get_preset(spec.preset).options)
+    job = canonical_json({"job": spec.job, "preset": spec.preset, "options": options_as_dict(spec.options),
+                          "preset_options": preset_options})
     for index, combo in enumerate(combos):
         values = tuple((name, v) for name, (v, _) in zip(names, combo))
         changes = {axis.field: si for axis, (_, si) in zip(spec.axes, combo)}

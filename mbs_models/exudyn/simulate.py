@@ -242,9 +242,18 @@ class _Recorder:
         act = self.model.actuation
         return 0.0 if act is None else float(act.force_n(t))
 
+    def _grow(self) -> None:
+        """Double the buffers: the integrator cut steps (contact impacts), so more steps, and
+        more outputs, than planned -- the record must hold all of them, never stop short."""
+        for name in ("time", "force", "disp", "vel", "fmin"):
+            old = getattr(self, name)
+            new = np.empty((2 * max(old.shape[0], 1),) + old.shape[1:])
+            new[: old.shape[0]] = old
+            setattr(self, name, new)
+
     def record(self, t: float, q: np.ndarray, v: np.ndarray, force_min: float) -> None:
         if self.count >= self.time.size:
-            return
+            self._grow()
         i = self.count
         self.time[i] = t
         self.force[i] = self.actuation(t)

@@ -8,6 +8,7 @@ files made by the ``files`` fixture.
 
 from __future__ import annotations
 
+import json
 import os
 
 import pytest
@@ -225,7 +226,10 @@ def test_bad_input_is_one_line_naming_the_parameter(capsys, files, argv, name):
     code = main(argv)
     out, err = capsys.readouterr()
     assert code == 2, (code, err)
-    assert out == ""
+    if "--json" in argv:  # the same one line as the one JSON object on stdout
+        assert json.loads(out) == {"error": err.strip(), "exit_status": 2}
+    else:
+        assert out == ""
     assert len(err.strip().splitlines()) == 1, err
     assert name in err, err
     assert "Traceback" not in err

@@ -90,7 +90,7 @@ def test_physics_options_reach_the_model(capsys):
     [
         (["study", "preload", "--preload", "0"], "--preload = 0 is out of range; allowed (0, inf) N"),
         (["modes", "--preload", "-5"], "--preload = -5 is out of range; allowed (0, inf) N"),
-        (["stiffness", "--load-share", "half"], "invalid choice: 'half' (choose from 'uniform', 'elastic')"),
+        (["stiffness", "--load-share", "half"], "invalid choice: 'half' (choose from 'uniform', 'elastic', 'three-body')"),
         (["study", "preload", "--loading", "top"], "invalid choice: 'top' (choose from 'same-side', 'opposite-side')"),
         (["modes", "--arrangement", "both"], "invalid choice: 'both' (choose from 'single-flank', 'opposed-flanks')"),
         (["modes", "--compliance", "outside"], "invalid choice: 'outside' (choose from 'in-hertz', 'series')"),
@@ -111,4 +111,4 @@ def test_bad_preload_and_share_in_a_params_file(capsys, tmp_path):
     assert code == 2 and "axial_preload_n = 0 N is out of range; allowed [0.001, 1e+08] N" in err
     path.write_text('load_share = "lumpy"\n')
     code, _, err = run(capsys, "study", "preload", "--params", str(path))
-    assert code == 2 and "load_share = 'lumpy' is unknown; allowed uniform, elastic" in err
+    assert code == 2 and "load_share = 'lumpy' is unknown; allowed uniform, elastic, three-body" in err

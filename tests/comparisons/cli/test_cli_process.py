@@ -59,13 +59,33 @@ def test_json_stdout_is_one_object_while_the_solver_prints():
         assert noise in proc.stderr and noise not in proc.stdout
 
 
-def test_solver_failure_is_exit_3_one_line_and_no_json():
+def test_solver_failure_is_exit_3_one_line_and_the_error_as_json():
     proc = run_prsa("solver-failure", "modes", "--json")
     assert proc.returncode == 3
-    assert proc.stdout == ""
     errors = [line for line in proc.stderr.splitlines() if line.startswith("prsa:")]
     assert errors == [errors[-1]] and "failed" in errors[-1] and "static preload solve failed" in errors[-1]
     assert "Traceback" not in proc.stderr
+    # stdout: exactly one JSON object, the same one line and the exit status
+    assert len(proc.stdout.strip().splitlines()) == 1
+    assert json.loads(proc.stdout) == {"error": errors[-1], "exit_status": 3}
+    for noise in ("C-LEVEL SOLVER BANNER", "python noise"):
+        assert noise not in proc.stdout
+
+
+def test_internal_error_under_json_is_one_object_too():
+    proc = run_prsa("bug", "modes", "--json")
+    assert proc.returncode == 1
+    data = json.loads(proc.stdout)
+    assert data["exit_status"] == 1 and data["error"].startswith("prsa: internal error: TypeError")
+    assert data["error"] == proc.stderr.strip().splitlines()[-1]
+
+
+def test_bad_input_as_a_process_under_json():
+    proc = subprocess.run([sys.executable, "-m", "comparisons.cli.main", "frf", "--band", "-1:100", "--json"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert json.loads(proc.stdout) == {"error": proc.stderr.strip(), "exit_status": 2}
+    assert "--band -1:100 is out of range" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
 def test_internal_error_is_exit_1_traceback_only_with_debug():

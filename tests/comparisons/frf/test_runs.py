@@ -107,3 +107,38 @@ def test_stepped_sine_matches_sweep():
     assert sweep.frf.kind == "first-harmonic"
     assert sweep.natural_frequency_hz == pytest.approx(plan.linear_hz, rel=1e-2)
     assert sweep.damping_ratio == pytest.approx(plan.damping_ratio, rel=0.2)
+
+
+def test_time_domain_amplitude_ceiling_is_a_plan_check():
+    """Forces beyond TIME_DOMAIN_AMPLITUDE_FACTOR x the contact-loss estimate are refused
+    by check_plans (before anything is simulated; the time-domain record would end before
+    the sweep), naming the largest allowed force; the harmonic balance is not limited."""
+    from comparisons.frf.spec import TIME_DOMAIN_AMPLITUDE_FACTOR, RunSpecError, check_plans
+
+    plans, _ = plan_run(REDUCED, dataclasses.replace(SPEC, modes=1))
+    (plan,) = plans
+    largest = TIME_DOMAIN_AMPLITUDE_FACTOR * plan.contact_loss_force_n
+    check_plans([dataclasses.replace(plan, amplitudes_n=(largest,))], SPEC)
+    beyond = [dataclasses.replace(plan, amplitudes_n=(1.01 * largest,))]
+    with pytest.raises(RunSpecError) as info:
+        check_plans(beyond, dataclasses.replace(SPEC, amplitudes_n=(1.01 * largest,)))
+    assert info.value.option == "--amplitudes" and f"{largest:.3g}] N" in str(info.value)
+    assert "record ends before the sweep" in str(info.value)
+    check_plans(beyond, dataclasses.replace(SPEC, method="stepped"), time_domain=False)
+
+
+def test_model_changes_reach_the_model_and_keep_the_old_keys():
+    from comparisons.frf.spec import model_options
+
+    spec = FRFRunSpec(model_changes=(("compliance", "series"), ("phasing", "helical")))
+    options = model_options(spec)
+    assert options.compliance == "series" and options.phasing == "helical"
+    assert model_options(FRFRunSpec()).compliance == "in-hertz"
+    assert "model_changes" not in json.dumps(FRFRunSpec().to_dict()) or FRFRunSpec().to_dict()["model_changes"] == []
+    assert spec.key(REDUCED) != FRFRunSpec().key(REDUCED)
+    with pytest.raises(ValueError, match="model_changes may not set damping"):
+        FRFRunSpec(model_changes=(("damping", DampingSpec()),))
+    with pytest.raises((TypeError, ValueError)):
+        FRFRunSpec(model_changes=(("colour", "red"),))
+    with pytest.raises(ValueError, match="stiffness_scale < 1"):
+        FRFRunSpec(preset="study", model_changes=(("compliance", "series"),))

@@ -148,3 +148,73 @@ def test_workers_out_of_range_exit_2(capsys):
     assert code == 2 and "--workers" in err
     with pytest.raises(ValueError, match="workers"):
         HBMSpec(workers=0)
+
+
+def test_text_says_no_fold_and_no_contact_loss(small_amplitude):
+    _, result = small_amplitude
+    text = result.to_text()
+    assert "no fold" in text and "no contact loss" in text
+    assert "folds at none" not in text and "from none" not in text
+
+
+def test_cli_compliance_series_is_the_reports_series_reading(tmp_path, capsys):
+    """``prsa hbm --compliance series`` runs the report's reading "Hertz in series with a
+    linear spring" (comparisons/report/hbm_sections.py ``reading_runs``): the same
+    branches, point for point, at the preset's bands and default forces."""
+    from comparisons.report.hbm_sections import READINGS, reading_runs
+
+    (name, changes), = [(n, c) for n, c in READINGS if c]
+    assert dict(changes) == {"compliance": "series"}
+    base = HBMSpec(modes=1, harmonics=3, reduction=6)  # the report's spec, smaller
+    report = reading_runs(REDUCED, base)[name]
+    params = tmp_path / "reduced.toml"
+    params.write_text(design_to_toml(REDUCED))
+    code = main(["hbm", "--params", str(params), "--modes", "1", "--harmonics", "3", "--reduction", "6",
+                 "--compliance", "series", "--workers", "1", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    cli = json.loads(out)
+    assert cli["spec"]["model_changes"] == {"compliance": "series"}
+    expected = [b.to_dict() for b in report.branches]
+    assert len(expected) == 3  # the preset's three default forces
+    for got, want in zip(cli["branches"], expected, strict=True):
+        got.pop("wall_s"), want.pop("wall_s")
+        assert got == want
+
+
+def test_cli_hunt_crossley_reaches_the_contact_law(tmp_path, capsys, monkeypatch):
+    """``--damping-model hunt-crossley`` and ``--damping-ratio`` change the HB model's
+    damping (as the docs' Hunt-Crossley run: the preset's damping with the law changed)."""
+    import comparisons.hbm.solve as solve
+    from mbs_models.presets import get_preset
+
+    seen = {}
+    real = solve._run_hbm
+
+    def capture(design, spec, progress):
+        seen["spec"] = spec
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(solve, "_run_hbm", capture)
+    code = main(["hbm", "--modes", "1", "--damping-model", "hunt-crossley", "--damping-ratio", "0.03", "--json"])
+    out, _ = capsys.readouterr()
+    assert code == 130 and json.loads(out)["exit_status"] == 130 and real is not capture
+    damping = dict(seen["spec"].model_changes)["damping"]
+    preset = get_preset("study-calibrated").options.damping
+    assert damping == replace(preset, contact_damping_model="hunt-crossley", contact_damping_ratio=0.03)
+
+
+def test_a_branch_without_points_has_an_empty_frf():
+    """A branch that found no start solution (prsa hbm --amplitudes 300 on the swing) exports
+    no FRF points instead of failing in the reshape (it was exit 1 with --out)."""
+    from types import SimpleNamespace
+
+    from comparisons.hbm.solve import HBMBranch
+
+    empty = SimpleNamespace(branch=SimpleNamespace(coefficients=np.zeros((0, 0)), harmonics=5), amplitude_n=300.0)
+    assert HBMBranch.first_harmonic_frf(empty, np.ones(12)).shape == (0,)
+    full = SimpleNamespace(branch=SimpleNamespace(coefficients=np.arange(2 * 11 * 2, dtype=float).reshape(2, 22),
+                                                  harmonics=5), amplitude_n=2.0)
+    h = HBMBranch.first_harmonic_frf(full, np.array([1.0, 0.0]))
+    # a_1 = q[:, 1, 0], b_1 = q[:, 2, 0]: (a_1 - i b_1) / A
+    np.testing.assert_allclose(h, (np.array([2.0, 24.0]) - 1j * np.array([4.0, 26.0])) / 2.0)

@@ -188,7 +188,7 @@ def test_full_disk_mid_run_is_a_failed_run_that_keeps_what_finished(fake_jobs, t
     out = tmp_path / "run"
     code = main(FRF + ["--out", str(out)])
     out_text, err = capsys.readouterr()
-    assert code == 3 and out_text == ""
+    assert code == 3 and json.loads(out_text) == {"error": err.strip(), "exit_status": 3}  # --json: one object
     assert len(err.strip().splitlines()) == 1 and "No space left on device" in err and "kept" in err
     assert "Traceback" not in err
     assert sorted(p.name for p in out.glob("mode*")) == ["mode1_1p0N.json", "mode1_1p0N.npz"]

@@ -115,7 +115,8 @@ BAD_SPECS = [
 def test_bad_spec_exits_2_before_anything_runs(capsys, tmp_path, text, fragment):
     out = tmp_path / "out"
     code, stdout, err = run(capsys, "sweep", write(tmp_path, text), "--out", out, "--json")
-    assert code == 2 and stdout == ""
+    assert code == 2 and json.loads(stdout)["exit_status"] == 2  # --json: the error as one object
+    assert fragment in json.loads(stdout)["error"]
     assert fragment in err and len(err.strip().splitlines()) == 1, err
     assert not out.exists()  # nothing was set up, let alone submitted
 
