@@ -383,6 +383,7 @@ def assembly_stiffness(
     layout: ContactLayout,
     axial_load_n: float,
     load_share: np.ndarray | None = None,
+    nut_side_load_share: np.ndarray | None = None,
 ) -> AssemblyStiffness:
     """Assembly totals for ``n`` rollers x ``m`` threads under a total axial load.
 
@@ -397,6 +398,10 @@ def assembly_stiffness(
         so that each thread carries ``Q = F_a / (n m sin b)``.  With opposed
         flanks (``2 n m`` contacts) every flank family carries the preload
         ``F_a`` against the other: the same Q on each flank.
+    nut_side_load_share : ndarray, shape (N,), optional
+        The nut side's relative loads where they differ from the screw side's
+        (the three-body share), in the same normalisation (the screw side's mean);
+        the pair's tangent is then ``(1/k_s(Q_s) + 1/k_n(Q_n))^-1``.
     """
     if axial_load_n <= 0.0:
         raise ValueError(f"axial_load_n must be > 0, got {axial_load_n}")
@@ -404,10 +409,20 @@ def assembly_stiffness(
     share = np.ones(count) if load_share is None else np.asarray(load_share, dtype=float)
     if share.shape != (count,) or np.any(share < 0.0) or share.sum() <= 0.0:
         raise ValueError(f"load_share must be {count} non-negative weights")
-    share = share * count / share.sum()
+    total = share.sum()
+    share = share * count / total
     per_family = count // layout.flank_families
     q = meshing.normal_load_from_axial_n(axial_load_n / per_family) * share
-    k = meshing.series_tangent_stiffness_n_per_m(q)
+    if nut_side_load_share is None:
+        k = meshing.series_tangent_stiffness_n_per_m(q)
+    else:
+        nut_share = np.asarray(nut_side_load_share, dtype=float)
+        if nut_share.shape != (count,) or np.any(nut_share < 0.0):
+            raise ValueError(f"nut_side_load_share must be {count} non-negative weights")
+        q_n = meshing.normal_load_from_axial_n(axial_load_n / per_family) * nut_share * count / total
+        k_s = np.asarray(meshing.screw_side.tangent_stiffness_n_per_m(q), dtype=float)
+        k_n = np.asarray(meshing.nut_side.tangent_stiffness_n_per_m(q_n), dtype=float)
+        k = k_s * k_n / (k_s + k_n)
     centre = np.array([0.0, 0.0, float(np.mean(layout.thread_positions_m))])
     matrix = support_stiffness_matrix(layout.points_m, layout.normals, k, centre)
     return AssemblyStiffness(axial_load_n, q, k, matrix)

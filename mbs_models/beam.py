@@ -1,4 +1,5 @@
-"""3D beam element of the screw with 5 DOF per node (torsion locked).
+"""3D beam element of the screw with 5 DOF per node (torsion locked; the torsion
+element of ``ModelOptions.torsion`` is separate, :func:`torsion_element_matrices`).
 
 Node DOF order: ``ux, uy, uz, rx, ry`` (two lateral displacements, axial
 displacement, two bending rotations).  Small rotations act on material points as
@@ -87,6 +88,21 @@ class BeamSection:
     def rotary_inertia_kg_m(self) -> float:
         """rho I per unit length [kg m]."""
         return self.material.density_kg_per_m3 * self.second_moment_m4
+
+    @property
+    def polar_moment_m4(self) -> float:
+        """``I_p = pi r^4 / 2`` (the torsion constant of a solid circle) [m^4]."""
+        return math.pi * self.radius_m**4 / 2.0
+
+    @property
+    def torsional_stiffness_n_m2(self) -> float:
+        """``G I_p`` [N m^2]."""
+        return self.material.shear_modulus_pa * self.polar_moment_m4
+
+    @property
+    def polar_inertia_kg_m(self) -> float:
+        """``rho I_p`` per unit length [kg m]."""
+        return self.material.density_kg_per_m3 * self.polar_moment_m4
 
 
 def plane_shape_functions(
@@ -206,6 +222,16 @@ def _element_matrices(length_m: float, section: BeamSection, theory: BeamTheory)
     k.flags.writeable = False
     m.flags.writeable = False
     return k, m
+
+
+def torsion_element_matrices(length_m: float, section: BeamSection) -> tuple[np.ndarray, np.ndarray]:
+    """Torsion of one element (``ModelOptions.torsion``): stiffness ``G I_p / L [1 -1; -1 1]``
+    and consistent mass ``rho I_p L / 6 [2 1; 1 2]`` (2 x 2) on the nodal rotations
+    about the axis; linear interpolation, the exact static solution of uniform torsion
+    (a solid circle does not warp)."""
+    stiffness = section.torsional_stiffness_n_m2 / length_m * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    mass = section.polar_inertia_kg_m * length_m / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    return stiffness, mass
 
 
 def interpolation_matrix(

@@ -79,6 +79,42 @@ def contact_approach_maps(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
     return screw, nut
 
 
+def contact_opening_forces_n(
+    model: LinearModel, frequency_hz: float, input_map: np.ndarray,
+    maps: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per contact spring, the linear force amplitude at which it opens, and its preload.
+
+    The springs in the order of :func:`contact_approach_maps` (study form: one per contact;
+    roller form: the screw sides, then the nut sides); a spring open at the preload (no
+    load: a manufacturing-error gap) cannot open again and gets ``inf``.  ``maps``: the
+    approach maps if already computed (they do not depend on the frequency).
+    :func:`contact_loss_force_n` is the smallest of these forces.
+    """
+    if model.options.spring_model != "flank":
+        raise ValueError("contact_loss_force_n needs spring_model = 'flank' (unilateral contacts)")
+    screw, nut = contact_approach_maps(model) if maps is None else maps
+    contacts = model.contacts
+    if model.options.form == "study":
+        delta0 = contacts.series_preload_deflection_m
+        rows = screw
+        preload = contacts.preload_n
+    else:
+        delta0 = np.concatenate([contacts.screw_preload_deflection_m, contacts.nut_preload_deflection_m])
+        rows = np.vstack([screw, nut])
+        preload = np.concatenate([contacts.preload_n, contacts.nut_side_preload_n])
+    m_red, k_red = model.reduced()
+    c_red = model.reduced_damping()
+    w = 2.0 * math.pi * frequency_hz
+    x = np.zeros(model.layout.total, dtype=complex)
+    x[model.free] = np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, input_map[model.free])
+    approach = np.abs(rows @ x)
+    closed = np.isfinite(delta0) & (delta0 > 0.0)
+    forces = np.full(delta0.shape, np.inf)
+    forces[closed] = delta0[closed] / np.maximum(approach[closed], 1e-300)
+    return forces, np.asarray(preload, dtype=float)
+
+
 def contact_loss_force_n(model: LinearModel, frequency_hz: float, input_map: np.ndarray) -> float:
     """Linear estimate of the force amplitude at which a contact first opens.
 
@@ -88,23 +124,11 @@ def contact_loss_force_n(model: LinearModel, frequency_hz: float, input_map: np.
     actually used: ``delta0 = 1.5 F0 / k_t`` (compliance in the Hertz law), or
     ``1.5 F0 / k_H + F0 / k_L`` (physical Hertz contact in series with a linear
     spring; the same tangent ``k_t``, a smaller ``delta0``).  Returns
-    ``min delta0 / |G x|`` [N].  (The Hertz law softens on the opening side, so
+    ``min delta0 / |G x|`` [N] over the contacts that carry load at the preload
+    (:func:`contact_opening_forces_n`).  (The Hertz law softens on the opening side, so
     the real onset is somewhat lower.)
     """
-    if model.options.spring_model != "flank":
-        raise ValueError("contact_loss_force_n needs spring_model = 'flank' (unilateral contacts)")
-    screw, nut = contact_approach_maps(model)
-    contacts = model.contacts
-    if model.options.form == "study":
-        delta0 = contacts.series_preload_deflection_m
-        maps = screw
-    else:
-        delta0 = np.concatenate([contacts.screw_preload_deflection_m, contacts.nut_preload_deflection_m])
-        maps = np.vstack([screw, nut])
-    m_red, k_red = model.reduced()
-    c_red = model.reduced_damping()
-    w = 2.0 * math.pi * frequency_hz
-    x = np.zeros(model.layout.total, dtype=complex)
-    x[model.free] = np.linalg.solve(k_red - w**2 * m_red + 1j * w * c_red, input_map[model.free])
-    approach = np.abs(maps @ x)
-    return float(np.min(delta0 / np.maximum(approach, 1e-300)))
+    forces, _ = contact_opening_forces_n(model, frequency_hz, input_map)
+    if not np.any(np.isfinite(forces)):
+        raise ValueError("contact_loss_force_n: no contact carries load at the preload")
+    return float(np.min(forces))

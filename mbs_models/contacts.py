@@ -24,9 +24,16 @@ opposite flank at the same screw point with the normal mirrored in z,
 ``n' = cos(b) e_r - sin(b) e_z`` (its nut point ``p + (2 r_r / cos b) n'``); both
 carry the preload.
 
-Per-thread loads: ``design.thread_load_distribution`` (uniform, or the elastic
-share of screw and nut bars on the model's own thread springs, i.e. with the
-stiffness scale), so every contact has its own preload and tangent stiffness.
+Per-thread loads: :func:`mbs_models.load_share.thread_load_share` (uniform, the
+two-bar elastic share of screw and nut bars on the model's own thread springs, i.e.
+with the stiffness scale, or the three-body share with separate screw-side and
+nut-side loads), so every contact has its own preload and tangent stiffness on each
+side.
+
+``design.tooth_compliance = "closed-form"``: the tooth and ring springs of
+:func:`mbs_models.tooth_springs.tooth_springs` in series with each side's contact
+(a lumped group: its threads' springs in parallel), on top of a ``series``
+compliance's spring; the Hertz part keeps its own tangent.
 
 With ``lumped_contacts = N`` the threads of each roller (and flank) are split into
 N contiguous groups; a group's spring sits at the group's mean position (with
@@ -42,15 +49,17 @@ into the physical Hertz contact in series with a linear spring
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from contact_laws import ContactLawSet, study_deflection_m
 
+from .load_share import ThreadShare, thread_load_share
 from .mesh import thread_groups
 from .options import ModelOptions
 from .parameters import PRSADesign
+from .tooth_springs import tooth_springs
 
 
 def hertz_coefficient_from_tangent(tangent_n_per_m: np.ndarray, preload_n: np.ndarray) -> np.ndarray:
@@ -102,8 +111,11 @@ class ContactSet:
         Thread (or lumped group) index along the roller, from the low-z end.
     screw_linear_n_per_m, nut_linear_n_per_m : ndarray or None
         Linear spring in series with each side's Hertz contact (``compliance =
-        "series"``); None: the compliance is inside the Hertz law.
+        "series"``, tooth springs); None: the compliance is inside the Hertz law.
     arrangement : {"single-flank", "opposed-flanks"}
+    nut_preload_n : ndarray or None
+        Normal force of each nut-side spring at the preload where it differs from the
+        screw side's ``preload_n`` (the three-body share); None: the same.
     """
 
     roller_index: np.ndarray
@@ -122,6 +134,12 @@ class ContactSet:
     screw_linear_n_per_m: np.ndarray | None = None
     nut_linear_n_per_m: np.ndarray | None = None
     arrangement: str = "single-flank"
+    nut_preload_n: np.ndarray | None = None
+
+    @property
+    def nut_side_preload_n(self) -> np.ndarray:
+        """Normal force of each nut-side spring at the preload [N]."""
+        return self.preload_n if self.nut_preload_n is None else self.nut_preload_n
 
     @property
     def count(self) -> int:
@@ -135,7 +153,8 @@ class ContactSet:
     def series_tangent_n_per_m(self) -> np.ndarray:
         """Series tangent stiffness of each screw-nut pair [N/m]."""
         ks, kn = self.screw_tangent_n_per_m, self.nut_tangent_n_per_m
-        return ks * kn / (ks + kn)
+        total = ks + kn
+        return ks * kn / np.where(total > 0.0, total, 1.0)  # both sides open: no spring
 
     # -- the Hertz parts and the linear springs in series ---------------------------------
     @property
@@ -163,7 +182,7 @@ class ContactSet:
 
     @property
     def nut_coefficient_n_per_m1p5(self) -> np.ndarray:
-        return hertz_coefficient_from_tangent(self.nut_hertz_tangent_n_per_m, self.preload_n)
+        return hertz_coefficient_from_tangent(self.nut_hertz_tangent_n_per_m, self.nut_side_preload_n)
 
     @property
     def series_coefficient_n_per_m1p5(self) -> np.ndarray:
@@ -184,7 +203,7 @@ class ContactSet:
 
     @property
     def nut_preload_deflection_m(self) -> np.ndarray:
-        return self._opening(self.preload_n, self.nut_hertz_tangent_n_per_m, self.nut_linear_n_per_m)
+        return self._opening(self.nut_side_preload_n, self.nut_hertz_tangent_n_per_m, self.nut_linear_n_per_m)
 
     @property
     def series_preload_deflection_m(self) -> np.ndarray:
@@ -192,27 +211,51 @@ class ContactSet:
         return self.screw_preload_deflection_m + self.nut_preload_deflection_m
 
 
-def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
-    """Contact springs of ``design`` as modelled by ``options``."""
-    n, m = design.roller_count, design.threads_per_roller
-    beta = design.contact_angle_rad
+def _user_stiffness_factor(design: PRSADesign, options: ModelOptions) -> float:
+    """Factor on the Hertz tangents that gives ``options.thread_stiffness_n_per_m`` (1 if not given)."""
+    if options.thread_stiffness_n_per_m is None:
+        return 1.0
     meshing = design.thread_meshing()
-    factor = 1.0
-    if options.thread_stiffness_n_per_m is not None:
-        q_ref = design.thread_normal_preload_n
-        ks_ref = float(meshing.screw_side.tangent_stiffness_n_per_m(q_ref))
-        kn_ref = float(meshing.nut_side.tangent_stiffness_n_per_m(q_ref))
-        factor = options.thread_stiffness_n_per_m / (ks_ref * kn_ref / (ks_ref + kn_ref))
-    scale = options.stiffness_scale
+    q_ref = design.thread_normal_preload_n
+    ks_ref = float(meshing.screw_side.tangent_stiffness_n_per_m(q_ref))
+    kn_ref = float(meshing.nut_side.tangent_stiffness_n_per_m(q_ref))
+    return options.thread_stiffness_n_per_m / (ks_ref * kn_ref / (ks_ref + kn_ref))
+
+
+def modelled_design(design: PRSADesign, options: ModelOptions) -> PRSADesign:
+    """The design as the model sees it: ``design.tooth_compliance`` replaced by a preset's
+    own ``options.tooth`` (unless ``"design"``)."""
+    if options.tooth == "design" or options.tooth == design.tooth_compliance:
+        return design
+    return replace(design, tooth_compliance=options.tooth)
+
+
+def model_thread_share(design: PRSADesign, options: ModelOptions) -> ThreadShare:
+    """The thread loads a model's contacts carry at the preload: the design's share on the
+    model's own thread springs (stiffness scale and user stiffness applied), with the
+    model's flank arrangement.  The one source of :func:`build_contacts` and of every
+    table that reports the share of a model (``prsa study``)."""
     if options.preload_arrangement == "opposed-flanks" and design.load_share == "elastic":
         raise ValueError(
             "load_share = 'elastic' needs preload_arrangement = 'single-flank': opposed flanks preload each "
             "other thread by thread, no axial force flows along screw and nut and the share is uniform"
         )
+    design = modelled_design(design, options)
+    factor = _user_stiffness_factor(design, options)
+    return thread_load_share(design, stiffness_scale=options.stiffness_scale * factor,
+                             arrangement=options.preload_arrangement)
+
+
+def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
+    """Contact springs of ``design`` as modelled by ``options``."""
+    design = modelled_design(design, options)
+    n, m = design.roller_count, design.threads_per_roller
+    beta = design.contact_angle_rad
+    meshing = design.thread_meshing()
+    factor = _user_stiffness_factor(design, options)
+    scale = options.stiffness_scale
     # per-thread normal loads from the model's own thread springs (scale and user stiffness applied)
-    q_thread = design.thread_load_distribution(stiffness_scale=scale * factor).thread_normal_loads_n
-    ks_hertz = factor * np.asarray(meshing.screw_side.tangent_stiffness_n_per_m(q_thread))
-    kn_hertz = factor * np.asarray(meshing.nut_side.tangent_stiffness_n_per_m(q_thread))
+    share = model_thread_share(design, options)
 
     layout = design.contact_layout(options.phasing, options.preload_arrangement)
     groups = thread_groups(m, options.lumped_contacts)
@@ -230,16 +273,37 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
 
     count = np.bincount(key, minlength=size).astype(int)
     thread = layout.thread_index
+    # every contact's loads: per thread, or per roller where the rollers differ (manufacturing
+    # errors; an open contact has no load and no stiffness)
+    q_thread, q_nut_thread = share.contact_loads_n(layout.flank_index, layout.roller_index, thread)
+    ks_hertz = factor * np.asarray(meshing.screw_side.tangent_stiffness_n_per_m(q_thread))
+    kn_hertz = factor * np.asarray(meshing.nut_side.tangent_stiffness_n_per_m(q_nut_thread))
     z = total(layout.points_m[:, 2]) / count
-    preload = total(q_thread[thread])
-    ks = scale * total(ks_hertz[thread])
-    kn = scale * total(kn_hertz[thread])
+    preload = total(q_thread)
+    ks = scale * total(ks_hertz)
+    kn = scale * total(kn_hertz)
     screw_linear = nut_linear = None
     if options.compliance == "series":
         # 1/k_t = 1/k_H + 1/k_L with k_t = kappa k_H (the same ratio for every thread: the
         # sums over a lumped group keep it)
         screw_linear = ks / (1.0 - scale)
         nut_linear = kn / (1.0 - scale)
+    teeth = tooth_springs(design)
+    if teeth.active and scale != 1.0:
+        raise ValueError(
+            f"tooth_compliance = 'closed-form' with stiffness_scale = {scale:g}: a fitted stiffness scale already "
+            "holds every compliance of the support path, teeth included, so the teeth would count twice; allowed: "
+            "tooth_compliance = 'off' with a calibrated preset, or a preset with scale 1 (study, physical)"
+        )
+    if teeth.active:
+        # the tooth springs of a group's threads in parallel, in series with the side
+        screw_teeth = count * teeth.screw_side_n_per_m
+        nut_teeth = count * teeth.nut_side_n_per_m
+        with np.errstate(divide="ignore"):  # an open contact (k = 0) stays without stiffness
+            ks = 1.0 / (1.0 / ks + 1.0 / screw_teeth)
+            kn = 1.0 / (1.0 / kn + 1.0 / nut_teeth)
+        screw_linear = screw_teeth if screw_linear is None else 1.0 / (1.0 / screw_linear + 1.0 / screw_teeth)
+        nut_linear = nut_teeth if nut_linear is None else 1.0 / (1.0 / nut_linear + 1.0 / nut_teeth)
     first = np.searchsorted(key, np.arange(size)) if np.all(np.diff(key) >= 0) else None
     if first is None:
         raise RuntimeError("contact layout order is not flank, roller, thread")
@@ -275,7 +339,23 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
         screw_linear_n_per_m=screw_linear,
         nut_linear_n_per_m=nut_linear,
         arrangement=options.preload_arrangement,
+        nut_preload_n=total(q_nut_thread) if share.sides_differ else None,
     )
+
+
+#: Why the nonlinear models (Exudyn, harmonic balance) cannot take a three-body share.
+THREE_BODY_NONLINEAR_REFUSAL = (
+    "load_share = 'three-body' (or manufacturing errors) gives the contacts of a thread different preloads on "
+    "the screw and the nut side, which the nonlinear models (Exudyn, harmonic balance) cannot hold: their rollers "
+    "are rigid bodies, in equilibrium at the preload only with equal loads on both sides of every roller thread; "
+    "allowed there: load_share = uniform or elastic (the linear model and prsa stiffness take three-body)"
+)
+
+
+def nonlinear_model_refusal(design: PRSADesign) -> str | None:
+    """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
+    command makes before any work, the same rule as :func:`contact_law_set`."""
+    return THREE_BODY_NONLINEAR_REFUSAL if design.load_share == "three-body" else None
 
 
 def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:
@@ -290,6 +370,8 @@ def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSe
     the preload force of each spring, and ``options.damping.contact_damping_model``.
     The Exudyn vectorized contacts and the harmonic balance both evaluate this law.
     """
+    if contacts.nut_preload_n is not None:
+        raise ValueError(THREE_BODY_NONLINEAR_REFUSAL)
     spec = options.damping
     if options.form == "study":
         tangent = contacts.series_tangent_n_per_m

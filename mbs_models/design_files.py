@@ -2,6 +2,10 @@
 unknown keys refused with the nearest known one) and back (:func:`load_design`,
 :func:`save_design`, :func:`design_from_dict`, :func:`design_to_toml`,
 :func:`design_as_dict`; docs/parameters.md).
+
+The manufacturing errors are the ``[errors]`` table (µm and deg, the field names of
+:class:`mbs_models.manufacturing_errors.ManufacturingErrors`; docs/tolerance.md); a design
+without errors is written without it.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import numpy as np
 from contact_laws import (
     Material,
 )
+from mbs_models.manufacturing_errors import ManufacturingErrors, errors_from_table
 from mbs_models.parameter_ranges import (
     MATERIAL_RANGES,
     ParameterError,
@@ -107,6 +112,8 @@ def _design_from_dict(data: dict[str, Any], base: PRSADesign, names: dict[str, s
             for mkey, mval in props.items():
                 _check_value(f"{key}.{mkey}", mval, float, MATERIAL_RANGES[mkey])
             changes[key] = replace(getattr(base, key), **props)
+        elif key == "errors":  # the [errors] table, µm and deg (mbs_models.manufacturing_errors)
+            changes[key] = errors_from_table(value, base.errors)
         else:
             changes[key] = value
     return replace(base, **changes)
@@ -170,11 +177,20 @@ def design_to_toml(design: PRSADesign) -> str:
             body = [f"[{f.name}]"] + [f"{mf.name} = {_toml_value(getattr(value, mf.name))}" for mf in fields(Material)]
             tables.append("\n".join(body))
             continue
+        if isinstance(value, ManufacturingErrors):
+            # only a design with errors gets the table: a nominal design's text (and every key
+            # and fingerprint made from it) stays what it was
+            if not value.is_zero:
+                body = ["[errors]"] + [f"{k} = {_toml_value(v)}" for k, v in value.nonzero_dict().items()]
+                tables.append("\n".join(body))
+            continue
         lines.append(f"{f.name} = {_toml_value(value)}")
     return "\n".join(lines) + "\n\n" + "\n\n".join(tables) + "\n"
 
 
 def _toml_value(value: Any) -> str:
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if isinstance(value, str):
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):

@@ -6,7 +6,10 @@ Degrees of freedom (full vector, before supports are applied):
 * roller form: 6 per roller at its centre, ``ux, uy, uz, rx, ry, rz``;
 * nut body (``nut = "rigid"`` or ``"elastic"``, either form): 6 at the centre of
   the engaged zone; an elastic nut adds the axial displacements of its bar nodes
-  relative to its supported face (whose axial displacement is the body's uz).
+  relative to its supported face (whose axial displacement is the body's uz);
+* with ``options.torsion`` (or a ``drive``): one rotation about the axis per screw
+  node after all bodies, and with a ``drive`` the motor's rotor angle last.  The
+  threads act on them through the leads (:func:`_torsion_terms`, docs/actuator.md).
 
 Every contact spring of stiffness k along the unit normal n contributes
 ``k g g^T``, where ``g`` maps the DOF to the approach ``n . (u_a - u_b)`` of its two
@@ -16,7 +19,7 @@ eigenproblem ``K phi = omega^2 M phi`` is solved with ``scipy.linalg.eigh`` for 
 lowest modes, and the modes are mass-normalised (``phi^T M phi = 1``).
 
 Why this module is long: the assembly of M, K and C (screw beam, rollers, nut body,
-contact and carrier springs, rig mass) shares one private builder with the point maps
+contact and carrier springs, rig mass, torsion and drive) shares one private builder with the point maps
 that place every spring, and the eigen-solver's mode labels read the same DOF layout;
 what other floors borrow from the linear model lives in :mod:`mbs_models.receptance`
 and :mod:`mbs_models.contact_loss`.
@@ -32,12 +35,14 @@ import numpy as np
 import scipy.linalg
 import threadpoolctl
 
-from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix
+from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix, torsion_element_matrices
+from .drive import DriveTrain, lead_parameter_m, thread_leads_m
 from .contacts import ContactSet, build_contacts, study_literal_springs
 from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz
 from .mesh import ScrewMesh, screw_mesh
 from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
+from .supports import resolve_supports
 
 
 @dataclass(frozen=True)
@@ -52,6 +57,8 @@ class DofLayout:
     rollers: int
     rigid_nut: bool
     nut_bar_dofs: int = 0
+    torsion_nodes: int = 0
+    motor_dofs: int = 0
 
     @property
     def screw_dofs(self) -> int:
@@ -77,8 +84,19 @@ class DofLayout:
         return slice(self.nut_slice.start, self.nut_slice.stop + self.nut_bar_dofs)
 
     @property
+    def torsion_slice(self) -> slice:
+        """The screw's rotations about the axis, one per node (``torsion``; empty otherwise)."""
+        start = self.screw_dofs + 6 * self.rollers + ((6 + self.nut_bar_dofs) if self.rigid_nut else 0)
+        return slice(start, start + self.torsion_nodes)
+
+    @property
+    def motor_index(self) -> int | None:
+        """The motor's rotor angle (a ``drive``), or None."""
+        return self.torsion_slice.stop if self.motor_dofs else None
+
+    @property
     def total(self) -> int:
-        return self.screw_dofs + 6 * self.rollers + ((6 + self.nut_bar_dofs) if self.rigid_nut else 0)
+        return self.torsion_slice.stop + self.motor_dofs
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,6 +177,11 @@ def _screw_point_map(model: "LinearModel | _Builder", z_m: float, offset: np.nda
     arm = np.array([offset[0], offset[1], 0.0])
     out = np.zeros((3, model.layout.total))
     out[:, DOF_PER_NODE * e : DOF_PER_NODE * (e + 2)] = _point_rows(arm) @ n_interp
+    if model.layout.torsion_nodes:  # the rotation about the axis moves an offset point by theta e_z x arm
+        t0 = model.layout.torsion_slice.start
+        swirl = np.array([-arm[1], arm[0], 0.0])
+        out[:, t0 + e] += (1.0 - x) * swirl
+        out[:, t0 + e + 1] += x * swirl
     return out
 
 
@@ -169,6 +192,8 @@ class _Builder:
     options: ModelOptions
     layout: DofLayout
     nut: "NutBody | None" = None
+    #: ``(h_screw, h_roller, h_nut)`` = lead / 2 pi of each body with torsion, else None
+    leads: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,6 +287,7 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
     fit (:func:`mbs_models.validation.check_model_size`) before allocating it."""
     from .validation import check_model_size
 
+    options = resolve_supports(design, options)
     check_model_size(design, options)
     mesh = screw_mesh(design, options.mesh)
     section = BeamSection(design.screw_radius_m, design.screw_material)
@@ -269,8 +295,14 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
         options = options.as_bare()
     rollers = design.roller_count if options.form == "roller" else 0
     nut = nut_body(design, options)
-    layout = DofLayout(mesh.node_count, rollers, nut is not None, 0 if nut is None else max(nut.bar_z_m.size - 1, 0))
-    builder = _Builder(mesh, section, options, layout, nut)
+    torsion = options.has_torsion
+    drive = None if options.bare else options.drive
+    if drive is not None and drive.driven == "nut" and nut is None:
+        raise ValueError("drive.driven = 'nut' needs the nut as a body; allowed nut: rigid, elastic (or supports = 'design')")
+    layout = DofLayout(mesh.node_count, rollers, nut is not None, 0 if nut is None else max(nut.bar_z_m.size - 1, 0),
+                       mesh.node_count if torsion else 0, 1 if drive is not None else 0)
+    leads = tuple(lead_parameter_m(lead) for lead in thread_leads_m(design)) if torsion else None
+    builder = _Builder(mesh, section, options, layout, nut, leads)  # type: ignore[arg-type]
     ndof = layout.total
     mass = np.zeros((ndof, ndof))
     beam_k = np.zeros((ndof, ndof))
@@ -280,6 +312,11 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
         sl = slice(DOF_PER_NODE * e, DOF_PER_NODE * (e + 2))
         beam_k[sl, sl] += ke
         mass[sl, sl] += me
+        if torsion:
+            kt, mt = torsion_element_matrices(float(length), section)
+            st = slice(layout.torsion_slice.start + e, layout.torsion_slice.start + e + 2)
+            beam_k[st, st] += kt
+            mass[st, st] += mt
     stiffness = beam_k.copy()
     beam_m = mass.copy()
 
@@ -328,6 +365,8 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
                 stiffness[sl, sl] += k * np.outer(g6, g6)
     if nut is not None:
         _add_nut_body(mass, stiffness, layout, nut, design, options)
+    if drive is not None:
+        _add_drive(mass, stiffness, layout, drive)
 
     fixed: list[int] = []
     for node, support in ((0, options.left_end), (mesh.node_count - 1, options.right_end)):
@@ -356,7 +395,9 @@ def _add_nut_body(
     j_a, j_t = design.nut_inertia_kg_m2
     kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
     ka = options.housing_axial_stiffness_n_per_m
-    stiffness[sl, sl] += np.diag([kt, kt, ka, kr, kr, kr])
+    # a driven nut turns in its bearing: its mount holds every direction but the axis
+    kz = 0.0 if options.drive is not None and options.drive.driven == "nut" else options.mount_spin_stiffness_n_m_per_rad
+    stiffness[sl, sl] += np.diag([kt, kt, ka, kr, kr, kz])
     if not nut.elastic:
         mass[sl, sl] += np.diag([m_n, m_n, m_n, j_t, j_t, j_a])
         return
@@ -376,6 +417,38 @@ def _add_nut_body(
     index = np.concatenate([[sl.start + 2], np.arange(layout.nut_bar_slice.start, layout.nut_bar_slice.stop)])
     mass[np.ix_(index, index)] += transform.T @ bar_m @ transform
     stiffness[np.ix_(index, index)] += transform.T @ bar_k @ transform
+
+
+def _add_drive(mass: np.ndarray, stiffness: np.ndarray, layout: DofLayout, drive: DriveTrain) -> None:
+    """The motor's rotor inertia on its own angle, the coupling spring between it and the
+    driven member's rotation (the screw node at ``drive.end``, or the nut body), and for a
+    driven nut the lock that holds the screw's rotation at ``drive.end``."""
+    motor = layout.motor_index
+    end_node = 0 if drive.end == "left" else layout.torsion_nodes - 1
+    screw_end = layout.torsion_slice.start + end_node
+    driven = screw_end if drive.driven == "screw" else layout.nut_slice.start + 5
+    mass[motor, motor] += drive.motor_inertia_kg_m2
+    pair = np.array([motor, driven])
+    stiffness[np.ix_(pair, pair)] += drive.coupling_stiffness_n_m_per_rad * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    if drive.driven == "nut":
+        stiffness[screw_end, screw_end] += drive.screw_lock_stiffness_n_m_per_rad
+
+
+def _torsion_terms(builder: "_Builder", z_m: np.ndarray, normal_z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The screw's rotation columns of the thread springs at ``z_m``: DOF indices (N, 2)
+    and weights (N, 2), ``-h_s n_z`` times the linear interpolation of the nodal rotations.
+
+    The helicoid identity (:mod:`mbs_models.drive`): a rotation ``phi`` of a body about
+    its own axis changes the approach of a contact on its flank as the axial
+    displacement ``-h phi`` does, ``n . (e_z x a) = -h n_z``; the same holds for the
+    roller's spin (``h_r``, arm from the roller axis) and the nut's rotation (``h_n``).
+    The normals' own circumferential tilt (of relative size tan(lambda) ~ 0.03) is left
+    out of the translational and tilt terms, which are today's (docs/actuator.md)."""
+    assert builder.leads is not None
+    element, xi = builder.mesh.locate(z_m)
+    index = builder.layout.torsion_slice.start + element[:, None] + np.arange(2)[None, :]
+    weights = np.stack([1.0 - xi, xi], axis=1) * (-builder.leads[0] * normal_z)[:, None]
+    return index, weights
 
 
 def _add_rig_mass(mass: np.ndarray, options: ModelOptions) -> None:
@@ -454,10 +527,16 @@ def _add_contact_springs(
     n = contacts.normals
     index, maps = _screw_point_rows_batch(builder, contacts.z_m, contacts.screw_points_m)
     g_screw = np.einsum("ci,cij->cj", n, maps)
+    if builder.leads is not None:  # the screw's rotation through its lead
+        t_index, t_weights = _torsion_terms(builder, contacts.z_m, n[:, 2])
+        index = np.concatenate([index, t_index], axis=1)
+        g_screw = np.concatenate([g_screw, t_weights], axis=1)
     nut = builder.nut
     if nut is not None:
         nut_index = np.broadcast_to(np.arange(layout.nut_block.start, layout.nut_block.stop), (contacts.count, layout.nut_block.stop - layout.nut_block.start))
         g_nut = np.stack([n[c] @ nut.point_rows(contacts.nut_points_m[c]) for c in range(contacts.count)])
+        if builder.leads is not None:  # the nut's rotation through its lead (arm and normal in one axial plane: 0 before)
+            g_nut[:, 5] += -builder.leads[2] * n[:, 2]
     if builder.options.form == "study":
         if nut is None:
             _scatter_springs(stiffness, index, g_screw, series_k)
@@ -472,6 +551,9 @@ def _add_contact_springs(
     arm_q = contacts.nut_points_m - centres
     g_roller_p = np.concatenate([n, np.cross(arm_p, n)], axis=1)  # n . (u + theta x a) = n.u + theta.(a x n)
     g_roller_q = np.concatenate([n, np.cross(arm_q, n)], axis=1)
+    if builder.leads is not None:  # the roller's spin through its lead (0 before: arm and normal in one axial plane)
+        g_roller_p[:, 5] += -builder.leads[1] * n[:, 2]
+        g_roller_q[:, 5] += -builder.leads[1] * n[:, 2]
     _scatter_springs(
         stiffness,
         np.concatenate([index, roller_index], axis=1),
@@ -517,6 +599,55 @@ def _carrier_springs(theta: float, beta: float, options: ModelOptions) -> list[t
 
 
 # -- eigen-analysis ----------------------------------------------------------------------
+#: Labels of the modes of a model with torsion, beside :data:`mbs_models.labels.MODE_NAMES`.
+TORSION_MODE_NAMES = ("axial-torsional", "torsional")
+#: A mode is ``axial-torsional`` when the rotations (screw torsion and motor) and the axial
+#: motion (screw and nut) each hold at least this share of its kinetic energy.
+AXIAL_TORSIONAL_SHARE = 0.1
+
+
+def torsion_label(energy: dict[str, float], torsional_strain_share: float = 1.0) -> str | None:
+    """``axial-torsional``, ``torsional`` or None (the usual labeller decides) for a mode
+    of a model with torsion.
+
+    From the kinetic-energy shares: when rotation (``torsion`` + ``motor``) or axial
+    motion (``axial`` + ``nut``) outweighs the lateral and roller groups, the mode is
+    ``axial-torsional`` if each holds at least :data:`AXIAL_TORSIONAL_SHARE`; a mode of
+    mostly rotation is ``torsional`` when at least half its strain energy is in the
+    screw's torsion and the drive's springs (``torsional_strain_share``), else
+    ``axial-torsional``: the rotation strains the threads and the axial path through
+    the lead (the motor inertia reflected on the thread stiffness)."""
+    rotation = float(energy["torsion"] + energy.get("motor", 0.0))
+    axial = float(energy["axial"] + energy["nut"])
+    rest = max(float(energy["lateral"] + energy["rotation"]), float(energy["rollers"]))
+    if max(rotation, axial) <= rest:
+        return None
+    if min(rotation, axial) >= AXIAL_TORSIONAL_SHARE:
+        return "axial-torsional"
+    if rotation > axial:
+        return "torsional" if torsional_strain_share >= 0.5 else "axial-torsional"
+    return None
+
+
+def _torsional_strain_share(model: LinearModel, shape: np.ndarray) -> float:
+    """Share of a mode's strain energy in the screw's torsion and the drive's coupling
+    and screw lock."""
+    total = float(shape @ model.stiffness @ shape)
+    if total <= 0.0:
+        return 1.0
+    t = model.layout.torsion_slice
+    part = float(shape[t] @ model.beam_stiffness[t, t] @ shape[t])
+    drive = model.options.drive
+    motor = model.layout.motor_index
+    if drive is not None and motor is not None:
+        end = t.start + (0 if drive.end == "left" else model.layout.torsion_nodes - 1)
+        driven = end if drive.driven == "screw" else model.layout.nut_slice.start + 5
+        part += drive.coupling_stiffness_n_m_per_rad * (shape[motor] - shape[driven]) ** 2
+        if drive.driven == "nut":
+            part += drive.screw_lock_stiffness_n_m_per_rad * shape[end] ** 2
+    return part / total
+
+
 @dataclass(frozen=True, eq=False)
 class ModalResult:
     """Lowest modes of a linear model.
@@ -598,13 +729,22 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
         "rollers": per_dof[screw : screw + 6 * model.layout.rollers].sum(axis=0),
         "nut": per_dof[model.layout.nut_block].sum(axis=0) if model.layout.rigid_nut else np.zeros(shapes.shape[1]),
     }
+    if model.layout.torsion_nodes:  # only models with torsion have these groups
+        out["torsion"] = per_dof[model.layout.torsion_slice].sum(axis=0)
+        motor = model.layout.motor_index
+        out["motor"] = per_dof[motor] if motor is not None else np.zeros(shapes.shape[1])
     total = sum(out.values())
     return {k: v / np.where(np.abs(total) > 0, total, 1.0) for k, v in out.items()}
 
 
 def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str, float],
            rigid_limit_hz: float = RIGID_BODY_LIMIT_HZ) -> str:
-    """Mode label (:func:`mbs_models.labels.mode_label`) from the energy split and the shape."""
+    """Mode label (:func:`mbs_models.labels.mode_label`) from the energy split and the shape;
+    with torsion also ``torsional`` and ``axial-torsional`` (:func:`torsion_label`)."""
+    if "torsion" in energy and freq >= rigid_limit_hz:
+        special = torsion_label(energy, _torsional_strain_share(model, shape))
+        if special is not None:
+            return special
     nodes = model.layout.screw_nodes
     w = shape[: DOF_PER_NODE * nodes].reshape(nodes, DOF_PER_NODE)[:, :2]
     ux = np.arange(nodes) * DOF_PER_NODE

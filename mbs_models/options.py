@@ -23,6 +23,7 @@ from contact_laws import (
 
 from .beam import BeamTheory
 from .checks import check_integer
+from .drive import DriveTrain
 from .mesh import MeshSpec
 
 #: Lumped contacts per roller and side of the nonlinear runs' default fidelity
@@ -53,6 +54,13 @@ RIG_COUPLINGS: tuple[str, ...] = get_args(RigCoupling)
 #: The thread springs (``ModelOptions.spring_model``).
 SpringModel = Literal["flank", "study-literal"]
 SPRING_MODELS: tuple[str, ...] = get_args(SpringModel)
+#: Where the supports of screw and nut come from (``ModelOptions.supports``).
+SupportSource = Literal["options", "design"]
+SUPPORT_SOURCES: tuple[str, ...] = get_args(SupportSource)
+#: The tooth and ring springs of a model (``ModelOptions.tooth``): the design's choice, or
+#: a preset's that overrides it.
+ToothChoice = Literal["design", "off", "closed-form"]
+TOOTH_CHOICES: tuple[str, ...] = get_args(ToothChoice)
 #: Axial bar elements of an elastic nut.
 NUT_BAR_ELEMENTS = 13
 
@@ -192,6 +200,9 @@ class ModelOptions:
         Axial stiffness of the housing that holds the nut (rigid nut: at its
         centre; elastic nut: at its supported face); ``None`` =
         ``nut_mount_stiffness_n_per_m``.
+    nut_mount_spin_stiffness_n_m_per_rad : float or None
+        Rotational stiffness of the mount about the screw axis (the nut's
+        anti-rotation); ``None`` = ``nut_mount_rotational_stiffness_n_m_per_rad``.
     carrier_stiffness_n_per_m, carrier_rotational_stiffness_n_m_per_rad : float
         Planetary frame and ring gear: springs that hold each roller in the
         directions where the threads give no stiffness (orbit, the flank direction
@@ -253,6 +264,31 @@ class ModelOptions:
     screw_modes : int
         Normal modes of the reduced screw (including its rigid-body modes), in
         :data:`SCREW_MODES_RANGE`; ignored for ``screw = "beam"``.
+    tooth : {"design", "off", "closed-form"}
+        The tooth and ring springs in series with every contact
+        (:func:`mbs_models.tooth_springs.tooth_springs`): ``design`` follows
+        ``design.tooth_compliance``; ``off`` or ``closed-form`` is a preset's own
+        choice (a design file that says otherwise is refused by the commands).
+    supports : {"options", "design"}
+        ``options``: the supports are the fields above (``left_end``, ``right_end``,
+        the nut's mount and housing), the presets' own choice; ``design``: the
+        design's support stiffnesses (:func:`mbs_models.supports.resolve_supports`):
+        the screw's thrust bearing at z = 0 as an elastic end support, the far end
+        free, the nut as a rigid body (unless elastic) on the housing's axial,
+        radial and tilt springs.  Every model (linear, Exudyn, harmonic balance)
+        resolves it the same way when it is built.
+    support_overrides : tuple of (str, float)
+        Design support fields (``screw_bearing_*``, ``nut_housing_*``) that a preset
+        identified, replacing the design's values when ``supports = "design"``; the
+        preset lists them in its ``fitted_parameters``.
+    torsion : bool
+        The screw's torsion as a degree of freedom (one rotation about the axis per
+        node, ``G I_p``), coupled to the threads through the leads
+        (:mod:`mbs_models.drive`, ``docs/actuator.md``); linear model only.  False
+        (default): torsion locked, today's model exactly.
+    drive : DriveTrain or None
+        The motor, its coupling and the driven member (:class:`mbs_models.drive.DriveTrain`);
+        implies ``torsion``.  None (default): no motor.
     """
 
     form: Form = "study"
@@ -270,6 +306,7 @@ class ModelOptions:
     carrier_stiffness_n_per_m: float = 1.0e9
     carrier_rotational_stiffness_n_m_per_rad: float = 1.0e5
     nut_housing_axial_stiffness_n_per_m: float | None = None
+    nut_mount_spin_stiffness_n_m_per_rad: float | None = None
     phasing: Phasing = "off"
     preload_arrangement: PreloadArrangement = "single-flank"
     compliance: Compliance = "in-hertz"
@@ -282,6 +319,11 @@ class ModelOptions:
     bare: bool = False
     screw: ScrewKind = "beam"
     screw_modes: int = DEFAULT_SCREW_MODES
+    tooth: ToothChoice = "design"
+    supports: SupportSource = "options"
+    support_overrides: tuple[tuple[str, float], ...] = ()
+    torsion: bool = False
+    drive: DriveTrain | None = None
 
     def __post_init__(self) -> None:
         if self.form not in ("study", "roller"):
@@ -296,6 +338,8 @@ class ModelOptions:
             ("compliance", COMPLIANCES),
             ("rig_coupling", RIG_COUPLINGS),
             ("spring_model", SPRING_MODELS),
+            ("supports", SUPPORT_SOURCES),
+            ("tooth", TOOTH_CHOICES),
         ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is unknown; allowed {', '.join(allowed)}")
@@ -310,6 +354,13 @@ class ModelOptions:
             value = getattr(self, name)
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} = {value!r} is out of range; allowed [0, inf)")
+        if self.nut_mount_spin_stiffness_n_m_per_rad is not None and not (
+            self.nut_mount_spin_stiffness_n_m_per_rad > 0.0 and math.isfinite(self.nut_mount_spin_stiffness_n_m_per_rad)
+        ):
+            raise ValueError(
+                f"nut_mount_spin_stiffness_n_m_per_rad = {self.nut_mount_spin_stiffness_n_m_per_rad!r} is out of "
+                "range; allowed (0, inf) N m/rad or None"
+            )
         if self.nut_housing_axial_stiffness_n_per_m is not None and not (
             self.nut_housing_axial_stiffness_n_per_m > 0.0 and math.isfinite(self.nut_housing_axial_stiffness_n_per_m)
         ):
@@ -330,6 +381,13 @@ class ModelOptions:
         if self.screw not in SCREW_KINDS:
             raise ValueError(f"screw = {self.screw!r} is unknown; allowed {', '.join(SCREW_KINDS)}")
         check_integer("screw_modes", self.screw_modes, *SCREW_MODES_RANGE)
+        if not isinstance(self.torsion, bool):
+            raise ValueError(f"torsion must be True or False, got {self.torsion!r}")
+        if self.drive is not None and not isinstance(self.drive, DriveTrain):
+            raise ValueError(f"drive must be a DriveTrain or None, got {type(self.drive).__name__}")
+        if self.has_torsion and self.spring_model == "study-literal":
+            raise ValueError("torsion and drive need spring_model = 'flank' (the study-literal springs act on the "
+                             "screw axis, where the lead has no lever); allowed spring_model: flank")
         for name in (
             "nut_mount_stiffness_n_per_m",
             "nut_mount_rotational_stiffness_n_m_per_rad",
@@ -338,6 +396,17 @@ class ModelOptions:
         ):
             if not (getattr(self, name) > 0.0):
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def has_torsion(self) -> bool:
+        """The screw's torsion is a degree of freedom (``torsion`` or a ``drive``)."""
+        return self.torsion or self.drive is not None
+
+    @property
+    def mount_spin_stiffness_n_m_per_rad(self) -> float:
+        """Rotational stiffness of the nut's mount about the screw axis [N m/rad]."""
+        value = self.nut_mount_spin_stiffness_n_m_per_rad
+        return self.nut_mount_rotational_stiffness_n_m_per_rad if value is None else value
 
     @property
     def housing_axial_stiffness_n_per_m(self) -> float:

@@ -17,7 +17,10 @@ from contact_laws.load_distribution import (
 )
 
 #: How the axial load is shared by the engaged threads (``PRSADesign.load_share``).
-LOAD_SHARES = ("uniform", "elastic")
+LOAD_SHARES = ("uniform", "elastic", "three-body")
+#: Linear compliance of the thread teeth and rings in series with the Hertz contacts
+#: (``PRSADesign.tooth_compliance``).
+TOOTH_COMPLIANCES = ("off", "closed-form")
 
 def _short(value: Any, limit: int = 60) -> str:
     """``repr`` of a value, cut to one short line for messages."""
@@ -146,6 +149,10 @@ _HELIX = _Range(0.0, math.radians(45.0), scale=_DEG, unit="deg")
 
 
 _COUNT = _Range(1, 1000, low_open=False)
+#: A support stiffness: positive and finite, from a soft rubber mount (1e3 N/m) to a
+#: rigid one (1e13 N/m, far stiffer than any thread path).
+_SUPPORT = _Range(1e3, 1e13, low_open=False, scale=1e-6, unit="N/µm")
+_TILT = _Range(1.0, 1e11, low_open=False, scale=1e-3, unit="N m/mrad")
 
 
 #: Allowed ranges of the design fields (SI values; shown in the unit given).
@@ -172,11 +179,23 @@ RANGES: dict[str, _Range] = {
     "first_roller_angle_rad": _Range(-2 * math.pi, 2 * math.pi, low_open=False, scale=_DEG, unit="deg"),
     "roller_profile_radius_m": _LENGTH,
     "flank_length_m": _LENGTH,
+    # supports: linear springs of the screw's end bearings and of the nut's housing
+    "screw_bearing_axial_stiffness_n_per_m": _SUPPORT,
+    "screw_bearing_radial_stiffness_n_per_m": _SUPPORT,
+    "screw_bearing_tilt_stiffness_n_m_per_rad": _TILT,
+    "nut_housing_axial_stiffness_n_per_m": _SUPPORT,
+    "nut_housing_radial_stiffness_n_per_m": _SUPPORT,
+    "nut_housing_tilt_stiffness_n_m_per_rad": _TILT,
+    "nut_housing_spin_stiffness_n_m_per_rad": _TILT,
 }
 
 
 #: Allowed names of the design's text fields.
-CHOICES: dict[str, tuple[str, ...]] = {"load_share": LOAD_SHARES, "loading": LOADINGS}
+CHOICES: dict[str, tuple[str, ...]] = {
+    "load_share": LOAD_SHARES,
+    "loading": LOADINGS,
+    "tooth_compliance": TOOTH_COMPLIANCES,
+}
 
 
 MATERIAL_RANGES: dict[str, _Range] = {

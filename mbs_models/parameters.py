@@ -10,6 +10,11 @@ convenience a length key may be given in millimetres with the suffix ``_mm``
 instead of ``_m`` and an angle in degrees with ``_deg`` instead of ``_rad``
 (``contact_angle_deg = 45``).  Unknown keys, wrong types and out-of-range values
 raise :class:`ParameterError` naming the key and the allowed range.
+
+Why this module is long: the design, its derived quantities and the rules that follow
+from several of its fields together stay in one module, so that no design exists
+unchecked (``__post_init__`` runs the rules); the field ranges and the design files have
+modules of their own (:mod:`mbs_models.parameter_ranges`, :mod:`mbs_models.design_files`).
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from contact_laws.load_distribution import (
     thread_load_distribution,
     uniform_thread_loads,
 )
+from mbs_models.manufacturing_errors import ManufacturingErrors
 from mbs_models.parameter_ranges import (
     _DEG,
     CHOICES,
@@ -86,16 +92,36 @@ class PRSADesign:
     flank_length_m : float or None
         Usable flank length for the ellipse-fit check; None = sharp-V flank
         ``P / (2 cos beta)``.
-    load_share : {"uniform", "elastic"}
+    load_share : {"uniform", "elastic", "three-body"}
         How the axial preload is shared by the engaged threads: ``uniform``
-        (every thread ``F / (n m sin b)``, the study's assumption), or
+        (every thread ``F / (n m sin b)``, the study's assumption),
         ``elastic``: from compatibility of the screw and the nut as axial bars
-        and the nonlinear Hertz thread springs
-        (:func:`contact_laws.load_distribution.thread_load_distribution`).
+        and the nonlinear Hertz thread springs, each roller thread a massless link
+        (:func:`contact_laws.load_distribution.thread_load_distribution`, the
+        two-bar model), or ``three-body``: screw, rollers and nut as axial bars
+        with separate screw-side and nut-side contacts
+        (:mod:`contact_laws.three_body`, :func:`mbs_models.load_share.thread_load_share`).
     loading : {"same-side", "opposite-side"}
         Where the load leaves the nut relative to where it enters the screw
         (thread 0 = the loaded end, the low-z end of the engaged zone); used by
-        the elastic share.
+        the elastic and three-body shares.
+    tooth_compliance : {"off", "closed-form"}
+        ``closed-form``: the bending, shear and root compliance of the screw,
+        roller and nut teeth and the radial compliance of screw and nut rings
+        (:mod:`contact_laws.teeth`) as linear springs in series with every Hertz
+        contact; ``off``: rigid teeth (the study's model).
+    screw_bearing_axial_stiffness_n_per_m, screw_bearing_radial_stiffness_n_per_m,
+    screw_bearing_tilt_stiffness_n_m_per_rad : float
+        The screw's end bearing (its thrust bearing pair at the fixed end): axial
+        7.5e8 N/m (750 N/µm), radial 2.5e8 N/m, tilt 1e5 N m/rad by default --
+        typical of a preloaded pair of 60-degree angular-contact thrust ball
+        bearings for a 20 mm screw journal (docs/stiffness_chain.md: the catalogue
+        range and why these are the least known links).
+    nut_housing_axial_stiffness_n_per_m, nut_housing_radial_stiffness_n_per_m,
+    nut_housing_tilt_stiffness_n_m_per_rad, nut_housing_spin_stiffness_n_m_per_rad : float
+        The nut's mounting (flange, bolts, carriage): 1e9 N/m axially and radially,
+        1e6 N m/rad in tilt and about the screw axis (its anti-rotation) by default.  The supports enter the stiffness chain and
+        the ``physical`` presets; the study's presets keep their own supports.
     """
 
     screw_radius_m: float = 10.5e-3
@@ -124,6 +150,16 @@ class PRSADesign:
     flank_length_m: float | None = None
     load_share: str = "uniform"
     loading: str = "same-side"
+    tooth_compliance: str = "off"
+    screw_bearing_axial_stiffness_n_per_m: float = 7.5e8
+    screw_bearing_radial_stiffness_n_per_m: float = 2.5e8
+    screw_bearing_tilt_stiffness_n_m_per_rad: float = 1.0e5
+    nut_housing_axial_stiffness_n_per_m: float = 1.0e9
+    nut_housing_radial_stiffness_n_per_m: float = 1.0e9
+    nut_housing_tilt_stiffness_n_m_per_rad: float = 1.0e6
+    nut_housing_spin_stiffness_n_m_per_rad: float = 1.0e6
+    #: manufacturing errors (µm, deg; the design file's [errors] table): mbs_models/manufacturing_errors.py
+    errors: ManufacturingErrors = field(default_factory=ManufacturingErrors)
 
     def __post_init__(self) -> None:
         validate_design(self)
@@ -321,6 +357,11 @@ def validate_design(design: PRSADesign) -> None:
                 raise ParameterError(f.name, f"{f.name} must be a Material, got {type(value).__name__}", "Material")
             for mf in fields(Material):
                 _check_value(f"{f.name}.{mf.name}", getattr(value, mf.name), float, MATERIAL_RANGES[mf.name])
+            continue
+        if f.name == "errors":  # its own ranges on construction; the list lengths against this design
+            if not isinstance(value, ManufacturingErrors):
+                raise ParameterError("errors", f"errors must be ManufacturingErrors, got {type(value).__name__}", "ManufacturingErrors")
+            value.check_fits(design.roller_count, design.threads_per_roller, design.screw_starts, design.nut_starts)
             continue
         if value is None and f.name in ("roller_profile_radius_m", "flank_length_m"):
             continue
@@ -567,6 +608,67 @@ def _check_curvature(d: "PRSADesign") -> None:
         return _error("contact_angle_rad", f"{d.contact_angle_rad * _DEG:.6g} deg", allowed, reason, related, statement)
 
     raise statement("contact_angle_rad")
+
+
+def _rollers_overlap(screw_radius_m: float, roller_radius_m: float, count: int) -> bool:
+    """Neighbouring rollers on the pitch circle ``r_s + r_r`` overlap:
+    ``2 r_r > 2 (r_s + r_r) sin(pi / n)`` (one roller has no neighbour)."""
+    return count > 1 and 2.0 * roller_radius_m > 2.0 * (screw_radius_m + roller_radius_m) * math.sin(math.pi / count)
+
+
+def roller_count_limit(design: "PRSADesign") -> int:
+    """Largest number of rollers of the design's radius that fit side by side on their
+    pitch circle of radius ``r_s + r_r`` without overlapping (12 for Table 1)."""
+    ratio = design.roller_radius_m / (design.screw_radius_m + design.roller_radius_m)
+    n = max(1, int(math.pi / math.asin(min(ratio, 1.0))))
+    while n > 1 and _rollers_overlap(design.screw_radius_m, design.roller_radius_m, n):  # round-off at the limit
+        n -= 1
+    while not _rollers_overlap(design.screw_radius_m, design.roller_radius_m, n + 1):
+        n += 1
+    return n
+
+
+def roller_spacing_limit_m(design: "PRSADesign") -> float:
+    """Largest roller radius at which the design's ``roller_count`` rollers do not
+    overlap on their pitch circle: ``r_r <= r_s sin(pi/n) / (1 - sin(pi/n))`` [m]."""
+    if design.roller_count <= 1:
+        return math.inf
+    s = math.sin(math.pi / design.roller_count)
+    return design.screw_radius_m * s / (1.0 - s) if s < 1.0 else math.inf
+
+
+def check_roller_spacing(d: "PRSADesign") -> None:
+    """Refuse rollers that overlap their neighbours (:class:`ParameterError` naming
+    ``roller_count`` with the largest count that fits, restated for ``roller_radius_m``).
+
+    Applied by the command line to every design the user gives (``--params`` and the
+    options); not one of :data:`RULES`, because the study's roller-radius row at 4.5 mm
+    (11 rollers that overlap, docs/parameters.md) is computed on purpose and only warns
+    (:func:`geometry_inconsistencies`)."""
+    if not _rollers_overlap(d.screw_radius_m, d.roller_radius_m, d.roller_count):
+        return
+    related = ("roller_count", "roller_radius_m")
+    pitch_circle = d.screw_radius_m + d.roller_radius_m
+    chord = 2.0 * pitch_circle * math.sin(math.pi / d.roller_count)
+    why = (f"neighbouring rollers on the pitch circle of radius r_s + r_r = {_mm(pitch_circle)} mm overlap when "
+           f"2 r_r > 2 (r_s + r_r) sin(pi / n); {d.roller_count} rollers are {_mm(chord)} mm apart, "
+           f"less than 2 r_r = {_mm(2.0 * d.roller_radius_m)} mm")
+
+    def statement(field: str) -> Exception:
+        if field == "roller_radius_m":
+            # the option changes the nut with the roller (PRSADesign.with_roller_radius): its own range too
+            low = d.roller_starts * d.thread_pitch_m / (2.0 * math.pi * math.tan(RANGES["roller_helix_angle_rad"].high))
+            high = roller_spacing_limit_m(d)
+            nut = roller_radius_limit_m(d, nut_follows=True)
+            upper = f"{_mm(high)}]" if high < nut else f"{_mm(nut)})"
+            return _error(field, f"{_mm(d.roller_radius_m)} mm", f"[{_mm(low)}, {upper} mm",
+                          f"{why} (screw_radius = {_mm(d.screw_radius_m)} mm, roller_count = {d.roller_count})",
+                          related, statement)
+        return _error("roller_count", str(d.roller_count), f"[1, {roller_count_limit(d)}]",
+                      f"{why} (roller_radius = {_mm(d.roller_radius_m)} mm, screw_radius = {_mm(d.screw_radius_m)} mm)",
+                      related, statement)
+
+    raise statement("roller_count")
 
 
 RULES: tuple[Callable[["PRSADesign"], None], ...] = (_check_nut, _check_roller_fit, _check_lengths, _check_curvature)

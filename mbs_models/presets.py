@@ -101,12 +101,43 @@ STIFF_HOUSING = {"nut": "rigid", "nut_mount_stiffness_n_per_m": 1.0e12, "nut_mou
 
 
 @dataclass(frozen=True)
+class FittedParameter:
+    """A scalar of a preset fitted to a measured or published frequency.
+
+    Attributes
+    ----------
+    name : str
+        The ``ModelOptions`` field (or design field) that holds it.
+    value : float
+        In the field's SI unit.
+    fitted_to : str
+        What it was fitted to (e.g. "f1 = 182 Hz and f2 = 781 Hz, the study's model").
+    """
+
+    name: str
+    value: float
+    fitted_to: str
+
+    def to_dict(self) -> dict[str, object]:
+        return {"name": self.name, "value": self.value, "fitted_to": self.fitted_to}
+
+
+#: What the study presets' scalars are fitted to.
+STUDY_MODEL_TARGET = "f1 = 182 Hz and f2 = 781 Hz (the study's model frequencies)"
+
+
+@dataclass(frozen=True)
 class Preset:
-    """A named modelling choice with its justification."""
+    """A named modelling choice with its justification and the scalars it fitted."""
 
     name: str
     summary: str
     options: ModelOptions
+    fitted: tuple[FittedParameter, ...] = ()
+
+    def fitted_parameters(self) -> list[dict[str, object]]:
+        """``fitted_parameters`` of every preset's JSON (empty for a preset with none)."""
+        return [item.to_dict() for item in self.fitted]
 
     def options_for(self, form: Form | None = None, **changes: object) -> ModelOptions:
         """The preset's options, optionally in another form or with changes."""
@@ -252,6 +283,98 @@ def solve_two_scalars(residual: Callable[[np.ndarray], list[float]], start: np.n
     return x
 
 
+def physical_options() -> ModelOptions:
+    """The ``physical`` preset's options: no fitted scalar.
+
+    The roller form (each roller a rigid body with its physical mass and inertia, its own
+    screw-side and nut-side contacts), physical Hertz contacts (scale 1) in series with the
+    closed-form tooth and ring springs, the design's supports (the screw's thrust bearing at
+    z = 0, the far end free, the nut a rigid body with its own mass on its housing:
+    :func:`mbs_models.supports.resolve_supports`), the default damping.
+    """
+    return ModelOptions(form="roller", beam_theory="timoshenko", damping=DEFAULT_DAMPING, nut="rigid",
+                        tooth="closed-form", supports="design")
+
+
+#: The one support parameter of ``physical-identified`` and what it is identified from:
+#: the nut housing's tilt stiffness -- the least known link (no catalogue gives the tilt
+#: stiffness of a nut flange bolted to a carriage or test base; bearings have datasheets,
+#: the thread contacts and teeth are computed) -- from the study's measured f1 = 195 Hz,
+#: the swing of the screw about the nut, which the tilt of the nut's mount sets.
+IDENTIFIED_FIELD = "nut_housing_tilt_stiffness_n_m_per_rad"
+IDENTIFIED_TARGET = ("f1", 195.0)
+#: Identified by :func:`identify_support` on the default design (the test re-identifies);
+#: NaN: no single support parameter reaches the target (then the preset is not offered).
+IDENTIFIED_VALUE = float("nan")
+#: Why ``physical-identified`` is not offered on the default design (measured by
+#: :func:`identify_support` over every support field's whole range; docs/stiffness_chain.md).
+PHYSICAL_IDENTIFIED_UNAVAILABLE = (
+    "physical-identified cannot be built for this design: no single support parameter of the physical model "
+    "reaches a measured frequency of the study (f1 = 195 Hz: the lowest lateral mode stays above 300 Hz, "
+    "f2 = 747 Hz: the axial mode above 3800 Hz, over the whole range of each support); the thread path itself is several times "
+    "stiffer than the study's frequencies imply (docs/stiffness_chain.md); use --preset physical"
+)
+
+
+def swing_and_axial_hz(design: PRSADesign, options: ModelOptions, count: int = 24) -> tuple[float, float]:
+    """(f1, f2) of a model with bodies for rollers and nut: the lowest mode of the screw
+    moving laterally (labelled swing or lateral: the study's first mode, the screw swinging
+    about the nut) and the lowest axial mode.
+
+    With the nut as a body on its housing, modes of the nut alone (rocking, spinning on
+    its mount) can lie below the swing; the study's f1 is the swing, so it is found by its
+    label, not as the lowest elastic mode (:func:`study_frequencies_hz`)."""
+    from .linear import build_linear_model, solve_modes
+
+    result = solve_modes(build_linear_model(design, options), count)
+    lateral = [i for i in (result.first_of("swing"), result.first_of("lateral")) if i is not None]
+    axial = result.first_of("axial")
+    if not lateral or axial is None:
+        raise RuntimeError(f"no swing or lateral mode, or no axial mode, among the lowest {count} modes")
+    return float(result.frequencies_hz[min(lateral)]), float(result.frequencies_hz[axial])
+
+
+def identify_support(
+    field_name: str = IDENTIFIED_FIELD,
+    target: tuple[str, float] = IDENTIFIED_TARGET,
+    design: PRSADesign | None = None,
+    bounds: tuple[float, float] | None = None,
+) -> float:
+    """The value of ONE design support field that puts ``target`` = (``"f1"`` or ``"f2"``,
+    frequency [Hz]; :func:`swing_and_axial_hz`) on the ``physical`` model (Brent's method on the logarithm of the
+    value, each evaluation one eigen-solve).  ``bounds`` default: the field's allowed range.
+    ValueError (naming the field, the frequencies at the bounds) when no value in the bounds
+    gives the target: then no single value of that support can reach it.
+    """
+    from .parameter_ranges import RANGES
+    from .supports import SUPPORT_FIELDS
+
+    if field_name not in SUPPORT_FIELDS:
+        raise ValueError(f"field = {field_name!r} is not a support field; allowed {', '.join(SUPPORT_FIELDS)}")
+    which, target_hz = target
+    if which not in ("f1", "f2") or not target_hz > 0.0:
+        raise ValueError(f"target = {target!r}; allowed ('f1' or 'f2', frequency > 0 Hz)")
+    design = PRSADesign() if design is None else design
+    options = physical_options()
+    low, high = bounds if bounds is not None else (RANGES[field_name].low, RANGES[field_name].high)
+    low, high = low * (1.0 + 1e-9), high * (1.0 - 1e-9)  # exp(log(x)) stays inside the range
+    index = 0 if which == "f1" else 1
+
+    def residual(log_value: float) -> float:
+        changed = replace(options, support_overrides=((field_name, math.exp(log_value)),))
+        return math.log(swing_and_axial_hz(design, changed)[index] / target_hz)
+
+    r_low, r_high = residual(math.log(low)), residual(math.log(high))
+    if r_low * r_high > 0.0:
+        f_low, f_high = target_hz * math.exp(r_low), target_hz * math.exp(r_high)
+        raise ValueError(
+            f"no {field_name} in [{low:.3g}, {high:.3g}] gives {which} = {target_hz:g} Hz: the physical model's "
+            f"{which} runs from {f_low:.4g} to {f_high:.4g} Hz over that range"
+        )
+    root = scipy.optimize.brentq(residual, math.log(low), math.log(high), xtol=1e-10, rtol=1e-10)
+    return float(math.exp(root))
+
+
 PRESETS: dict[str, Preset] = {}
 
 
@@ -267,6 +390,8 @@ def _register() -> None:
         "study-calibrated",
         "The study's model with a stiffness scale and an extra lumped mass fitted once to 182 / 781 Hz.",
         _calibration_options(study, "extra-mass", CALIBRATED_STIFFNESS_SCALE, CALIBRATED_EXTRA_MASS_KG),
+        (FittedParameter("stiffness_scale", CALIBRATED_STIFFNESS_SCALE, STUDY_MODEL_TARGET),
+         FittedParameter("extra_mass_kg", CALIBRATED_EXTRA_MASS_KG, STUDY_MODEL_TARGET)),
     )
     PRESETS["study-calibrated-support"] = Preset(
         "study-calibrated-support",
@@ -275,19 +400,41 @@ def _register() -> None:
         _calibration_options(
             study, "end-support", SUPPORT_CALIBRATED_STIFFNESS_SCALE, SUPPORT_CALIBRATED_LATERAL_STIFFNESS_N_PER_M
         ),
+        (FittedParameter("stiffness_scale", SUPPORT_CALIBRATED_STIFFNESS_SCALE, STUDY_MODEL_TARGET),
+         FittedParameter("left_end.lateral_stiffness_n_per_m", SUPPORT_CALIBRATED_LATERAL_STIFFNESS_N_PER_M,
+                         STUDY_MODEL_TARGET)),
     )
     PRESETS["study-literal"] = Preset(
         "study-literal",
         "The study's text read literally: one spring of the study's own K_H per engaged node, axially and "
         "in both lateral directions on the axis; its scale and the mass elements fitted to 182 / 781 Hz.",
         _calibration_options(calibration_base("literal"), "literal", LITERAL_STIFFNESS_SCALE, LITERAL_ADDED_MASS_KG),
+        (FittedParameter("stiffness_scale", LITERAL_STIFFNESS_SCALE, STUDY_MODEL_TARGET),
+         FittedParameter("added_mass_kg", LITERAL_ADDED_MASS_KG, STUDY_MODEL_TARGET)),
     )
     PRESETS["rig-mass"] = Preset(
         "rig-mass",
         "Physical masses, the nut as a body on a stiff housing, a stiffness scale and the rig's moving mass "
         "(exciter armature, force sensor, preload device) on the axial path at z = 0, fitted to 182 / 781 Hz.",
         _calibration_options(calibration_base("rig-mass"), "rig-mass", RIG_STIFFNESS_SCALE, RIG_MASS_KG),
+        (FittedParameter("stiffness_scale", RIG_STIFFNESS_SCALE, STUDY_MODEL_TARGET),
+         FittedParameter("rig_mass_kg", RIG_MASS_KG, STUDY_MODEL_TARGET)),
     )
+    PRESETS["physical"] = Preset(
+        "physical",
+        "Predictive, no fitted scalar: rollers and nut as bodies with physical masses, physical Hertz contacts in "
+        "series with the closed-form tooth and ring springs, the design's catalogue-typical supports.",
+        physical_options(),
+    )
+    if math.isfinite(IDENTIFIED_VALUE):
+        PRESETS["physical-identified"] = Preset(
+            "physical-identified",
+            f"The physical preset with ONE support parameter ({IDENTIFIED_FIELD}) identified from the study's "
+            f"measured {IDENTIFIED_TARGET[0]} = {IDENTIFIED_TARGET[1]:g} Hz; the other frequency is predicted.",
+            replace(physical_options(), support_overrides=((IDENTIFIED_FIELD, IDENTIFIED_VALUE),)),
+            (FittedParameter(IDENTIFIED_FIELD, IDENTIFIED_VALUE,
+                             f"{IDENTIFIED_TARGET[0]} = {IDENTIFIED_TARGET[1]:g} Hz (the study's experiment)"),),
+        )
     PRESETS["nut-housing"] = Preset(
         "nut-housing",
         "Physical Hertz threads and masses, the nut as a body on a housing whose tilt and axial stiffness "
@@ -295,14 +442,20 @@ def _register() -> None:
         _calibration_options(
             calibration_base("nut-housing"), "nut-housing", HOUSING_ROTATIONAL_STIFFNESS_N_M_PER_RAD, HOUSING_AXIAL_STIFFNESS_N_PER_M
         ),
+        (FittedParameter("nut_mount_rotational_stiffness_n_m_per_rad", HOUSING_ROTATIONAL_STIFFNESS_N_M_PER_RAD,
+                         STUDY_MODEL_TARGET),
+         FittedParameter("nut_housing_axial_stiffness_n_per_m", HOUSING_AXIAL_STIFFNESS_N_PER_M, STUDY_MODEL_TARGET)),
     )
 
 
 def get_preset(name: str) -> Preset:
-    """Preset by name; ValueError listing the known names otherwise."""
+    """Preset by name; ValueError listing the known names otherwise (and saying why a
+    preset the issues name is not offered)."""
     try:
         return PRESETS[name]
     except KeyError:
+        if name == "physical-identified" and name not in PRESETS:
+            raise ValueError(PHYSICAL_IDENTIFIED_UNAVAILABLE) from None
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(PRESETS)}") from None
 
 

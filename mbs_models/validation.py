@@ -66,7 +66,8 @@ def linear_model_dof(design: "PRSADesign", options: "ModelOptions") -> int:
     form = "study" if options.bare else options.form
     rollers = design.roller_count if form == "roller" else 0
     nut = 6 if form == "roller" and options.nut == "rigid" else 0
-    return 5 * nodes + 6 * rollers + nut
+    torsion = 0 if options.bare or not options.has_torsion else nodes + (1 if options.drive is not None else 0)
+    return 5 * nodes + 6 * rollers + nut + torsion
 
 
 def screw_node_count(design: "PRSADesign", options: "ModelOptions") -> int:

@@ -11,7 +11,10 @@ import numpy as np
 
 from contact_laws import ContactValidityWarning, HertzContact, assembly_stiffness
 from contact_laws.hertz import HertzMethod
+from contact_laws.chain import StiffnessChain
+from mbs_models.load_share import ThreadShare, thread_load_share
 from mbs_models.parameters import PRSADesign
+from mbs_models.stiffness_chain import stiffness_chain
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,8 @@ class StiffnessSummary:
     thread_loads_n: np.ndarray | None = None
     load_ratio_max_to_mean: float = 1.0
     arrangement: str = "single-flank"
+    share: ThreadShare | None = None
+    chain: StiffnessChain | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON object of ``prsa stiffness --json`` (public keys)."""
@@ -75,8 +80,32 @@ class StiffnessSummary:
             "arrangement": self.arrangement,
             "thread_loads_n": [] if self.thread_loads_n is None else [float(q) for q in self.thread_loads_n],
             "load_ratio_max_to_mean": self.load_ratio_max_to_mean,
+            "tooth_compliance": self.design.tooth_compliance,
+            **self._three_body_dict(),
+            **({} if self.chain is None else {"stiffness_chain": self.chain.to_dict()}),
             "warnings": list(self.warnings),
         }
+
+    def _three_body_dict(self) -> dict[str, Any]:
+        """The three-body share's keys (``load_share = "three-body"`` only)."""
+        solved = None if self.share is None else self.share.three_body
+        if solved is None:
+            return {}
+        out: dict[str, Any] = {
+            "screw_side_thread_loads_n": [float(x) for x in solved.screw_side_thread_loads_n],
+            "nut_side_thread_loads_n": [float(x) for x in solved.nut_side_thread_loads_n],
+            # of the loaded flank's normal loads (= of the axial loads on a single flank; with opposed
+            # flanks at no external load the net axial loads are zero)
+            "screw_side_load_ratio_max_to_mean": self.share.screw_side_load_ratio_max_to_mean,
+            "nut_side_load_ratio_max_to_mean": self.share.nut_side_load_ratio_max_to_mean,
+            "end_to_end_axial_stiffness_n_per_um": solved.axial_stiffness_n_per_m * 1e-6,
+        }
+        if not solved.lumped:
+            out["per_roller"] = {
+                "screw_side_thread_loads_n": solved.screw_side_roller_loads_n.tolist(),
+                "nut_side_thread_loads_n": solved.nut_side_roller_loads_n.tolist(),
+            }
+        return out
 
     def to_text(self) -> str:
         """Readable table."""
@@ -162,14 +191,18 @@ def stiffness_summary(
     sides: dict[str, dict[str, Any]] = {}
     for name, contact in (("screw", meshing.screw_side), ("nut", meshing.nut_side)):
         sides[name] = _side(contact, q)
-    distribution = design.thread_load_distribution(axial)
+    share = thread_load_share(design, axial, arrangement=arrangement)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ContactValidityWarning)
         # at the most loaded thread (the mean load for a uniform share)
-        peak = max(q, float(np.max(distribution.thread_normal_loads_n)))
+        peak = max(q, float(np.max(share.screw_side_normal_loads_n)), float(np.max(share.nut_side_normal_loads_n)))
         messages = meshing.validity_messages(peak, design.usable_flank_length_m)
     layout = design.contact_layout(arrangement=arrangement)
-    totals = assembly_stiffness(meshing, layout, axial, distribution.share[layout.thread_index])
+    mean = float(np.mean(share.screw_side_normal_loads_n))
+    screw_share = share.screw_side_normal_loads_n / mean
+    nut_share = share.nut_side_normal_loads_n / mean if share.sides_differ else None
+    totals = assembly_stiffness(meshing, layout, axial, screw_share[layout.thread_index],
+                                None if nut_share is None else nut_share[layout.thread_index])
     return StiffnessSummary(
         design=design,
         thread_normal_load_n=q,
@@ -182,9 +215,11 @@ def stiffness_summary(
         radial_stiffness_n_per_m=totals.radial_stiffness_n_per_m,
         tilting_stiffness_n_m_per_rad=totals.tilting_stiffness_n_m_per_rad,
         warnings=messages,
-        thread_loads_n=distribution.thread_normal_loads_n,
-        load_ratio_max_to_mean=distribution.load_ratio_max_to_mean,
+        thread_loads_n=share.screw_side_normal_loads_n,
+        load_ratio_max_to_mean=share.screw_side_load_ratio_max_to_mean,
         arrangement=arrangement,
+        share=share,
+        chain=stiffness_chain(design, axial, arrangement),
     )
 
 

@@ -69,5 +69,5 @@ def _add_nut(ctx: _Context, design: PRSADesign, options: ModelOptions) -> tuple[
     node, body = _rigid_body(ctx.mbs, centre, m_n, (j_t, j_t, j_a))
     kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
     ka = options.housing_axial_stiffness_n_per_m
-    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, ka, kr, kr, kr]))
+    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, ka, kr, kr, options.mount_spin_stiffness_n_m_per_rad]))
     return node, body

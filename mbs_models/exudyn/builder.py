@@ -8,6 +8,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..contacts import ContactSet, build_contacts, contact_law_set
+from ..supports import resolve_supports
 from ..mesh import ScrewMesh, screw_mesh
 from ..options import ModelOptions
 from ..parameters import PRSADesign
@@ -43,6 +44,11 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
     _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function, options.compliance)
     if options.nut == "elastic" and not options.bare:
         raise ValueError("nut = 'elastic' is implemented in the linear model only; allowed here: ground, rigid")
+    if options.has_torsion and not options.bare:
+        raise ValueError(
+            "torsion and drive (the screw turning through the lead, a motor) are in the linear model only so far; "
+            "allowed in the Exudyn model: torsion = False, drive = None"
+        )
     if options.spring_model != "flank" and not options.bare:
         raise ValueError(
             f"spring_model = {options.spring_model!r} is implemented in the linear model only; allowed here: flank"
@@ -158,6 +164,7 @@ def build_exudyn_model(
     _validate_build(design, options, contact_law, user_function)
     if options.bare:
         options = options.as_bare()
+    options = resolve_supports(design, options)
     mesh = screw_mesh(design, options.mesh)
     response_z_m = float(mesh.thread_z_m[-1]) if response_z_m is None else float(response_z_m)
     if not 0.0 <= response_z_m <= design.screw_length_m:
