@@ -230,6 +230,7 @@ class HBMBackbone:
                        for f, a, o in zip(self.frequency_hz, b.response_amplitude, b.open_fraction)],
             "completed": bool(b.completed),
             "message": b.message,
+            "ended": b.ended,
             "wall_s": self.wall_s,
         }
 

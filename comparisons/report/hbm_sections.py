@@ -21,6 +21,9 @@ def _backbone_end(bb: Any) -> str:
                 "(docs/harmonic_balance.md, Backbones)")
     if bb.message == REACHED:
         return f"at {BACKBONE_REACH:g} × the largest forced response"
+    if bb.completed and bb.ended["reason"] == "closed-on-itself":
+        return (f"where its path closed on itself (point {bb.ended['point']}; the loop after it is left out, "
+                "docs/harmonic_balance.md, Backbones)")
     return ("" if bb.completed else "stopped early: ") + bb.message
 
 

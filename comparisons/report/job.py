@@ -3,9 +3,9 @@
 Two steps with typed data between them:
 
 1. :func:`compute_report` runs every part and returns a :class:`ReportData` of
-   typed results (stiffness summary, modes per preset, parameter studies, the
-   Exudyn cross-check, the time-domain FRF run and its linear reference, the
-   Hertz-oscillator verification);
+   typed results (stiffness summary, the stiffness chain, modes per preset, parameter
+   studies, the Exudyn cross-check, the time-domain FRF run and its linear reference, a
+   tolerance study, the actuator with its motor, the Hertz-oscillator verification);
 2. :func:`render_report` builds the report section by section from them
    (:mod:`comparisons.report.sections`): every number and every statement about
    the design, mesh, band or amplitudes comes from these results, and every
@@ -32,7 +32,10 @@ from mbs_models.parameters import PRSADesign, geometry_inconsistencies
 from comparisons.studies.crosscheck import CrossCheck, cross_check
 from comparisons.hbm.solve import HBMSpec, run_hbm
 from comparisons.hbm.check import CheckSettings, run_check
+from comparisons.report.actuator_sections import compute_actuator
+from comparisons.report.chain_sections import compute_chain
 from comparisons.report.hbm_sections import reading_runs, run_readings
+from comparisons.report.tolerance_sections import compute_tolerance
 from comparisons.studies.modes import ModesReport, modes_report
 from comparisons.frf.runs import FRFRunResult, linear_reference, run_frf
 from comparisons.frf.spec import FRFRunSpec, fitted_spec
@@ -92,6 +95,9 @@ class ReportData:
     hbm: Any | None = None
     hbm_check: Any | None = None
     readings: Any | None = None
+    chain: Any | None = None
+    tolerance: Any | None = None
+    actuator: Any | None = None
     timings_s: dict[str, float] = field(default_factory=dict)
 
 
@@ -115,6 +121,7 @@ def compute_report(
     hbm_spec = HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts)
     parts: list[tuple[str, Section]] = [
         ("contact stiffness", lambda: stiffness_summary(design)),
+        ("stiffness chain", lambda: compute_chain(design)),
         ("linear modes", lambda: {p: modes_report(design, p, count=12) for p in MODE_PRESETS}),
         ("parameter studies", lambda: {q: tuple(parameter_study(q, p, design) for p in STUDY_PRESETS) for q in STUDY_PARAMETERS}),
         ("Exudyn cross-check", lambda: cross_check(design, spec.preset, spec.lumped_contacts, user_function="vectorized")),
@@ -126,12 +133,14 @@ def compute_report(
     ]
     results: dict[str, Any] = {}
     # one core-bound process beside the main one: the oscillator's verification, then
-    # the compliance readings' HB runs (they need the HB spec, not its result), while the
-    # modes, studies, harmonic balance and time-domain sweeps are computed here
+    # the compliance readings' HB runs (they need the HB spec, not its result), then the
+    # tolerance study (serial) and the actuator, while the modes, studies, harmonic
+    # balance and time-domain sweeps are computed here
     background = None
     if not quick and (workers or os.cpu_count() or 1) > 1:
-        background, (verification_future, readings_future) = _start_in_background(
-            (_background_verification, ()), (_background_readings, (design, hbm_spec)))
+        background, (verification_future, readings_future, tolerance_future, actuator_future) = _start_in_background(
+            (_background_verification, ()), (_background_readings, (design, hbm_spec)),
+            (_background_timed, (compute_tolerance, design)), (_background_timed, (compute_actuator, design)))
     if not quick:
         if background is not None:
             parts.append(("compliance readings (HB, in parallel)", lambda: _with_wall_time(
@@ -149,6 +158,12 @@ def compute_report(
             parts.append(("Hertz-oscillator verification (in parallel)", lambda: _with_wall_time(verification_future)))
         else:
             parts.append(("Hertz-oscillator verification", lambda: verify_hertz_oscillator(workers=1)))
+    if background is not None:
+        parts.append(("tolerance study (in parallel)", lambda: _with_wall_time(tolerance_future)))
+        parts.append(("actuator (in parallel)", lambda: _with_wall_time(actuator_future)))
+    else:
+        parts.append(("tolerance study", lambda: compute_tolerance(design)))
+        parts.append(("actuator", lambda: compute_actuator(design)))
     bar = None
     if progress:
         from tqdm import tqdm
@@ -174,7 +189,8 @@ def compute_report(
 
             terminate(background)  # done by now, or an interrupt / failure: stop it
     for key, name in (("Hertz-oscillator verification (in parallel)", "Hertz-oscillator verification"),
-                      ("compliance readings (HB, in parallel)", "compliance readings (HB)")):
+                      ("compliance readings (HB, in parallel)", "compliance readings (HB)"),
+                      ("tolerance study (in parallel)", "tolerance study"), ("actuator (in parallel)", "actuator")):
         if key in results:
             results[name], timings[key] = results.pop(key)  # the background task's own wall time
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
@@ -193,6 +209,9 @@ def compute_report(
         hbm=results["harmonic balance"],
         hbm_check=results.get("time-domain check of the HB"),
         readings=results.get("compliance readings (HB)"),
+        chain=results["stiffness chain"],
+        tolerance=results["tolerance study"],
+        actuator=results["actuator"],
         timings_s=timings,
     )
 
@@ -202,6 +221,13 @@ def _background_readings(design: PRSADesign, hbm_spec: HBMSpec) -> tuple[Any, fl
     started = time.perf_counter()
     runs = reading_runs(design, hbm_spec)
     return runs, time.perf_counter() - started
+
+
+def _background_timed(function: Callable[..., Any], *args: Any) -> tuple[Any, float]:
+    """``function(*args)`` in a worker process: (result, wall time)."""
+    started = time.perf_counter()
+    result = function(*args)
+    return result, time.perf_counter() - started
 
 
 def _background_verification() -> tuple[Any, float]:

@@ -429,6 +429,12 @@ def render(data: Any, out: Path, command: str) -> Path:
     sections = [
         design_section(data, files),
         stiffness_section(data, files),
+    ]
+    if data.chain is not None:
+        from comparisons.report.chain_sections import chain_section
+
+        sections.append(chain_section(data, files))
+    sections += [
         modes_section(data, files),
         studies_section(data, files),
         crosscheck_section(data, files),
@@ -442,6 +448,14 @@ def render(data: Any, out: Path, command: str) -> Path:
         from comparisons.report.hbm_sections import readings_section
 
         sections.append(readings_section(data, files))
+    if data.tolerance is not None:
+        from comparisons.report.tolerance_sections import tolerance_section
+
+        sections.append(tolerance_section(data, files))
+    if data.actuator is not None:
+        from comparisons.report.actuator_sections import actuator_section
+
+        sections.append(actuator_section(data, files))
     if data.verification is not None:
         sections.append(verification_section(data, files))
     timings = ", ".join(f"{k} {v:.0f} s" for k, v in data.timings_s.items() if k != "total")

@@ -34,7 +34,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, Callable, Iterator, Mapping
 
 from comparisons.sweeps.engines import failed_outcome, make_engine
 from comparisons.sweeps.jobs import (
@@ -303,38 +303,21 @@ def run_sweep(
     outcomes: dict[int, dict[str, Any]] = dict(state.reused)
     todo = [p for p in points if p.index not in state.reused]
     interrupted = False
-    computed = failed = 0
+    computed = 0
     size = 1
     if todo:
         tasks = [PointTask(p.index, p.key, spec.job, spec.preset, spec.options, p.design) for p in todo]
-        bar = None
-        try:
-            chosen.start()
-            store.write_manifest(manifest)  # only now: a refused spec or an engine that fails to start leaves nothing
-            # sub-second points share an engine task (points_per_task); in this process, no engine cost to share
-            size = 1 if chosen.name == "serial" else points_per_task(spec.job, len(tasks), chosen.workers)
-            units: list[Any] = tasks if size == 1 else [PointBatch.of(tasks[k : k + size]) for k in range(0, len(tasks), size)]
-            batches = {unit.index: unit for unit in units} if size > 1 else {}
-            log.info("running %d point(s) %s%s", len(todo), chosen.description,
-                     f", {size} per task" if size > 1 else "")
-            bar = _progress_bar(progress, len(points), len(state.reused), spec.name)
-            for returned in chosen.run(run_batch if size > 1 else run_point, units):
-                for outcome in _point_outcomes(returned, batches):
-                    point = points[outcome["index"]]
-                    store.write_point(point.index, point.key, point.values_dict, outcome)
-                    outcomes[point.index] = outcome
-                    computed += 1
-                    failed += outcome["status"] == "failed"
-                    if bar is not None:
-                        bar.set_postfix(done=len(outcomes) - failed, failed=failed, refresh=False)
-                        bar.update(1)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            if bar is not None:
-                bar.close()
-            with _signals_ignored():
-                chosen.close(interrupted=interrupted)
+
+        def write(outcome: dict[str, Any]) -> None:
+            point = points[outcome["index"]]
+            store.write_point(point.index, point.key, point.values_dict, outcome)
+            outcomes[point.index] = outcome
+
+        computed, _, interrupted, size = run_on_engine(
+            chosen, store, manifest, tasks, size_of=lambda n, w: points_per_task(spec.job, n, w), batch_of=PointBatch.of,
+            single=run_point, batched=run_batch, write=write,
+            bar=_progress_bar(progress, len(points), len(state.reused), spec.name),
+        )
     result = SweepResult(
         spec, out, chosen.name, chosen.description, chosen.workers if todo else 0, outcomes,
         len(state.reused), computed, state.invalid, len(state.retried), time.perf_counter() - started,
@@ -365,7 +348,58 @@ def run_sweep(
     return result
 
 
-def _point_outcomes(returned: dict[str, Any], batches: dict[int, PointBatch]) -> list[dict[str, Any]]:
+def run_on_engine(
+    chosen: Any,
+    store: SweepStore,
+    manifest: dict[str, Any],
+    tasks: list[Any],
+    *,
+    size_of: Callable[[int, int], int],
+    batch_of: Callable[[list[Any]], Any],
+    single: Callable[[Any], dict[str, Any]],
+    batched: Callable[[Any], dict[str, Any]],
+    write: Callable[[dict[str, Any]], None],
+    bar: Any = None,
+    noun: str = "point",
+) -> tuple[int, int, bool, int]:
+    """Run ``tasks`` on the engine ``chosen``, saving every outcome as it returns
+    (``write(outcome)``); the one loop of ``prsa sweep`` and ``prsa tolerance``.
+
+    The manifest is written only once the engine has started (a refused spec or an engine
+    that fails to start leaves nothing).  Sub-second tasks travel ``size_of(tasks,
+    workers)`` to an engine task (:class:`PointBatch`-like ``batch_of``); the serial engine
+    runs them one by one.  An interrupt (KeyboardInterrupt) stops the engine and keeps what
+    was saved.  Returns ``(computed, failed, interrupted, tasks per engine task)``.
+    """
+    computed = failed = 0
+    interrupted = False
+    size = 1
+    try:
+        chosen.start()
+        store.write_manifest(manifest)
+        size = 1 if chosen.name == "serial" else size_of(len(tasks), chosen.workers)
+        units: list[Any] = tasks if size == 1 else [batch_of(tasks[k : k + size]) for k in range(0, len(tasks), size)]
+        batches = {unit.index: unit for unit in units} if size > 1 else {}
+        log.info("running %d %s(s) %s%s", len(tasks), noun, chosen.description, f", {size} per task" if size > 1 else "")
+        for returned in chosen.run(batched if size > 1 else single, units):
+            for outcome in _point_outcomes(returned, batches):
+                write(outcome)
+                computed += 1
+                failed += outcome["status"] == "failed"
+                if bar is not None:
+                    bar.set_postfix(done=computed - failed, failed=failed, refresh=False)
+                    bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+        with _signals_ignored():
+            chosen.close(interrupted=interrupted)
+    return computed, failed, interrupted, size
+
+
+def _point_outcomes(returned: dict[str, Any], batches: dict[int, Any]) -> list[dict[str, Any]]:
     """The point outcomes in what an engine returned: one point, a batch's points, or
     (when the engine lost a whole batch: dead workers, cancelled) every point of the
     batch as failed with the engine's error."""

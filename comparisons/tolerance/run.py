@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 
 from comparisons.runtime.checkpoints import atomic_write_text, directory_lock
-from comparisons.sweeps.engines import failed_outcome, make_engine
+from comparisons.sweeps.engines import make_engine
 from comparisons.sweeps.jobs import SweepSpecError
-from comparisons.sweeps.run import _signals_ignored, table_csv
+from comparisons.sweeps.run import run_on_engine, table_csv
 from comparisons.sweeps.store import SweepStore
 from comparisons.tolerance.jobs import (
     SampleBatch,
@@ -313,33 +313,22 @@ def run_tolerance(
         if todo:
             tasks = [SampleTask(s.index, s.key, spec.job, spec.preset, s.design) for s in todo]
             bar = None
-            try:
-                chosen.start()
-                store.write_manifest(manifest)
-                size = 1 if chosen.name == "serial" else samples_per_task(spec.job, len(tasks), chosen.workers)
-                units: list[Any] = tasks if size == 1 else [SampleBatch.of(tasks[k : k + size]) for k in range(0, len(tasks), size)]
-                batches = {unit.index: unit for unit in units} if size > 1 else {}
-                log.info("running %d sample(s) %s%s", len(todo), chosen.description, f", {size} per task" if size > 1 else "")
-                if progress:
-                    from tqdm import tqdm
+            if progress:
+                from tqdm import tqdm
 
-                    bar = tqdm(total=len(samples), initial=len(state.reused), unit="sample", smoothing=0.1,
-                               desc=f"tolerance {spec.tolerance_class.name}", dynamic_ncols=True)
-                for returned in chosen.run(run_sample_batch if size > 1 else run_sample, units):
-                    for outcome in _outcomes(returned, batches):
-                        sample = samples[outcome["index"]]
-                        store.write_point(sample.index, sample.key, {"sample": sample.index}, outcome)
-                        outcomes[sample.index] = outcome
-                        computed += 1
-                        if bar is not None:
-                            bar.update(1)
-            except KeyboardInterrupt:
-                interrupted = True
-            finally:
-                if bar is not None:
-                    bar.close()
-                with _signals_ignored():
-                    chosen.close(interrupted=interrupted)
+                bar = tqdm(total=len(samples), initial=len(state.reused), unit="sample", smoothing=0.1,
+                           desc=f"tolerance {spec.tolerance_class.name}", dynamic_ncols=True)
+
+            def write(outcome: dict[str, Any]) -> None:
+                sample = samples[outcome["index"]]
+                store.write_point(sample.index, sample.key, {"sample": sample.index}, outcome)
+                outcomes[sample.index] = outcome
+
+            computed, _, interrupted, size = run_on_engine(
+                chosen, store, manifest, tasks, size_of=lambda n, w: samples_per_task(spec.job, n, w),
+                batch_of=SampleBatch.of, single=run_sample, batched=run_sample_batch, write=write, bar=bar,
+                noun="sample",
+            )
         partial = ToleranceResult(spec, out, chosen.name, chosen.description, chosen.workers if todo else 0, outcomes,
                                   len(state.reused), computed, state.invalid, time.perf_counter() - started,
                                   interrupted=interrupted, samples_per_task=size)
@@ -366,14 +355,3 @@ def run_tolerance(
                                  worst_figure, samples_per_task=size, figure_notes=tuple(notes))
         atomic_write_text(out / SUMMARY, json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")
         return result
-
-
-def _outcomes(returned: dict[str, Any], batches: dict[int, SampleBatch]) -> list[dict[str, Any]]:
-    """The sample outcomes in what an engine returned: one sample, a batch's samples, or (a
-    batch the engine lost: dead workers, cancelled) every sample of the batch as failed."""
-    if "batch" in returned:
-        return list(returned["batch"])
-    batch = batches.get(returned["index"])
-    if batch is None:
-        return [returned]
-    return [failed_outcome(task, returned["error"]) for task in batch.tasks]

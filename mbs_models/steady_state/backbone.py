@@ -25,7 +25,12 @@ The run ends when the response amplitude at ``c_out`` reaches
 ``response_amplitude_max``, or when the modal amplitude has turned back by more than
 ``turn_back_fraction`` (default 10 %) of its largest value on the path: past contact
 loss the family can fold back in amplitude into internal resonances instead of growing,
-and beyond such a turn it no longer gives the amplitude dependence of the mode.
+and beyond such a turn it no longer gives the amplitude dependence of the mode.  A path
+that closes on itself (it comes back to an earlier point with the same direction:
+:func:`mbs_models.steady_state.continuation._retraced`) ends there too: the backbone keeps
+its points up to the earlier point where the loop begins (the loop would repeat), and
+says so.  These are natural ends of a backbone (``completed``, :attr:`Backbone.ended`); a
+solver failure is not.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .continuation import ContinuationOptions, continue_path
+from .continuation import CLOSED_ON_ITSELF, ContinuationOptions, closing_point, continue_path
 from .fourier import FourierBasis, first_harmonic_amplitude
 from .newton import newton_solve
 from .residual import hb_residual
@@ -98,6 +103,18 @@ class Backbone:
     def frequency_ratio(self) -> FloatArray:
         """``omega / omega_lin``."""
         return self.omega_rad_s / self.linear_omega_rad_s
+
+    @property
+    def ended(self) -> dict[str, object]:
+        """Why the backbone ended: ``{"reason", "point"}`` with the reason ``reached`` (the
+        response amplitude reached its maximum), ``turned-back``, ``closed-on-itself`` (its
+        points kept up to the loop's start), or ``failed`` (a solver failure, the message
+        says which); ``point`` is the index of the last point kept."""
+        reason = ("reached" if self.message.startswith(REACHED) else "turned-back" if self.message.startswith(TURNED_BACK)
+                  else "closed-on-itself" if self.message.startswith(CLOSED_ON_ITSELF) else "failed")
+        if reason != "failed" and not self.completed:
+            reason = "failed"
+        return {"reason": reason, "point": int(self.omega_rad_s.size) - 1}
 
 
 def _mode(system: ContactSystem, mode: int | ArrayLike, omega_all: FloatArray, shapes: FloatArray,
@@ -219,16 +236,22 @@ def backbone(system: ContactSystem, mode: int | ArrayLike, response_amplitude_ma
         return None
 
     path = continue_path(fun, z_start, jz0, 1.0, 10.0, options, stop=stop)
-    zs = np.array([p.z for p in path.points])
+    points, message, closed = path.points, path.message, closing_point(path.message)
+    if closed is not None:
+        # a natural end: keep the points up to where the loop begins (it would go round again)
+        points = points[: closed + 1]
+        message = (f"{path.message}: kept points 0 to {closed}, the loop after it ({len(path.points) - closed - 1} "
+                   "points) left out")
+    zs = np.array([p.z for p in points])
     coefficients = zs[:, :n] * q_ref
     response = np.array([first_harmonic_amplitude(c.reshape(basis.size, r), system.output_row) for c in coefficients])
     open_fraction = np.empty(len(zs))
     for i, c in enumerate(coefficients):
         delta = system.approach0_m + (basis.synthesis @ c.reshape(basis.size, r)) @ system.gap_map.T
         open_fraction[i] = float(np.mean(np.any(delta < 0.0, axis=0)))
-    completed = path.completed or (response.size > 0 and response[-1] >= y_max)
+    completed = path.completed or closed is not None or (response.size > 0 and response[-1] >= y_max)
     return Backbone(zs[:, n] * omega_lin, zs[:, n + 2] * a_ref, response, coefficients, zs[:, n + 1] * omega_lin,
-                    open_fraction, omega_lin, phi, bool(completed), path.message, basis.harmonics,
+                    open_fraction, omega_lin, phi, bool(completed), message, basis.harmonics,
                     basis.time_samples)
 
 

@@ -328,6 +328,18 @@ def continue_path(fun: ExtendedFunction, z0: FloatArray, jacobian0: FloatArray, 
         ds = min(max(ds * min(max(factor, 0.5), 2.0), options.min_step), options.max_step)
 
 
+#: Start of the message of a path that closed on itself (:func:`_retraced`).
+CLOSED_ON_ITSELF = "the path closed on itself"
+
+
+def closing_point(message: str) -> int | None:
+    """The index of the earlier point a path closed on (from its message), or None."""
+    import re
+
+    found = re.match(re.escape(CLOSED_ON_ITSELF) + r" at point (\d+)", message)
+    return None if found is None else int(found.group(1))
+
+
 def _retraced(points: list[PathPoint], step: float, keep_clear: int = 4) -> str:
     """Message if the newest point closes a loop of the path (an isola), else "".
 
@@ -343,7 +355,7 @@ def _retraced(points: list[PathPoint], step: float, keep_clear: int = 4) -> str:
     distance = np.linalg.norm(earlier - newest.z, axis=1)
     i = int(np.argmin(distance))
     if distance[i] < 0.25 * step and float(points[i].tangent @ newest.tangent) > 0.9:
-        return f"the path closed on itself at point {i} (an isola, or a loop of the discretised branch)"
+        return f"{CLOSED_ON_ITSELF} at point {i} (an isola, or a loop of the discretised branch)"
     return ""
 
 

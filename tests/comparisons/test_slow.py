@@ -58,28 +58,40 @@ def test_harmonic_balance_against_the_time_domain_on_the_default_design():
     assert check.max_stable_error < 0.02
 
 
-def test_swing_backbone_ends_where_its_amplitude_turns_back():
-    """Default design, swing mode: past contact loss the free periodic motions fold
-    back in amplitude.  With the default turn_back_fraction the backbone ends there
-    (completed, saying so), its modal amplitude never more than 10 % below the largest
-    before the last point; with None the path runs on beyond the turn."""
+def test_swing_backbone_ends_naturally():
+    """Default design, swing mode: past contact loss the free periodic motions fold back in
+    amplitude, and the discretised path can close on itself into a loop.  Which comes first
+    depends on round-off (the machine's BLAS kernels): either way the backbone ends there as
+    a result (completed, ``ended`` saying why), never as a failure, and keeps no repeated
+    loop.  With the default turn_back_fraction a turned-back path keeps its modal amplitude
+    within 10 % of the largest before its last point; with None the path runs on beyond."""
     import numpy as np
 
     from comparisons.hbm.solve import _backbone_task, conservative, solve_backbone
     from mbs_models.steady_state import backbone
-    from mbs_models.steady_state.backbone import TURN_BACK_FRACTION, TURNED_BACK
+    from mbs_models.steady_state.backbone import TURN_BACK_FRACTION
+    from mbs_models.steady_state.continuation import closing_point
 
     result = run_hbm(PRSADesign(), HBMSpec(modes=1, workers=2))
     (bb,) = result.backbones
     b = bb.backbone
-    assert b.completed and b.message.startswith(TURNED_BACK), b.message
-    running_max = np.maximum.accumulate(b.modal_amplitude)
-    assert np.all(b.modal_amplitude[:-1] >= (1 - TURN_BACK_FRACTION) * running_max[:-1])
-    assert b.modal_amplitude[-1] < (1 - TURN_BACK_FRACTION) * running_max[-1]
+    assert b.completed and b.ended["reason"] in ("turned-back", "closed-on-itself"), b.message
+    assert b.ended["point"] == b.omega_rad_s.size - 1
+    assert bb.to_dict()["ended"] == b.ended
     top = max(result.branches, key=lambda br: br.amplitude_n)
     task = _backbone_task(result.plans[0], result.systems[1], top, result.spec)
     assert np.array_equal(solve_backbone(task).backbone.coefficients, b.coefficients)
     on = backbone(conservative(result.systems[1].system), task.mode_shape, task.response_amplitude_max_m,
                   harmonics=task.harmonics, turn_back_fraction=None)
-    assert on.omega_rad_s.size > b.omega_rad_s.size
-    assert np.min(on.modal_amplitude[b.omega_rad_s.size:]) < b.modal_amplitude[-1]
+    if b.ended["reason"] == "turned-back":
+        running_max = np.maximum.accumulate(b.modal_amplitude)
+        assert np.all(b.modal_amplitude[:-1] >= (1 - TURN_BACK_FRACTION) * running_max[:-1])
+        assert b.modal_amplitude[-1] < (1 - TURN_BACK_FRACTION) * running_max[-1]
+        assert on.omega_rad_s.size > b.omega_rad_s.size
+        assert np.min(on.modal_amplitude[b.omega_rad_s.size:]) < b.modal_amplitude[-1]
+    else:
+        closed = closing_point(b.message)
+        assert closed == b.omega_rad_s.size - 1  # kept up to where the loop begins
+        # the kept points are the start of the path that closed: the same points, no loop
+        assert on.omega_rad_s.size >= b.omega_rad_s.size
+        np.testing.assert_array_equal(on.coefficients[: closed + 1], b.coefficients)
