@@ -10,13 +10,14 @@ overrides (``_design``, messages naming the option or the TOML key), the model-s
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
 import tempfile
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Callable, NoReturn
+from typing import Any, Callable, Iterator, NoReturn
 
 from comparisons.runtime.errors import (
     InputError,
@@ -503,3 +504,22 @@ def _add_allow_long(parser: argparse.ArgumentParser) -> None:
 def _one_line(error: BaseException) -> str:
     text = " ".join(str(error).split())
     return f"{type(error).__name__}: {text}" if not isinstance(error, PrsaError) else text
+
+
+@contextlib.contextmanager
+def _run_messages_on_stderr() -> Iterator[None]:
+    """The package's INFO log messages (engine choice, resume, invalid point files) as
+    ``prsa: ...`` lines on stderr while a sweep-engine run goes on."""
+    import logging
+
+    messages = logging.getLogger("comparisons")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("prsa: %(message)s"))
+    level = messages.level
+    messages.addHandler(handler)
+    messages.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        messages.removeHandler(handler)
+        messages.setLevel(level)

@@ -16,28 +16,20 @@ from comparisons.cli.arguments import (
     _emit,
     _figure_file,
     _geometry_notes,
-    _physics_changes,
     _physics_design,
     _positive,
     _preset_name,
     _solver_step,
 )
-from comparisons.cli.statespace import _add_drive_options, _check_driven_nut, _drive_changes
+from comparisons.cli.statespace import _add_drive_options, _drive_model_options
 from mbs_models.presets import DEFAULT_PRESET
 
 
 def _cmd_modes(args: argparse.Namespace) -> None:
     from comparisons.studies.modes import modes_report
-    from mbs_models.presets import get_preset
 
     design = _physics_design(args)
-    changes = _physics_changes(args)
-    changes.update(_drive_changes(args))
-    try:
-        options = get_preset(args.preset).options_for(args.form, **changes)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-    _check_driven_nut(options)
+    options, changes = _drive_model_options(args)
     if args.thread_stiffness is not None and options.compliance == "series":
         raise UsageError("--thread-stiffness is the whole series tangent stiffness of a thread, used as given; "
                          "--compliance series (the preset's calibrated compliance as a spring in series) does not apply "

@@ -124,11 +124,12 @@ def _state_space_file(text: str) -> str:
     return text
 
 
-def _cmd_statespace(args: argparse.Namespace) -> None:
-    from comparisons.studies.statespace import statespace_report
+def _drive_model_options(args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
+    """The preset's options with the physics and drive options of the command line
+    (``prsa modes``, ``prsa statespace``), and those changes; a combination the options
+    refuse is exit 2."""
     from mbs_models.presets import get_preset
 
-    design = _physics_design(args)
     changes = _physics_changes(args)
     changes.update(_drive_changes(args))
     try:
@@ -136,6 +137,14 @@ def _cmd_statespace(args: argparse.Namespace) -> None:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     _check_driven_nut(options)
+    return options, changes
+
+
+def _cmd_statespace(args: argparse.Namespace) -> None:
+    from comparisons.studies.statespace import statespace_report
+
+    design = _physics_design(args)
+    options, _ = _drive_model_options(args)
     if "nut-position" in args.outputs and options.nut == "ground" and options.supports != "design":
         raise UsageError("--outputs nut-position needs the nut as a body (this preset holds it as ground); "
                          "allowed: add --nut rigid or --nut elastic, or drop nut-position")

@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 from comparisons.cli.arguments import (
+    _run_messages_on_stderr,
     UsageError,
     _add_common,
     _count,
@@ -18,22 +19,14 @@ from comparisons.cli.arguments import (
 
 
 def _cmd_sweep(args: argparse.Namespace) -> None:
-    import logging
-
     from comparisons.sweeps.engines import EngineError
     from comparisons.sweeps.run import SweepInterrupted, run_sweep, sigterm_as_interrupt
     from comparisons.sweeps.spec import default_out_dir, load_sweep_spec
 
     spec = load_sweep_spec(args.spec, args.params)  # validates every point before anything runs
     out = args.out or str(default_out_dir(spec))
-    messages = logging.getLogger("comparisons")  # engine choice, resume, invalid point files
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("prsa: %(message)s"))
-    level = messages.level
-    messages.addHandler(handler)
-    messages.setLevel(logging.INFO)
     try:
-        with sigterm_as_interrupt():
+        with _run_messages_on_stderr(), sigterm_as_interrupt():
             result = run_sweep(spec, out, resume=args.resume, scheduler=args.scheduler, workers=args.workers, progress=True)
     except EngineError as exc:
         raise UsageError(str(exc)) from None
@@ -46,9 +39,6 @@ def _cmd_sweep(args: argparse.Namespace) -> None:
             file=sys.stderr,
         )
         raise KeyboardInterrupt from None
-    finally:
-        messages.removeHandler(handler)
-        messages.setLevel(level)
     _emit(args, result)
 
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from comparisons.cli.arguments import (
+    _run_messages_on_stderr,
     UsageError,
     _add_common,
     _count,
@@ -69,8 +70,6 @@ class _ClassList:
 
 
 def _cmd_tolerance(args: argparse.Namespace) -> None:
-    import logging
-
     from comparisons.sweeps.engines import EngineError
     from comparisons.sweeps.run import sigterm_as_interrupt
     from comparisons.tolerance.run import ToleranceInterrupted, run_tolerance
@@ -99,14 +98,8 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         print(f"prsa: note: the tolerance study uses load_share = 'three-body' (the design's is {design.load_share!r}): "
               "only it holds per-contact gaps", file=sys.stderr)
     out = args.out or str(spec.default_out_dir())
-    messages = logging.getLogger("comparisons")
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("prsa: %(message)s"))
-    level = messages.level
-    messages.addHandler(handler)
-    messages.setLevel(logging.INFO)
     try:
-        with sigterm_as_interrupt():
+        with _run_messages_on_stderr(), sigterm_as_interrupt():
             result = run_tolerance(spec, out, resume=args.resume, scheduler=args.scheduler, workers=args.workers,
                                    progress=not args.json)
     except EngineError as exc:
@@ -121,9 +114,6 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         print(f"prsa: tolerance study interrupted: {r.done} done and {r.failed} failed of {r.spec.samples} samples are "
               f"saved in {out}; continue with: prsa tolerance {' '.join(again)} --out {out} --resume", file=sys.stderr)
         raise KeyboardInterrupt from None
-    finally:
-        messages.removeHandler(handler)
-        messages.setLevel(level)
     _emit(args, result)
     if result.done == 0:
         first = result.failures()[0]["error"] if result.failures() else "no sample finished"

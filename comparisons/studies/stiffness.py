@@ -157,6 +157,7 @@ def stiffness_summary(
     axial_load_n: float | None = None,
     method: HertzMethod = "exact",
     arrangement: str = "single-flank",
+    with_chain: bool = True,
 ) -> StiffnessSummary:
     """Stiffness of ``design`` at a thread normal load or a total axial load.
 
@@ -176,6 +177,9 @@ def stiffness_summary(
     arrangement : {"single-flank", "opposed-flanks"}
         Opposed flanks: a second contact on the opposite flank of every thread,
         both at the preload (the assembly totals count both).
+    with_chain : bool
+        Solve the stiffness chain too (a three-body share, 10-25 ms); the sweep jobs,
+        which report none of its links, leave it out.
     """
     if thread_load_n is not None and axial_load_n is not None:
         raise ValueError("give thread_load_n or axial_load_n, not both")
@@ -219,7 +223,7 @@ def stiffness_summary(
         load_ratio_max_to_mean=share.screw_side_load_ratio_max_to_mean,
         arrangement=arrangement,
         share=share,
-        chain=stiffness_chain(design, axial, arrangement),
+        chain=stiffness_chain(design, axial, arrangement) if with_chain else None,
     )
 
 

@@ -216,7 +216,7 @@ _STIFFNESS_COLUMNS = (
 def _run_stiffness(design: PRSADesign, preset: str | None, options: StiffnessJobOptions) -> dict[str, Any]:
     from comparisons.studies.stiffness import stiffness_summary
 
-    d = stiffness_summary(design, options.thread_load_n, options.axial_load_n, options.method).to_dict()  # type: ignore[arg-type]
+    d = stiffness_summary(design, options.thread_load_n, options.axial_load_n, options.method, with_chain=False).to_dict()  # type: ignore[arg-type]
     a = d["assembly"]
     return {
         "thread_normal_load_n": d["thread_normal_load_n"],
@@ -257,7 +257,7 @@ def _run_modes(design: PRSADesign, preset: str | None, options: ModesJobOptions)
         "f1_hz": report.f1_hz,
         "f2_hz": report.f2_hz,
         "f1_label": report.result.labels[int(elastic[0])] if elastic.size else None,
-        "axial_stiffness_n_per_um": stiffness_summary(design).axial_stiffness_n_per_m * 1e-6,
+        "axial_stiffness_n_per_um": stiffness_summary(design, with_chain=False).axial_stiffness_n_per_m * 1e-6,
     }
 
 
@@ -353,7 +353,7 @@ def _run_frf(design: PRSADesign, preset: str | None, spec: Any) -> dict[str, Any
     row: dict[str, Any] = {
         "f1_hz": plans[0].linear_hz,
         "f2_hz": plans[1].linear_hz if len(plans) > 1 else _first_axial_hz(facts),
-        "axial_stiffness_n_per_um": stiffness_summary(design).axial_stiffness_n_per_m * 1e-6,
+        "axial_stiffness_n_per_um": stiffness_summary(design, with_chain=False).axial_stiffness_n_per_m * 1e-6,
     }
     peaks = result.peaks()
     onset = result.contact_loss_onset_n()

@@ -251,7 +251,7 @@ def test_frf_column_mapping_for_two_modes_and_both_directions(monkeypatch):
     result = _Result(spec, plans, facts, tuple(jobs), (), 0.0, 1)
     monkeypatch.setattr(runs, "run_frf", lambda *a, **k: result)
     monkeypatch.setattr("comparisons.studies.stiffness.stiffness_summary",
-                        lambda design: type("S", (), {"axial_stiffness_n_per_m": 3.0e9})())
+                        lambda design, **_: type("S", (), {"axial_stiffness_n_per_m": 3.0e9})())
     row = JOBS["frf"].run(PRSADesign(), "study-calibrated", spec)
     assert set(row) == set(JOBS["frf"].columns(spec))
     assert (row["f1_hz"], row["f2_hz"], row["axial_stiffness_n_per_um"]) == (180.0, 780.0, 3000.0)
