@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import stat
 import tomllib
 from dataclasses import fields, replace
 from pathlib import Path
@@ -136,7 +138,13 @@ def load_design(path: str | Path) -> PRSADesign:
     try:
         if path.is_dir():
             raise fail("is a directory, not a TOML file")
-        with path.open("rb") as fh:
+        # opened without blocking and checked before reading: a FIFO that nobody
+        # writes (or a device) would block the read for ever
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise fail(not_a_regular_file(path) or "is not a regular file", "a regular TOML file")
+            os.set_blocking(fh.fileno(), True)
             raw = fh.read(MAX_DESIGN_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ParameterError("params", f"parameter file not found: {path}", "an existing TOML file") from None
@@ -159,6 +167,24 @@ def load_design(path: str | Path) -> PRSADesign:
     except RecursionError:
         raise fail("is nested too deeply to be a design file", "valid TOML") from None
     return design_from_dict(data)
+
+
+def not_a_regular_file(path: str | Path) -> str | None:
+    """Why ``path`` is no file to read (``"is a FIFO (named pipe), not a regular file"``),
+    or None for a regular file (also through a symbolic link) or a path that is not
+    there (said when it is opened).  Only ``stat``: nothing is opened, so a FIFO that
+    nobody writes cannot block."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    for test, kind in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):
+        if test(mode):
+            return f"is {kind}, not a regular file"
+    return "is not a regular file"
 
 
 #: A design file is a few dozen keys; anything much larger is not one.

@@ -3,9 +3,12 @@
 A mode is named from the split of its kinetic energy into groups and, for
 lateral modes, from the shape of the screw's lateral deflection:
 
-* ``rigid-body`` below the model's rigid-body limit (:func:`rigid_body_limit_hz`:
-  the round-off level of its eigenvalues, scaled by the model's stiffest
-  element, 0.27 Hz for the study mesh);
+* ``rigid-body``: one of the model's rigid-body modes (:func:`rigid_body_modes`): among
+  the lowest as many as the boundary conditions leave rigid motions free
+  (:func:`mbs_models.rigid_motions.zero_stiffness_motion_count`: 0 for the study's models, 5
+  for the free bare screw) and below the round-off level of its eigenvalues
+  (:func:`rigid_body_limit_hz`, 0.27 Hz for the study mesh).  A mode above that count is
+  elastic even below the round-off level (a 10 m screw's swing pair at 0.15 Hz);
 * otherwise the group with the largest kinetic-energy share: ``axial`` (screw
   axial displacement), ``roller`` (the roller bodies), ``nut`` (a rigid nut), or
   lateral (screw lateral displacement and bending rotations);
@@ -60,6 +63,25 @@ def rigid_body_limit_hz(stiffness_diagonal: np.ndarray, mass_diagonal: np.ndarra
     return math.sqrt(RIGID_BODY_ROUNDOFF_FACTOR * np.finfo(float).eps * scale) / (2.0 * math.pi)
 
 
+def rigid_body_modes(eigenvalues_rad2_per_s2: np.ndarray, rigid_count: int | None, limit_hz: float) -> np.ndarray:
+    """Which of the (ascending) eigenvalues ``omega^2`` are rigid-body modes (bool mask).
+
+    A mode is a rigid-body mode when ``|omega^2|`` lies below the round-off level
+    ``(2 pi limit_hz)^2`` (:func:`rigid_body_limit_hz`) and it is one of the lowest
+    ``rigid_count`` (the zero-stiffness rigid motions the model's supports and contacts
+    leave, :func:`mbs_models.rigid_motions.zero_stiffness_motion_count`) or not positive (a
+    round-off eigenvalue of a semi-definite stiffness is no elastic mode).  Any other
+    mode is elastic, however low: the threshold follows the model's boundary
+    conditions, not a fixed frequency.  ``rigid_count = None``: every mode below the
+    round-off level (a model whose count is unknown).
+    """
+    values = np.asarray(eigenvalues_rad2_per_s2, dtype=float)
+    below = np.abs(values) < (2.0 * math.pi * limit_hz) ** 2
+    if rigid_count is None:
+        return below
+    return below & ((np.arange(values.size) < rigid_count) | (values <= 0.0))
+
+
 #: Every label a mode can get (``bending (k nodes)`` for any k >= 2).
 MODE_NAMES = ("rigid-body", "swing", "lateral", "axial", "roller", "nut", "bending (k nodes)")
 
@@ -102,6 +124,7 @@ def mode_label(
     node_z_m: np.ndarray,
     pivot_z_m: float,
     rigid_body_limit: float = RIGID_BODY_LIMIT_HZ,
+    rigid: bool | None = None,
 ) -> str:
     """Label of one mode (module docstring).
 
@@ -111,16 +134,21 @@ def mode_label(
         Negative for an unstable (negative-eigenvalue) mode: ``unstable``.
     rigid_body_limit : float
         The model's rigid-body limit [Hz] (:func:`rigid_body_limit_hz`).
+    rigid : bool or None
+        Whether the mode is a rigid-body mode (:func:`rigid_body_modes`); None: when
+        ``|frequency_hz|`` is below ``rigid_body_limit``.
     energy : mapping
         Kinetic-energy shares ``axial``, ``lateral`` (screw lateral translations and
         bending rotations), ``roller`` and ``nut`` (any scale).
     deflection_xy, node_mass_kg, node_z_m, pivot_z_m
         See :func:`lateral_shape_label`.
     """
-    if frequency_hz <= -rigid_body_limit:
-        return "unstable"
-    if frequency_hz < rigid_body_limit:
+    if rigid is None:
+        rigid = -rigid_body_limit < frequency_hz < rigid_body_limit
+    if rigid:
         return "rigid-body"
+    if frequency_hz < 0.0:
+        return "unstable"
     groups = {name: float(energy.get(name, 0.0)) for name in ("axial", "roller", "nut", "lateral")}
     dominant = max(groups, key=groups.__getitem__)
     if dominant != "lateral":

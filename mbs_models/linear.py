@@ -38,7 +38,8 @@ import threadpoolctl
 from .beam import DOF_PER_NODE, BeamSection, beam_element_matrices, interpolation_matrix, torsion_element_matrices
 from .drive import DriveTrain, lead_parameter_m, thread_leads_m
 from .contacts import ContactSet, build_contacts, study_literal_springs
-from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz
+from .rigid_motions import zero_stiffness_motion_count
+from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz, rigid_body_modes
 from .mesh import ScrewMesh, screw_mesh
 from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
@@ -663,8 +664,13 @@ class ModalResult:
         Kinetic-energy fractions per mode: ``lateral``, ``axial``, ``rotation``
         (screw bending rotations), ``rollers``, ``nut``.
     rigid_body_limit_hz : float
-        Modes below it are rigid-body modes (frequency 0): the round-off level of
-        this model's eigenvalues (:func:`mbs_models.labels.rigid_body_limit_hz`).
+        The round-off level of this model's eigenvalues
+        (:func:`mbs_models.labels.rigid_body_limit_hz`): rigid-body modes (frequency 0)
+        lie below it, but not every mode below it is one (:attr:`rigid_body_count`).
+    rigid_body_count : int or None
+        Rigid motions the model's supports and contacts leave free
+        (:func:`mbs_models.rigid_motions.zero_stiffness_motion_count`): at most this
+        many of the lowest modes are rigid-body modes (:func:`mbs_models.labels.rigid_body_modes`).
     """
 
     model: LinearModel
@@ -673,11 +679,12 @@ class ModalResult:
     labels: list[str]
     energy: dict[str, np.ndarray]
     rigid_body_limit_hz: float = RIGID_BODY_LIMIT_HZ
+    rigid_body_count: int | None = None
 
     @property
     def elastic(self) -> np.ndarray:
-        """Indices of the modes above :attr:`rigid_body_limit_hz`."""
-        return np.flatnonzero(self.frequencies_hz >= self.rigid_body_limit_hz)
+        """Indices of the modes that are not rigid-body modes."""
+        return np.flatnonzero(np.array([label != "rigid-body" for label in self.labels], dtype=bool))
 
     def first_of(self, label_start: str) -> int | None:
         """Index of the lowest mode whose label starts with ``label_start``."""
@@ -708,13 +715,96 @@ def solve_modes(model: LinearModel, count: int = 12) -> ModalResult:
         raise RuntimeError("the eigen-solver returned non-finite eigenvalues: the model's matrices are not finite")
     if np.any(eigenvalues < -limit):
         raise RuntimeError(f"negative eigenvalue {eigenvalues.min():.3g}: the stiffness matrix is not positive semi-definite")
-    eigenvalues = np.where(np.abs(eigenvalues) < limit, 0.0, eigenvalues)
+    rigid_count = zero_stiffness_motion_count(model)
+    eigenvalues, vectors = refine_low_modes(k_red, m_red, eigenvalues, vectors, rigid_count, limit)
+    rigid = rigid_body_modes(eigenvalues, rigid_count, limit_hz)
+    eigenvalues = np.where(rigid, 0.0, np.maximum(eigenvalues, 0.0))
     freqs = np.sqrt(eigenvalues) / (2.0 * math.pi)
     shapes = np.zeros((model.layout.total, count))
     shapes[model.free] = vectors
     energy = _energy_fractions(model, shapes)
-    labels = [_label(model, shapes[:, i], freqs[i], {k: v[i] for k, v in energy.items()}, limit_hz) for i in range(count)]
-    return ModalResult(model, freqs, shapes, labels, energy, limit_hz)
+    labels = [_label(model, shapes[:, i], freqs[i], {k: v[i] for k, v in energy.items()}, limit_hz, bool(rigid[i]))
+              for i in range(count)]
+    return ModalResult(model, freqs, shapes, labels, energy, limit_hz, rigid_count)
+
+
+#: Elastic modes with ``omega^2`` below this multiple of the round-off level
+#: ``(2 pi rigid_body_limit_hz)^2`` are refined (:func:`refine_low_modes`).
+REFINE_FACTOR = 100.0
+#: Inverse subspace iterations of :func:`refine_low_modes` at most, and their goal
+#: (relative change of the refined eigenvalues).
+REFINE_ITERATIONS = 50
+REFINE_TOLERANCE = 1e-12
+#: Eigenvalues of the Ritz subspace's mass matrix below this fraction of its largest are
+#: dependent directions, left out (:func:`refine_low_modes`).
+RITZ_RANK_TOLERANCE = 1e-13
+
+
+def refine_low_modes(
+    stiffness: np.ndarray,
+    mass: np.ndarray,
+    eigenvalues: np.ndarray,
+    vectors: np.ndarray,
+    rigid_count: int,
+    roundoff_rad2_per_s2: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (ascending) eigen-pairs of ``K phi = omega^2 M phi`` with the elastic ones near
+    the round-off level recomputed accurately; the others unchanged.
+
+    ``scipy.linalg.eigh`` resolves an eigenvalue only to ``~ eps lambda_max`` (the round-off
+    level, :func:`mbs_models.labels.rigid_body_limit_hz`): the study mesh's 0.4 mm thread
+    elements put ``lambda_max`` at 2e15 rad^2/s^2, so a 10 m screw's swing pair
+    (``omega^2 = 0.86``) came out anywhere between 0.13 and 0.17 Hz.  Shift-invert subspace
+    iteration (Bathe, *Finite Element Procedures*, sec. 11.6) on ``K + sigma M``
+    (``sigma`` = the round-off level, positive definite with rigid-body modes too) with
+    the Ritz matrices ``Y^T (K + sigma M) Y = Y^T M X`` (``Y = (K + sigma M)^-1 M X``) never
+    multiplies by ``K``: the low eigenvalues come out to a relative accuracy set by
+    ``sigma`` and the back-substitution, not by ``lambda_max`` (the 10 m screw: 0.147593 Hz,
+    the same as a coarse zone mesh, whose round-off level is 0.02 Hz).  Applied to the
+    modes above the ``rigid_count`` rigid-body modes with ``omega^2 < REFINE_FACTOR`` times
+    the round-off level (none for the study's designs: their numbers stay bit for bit);
+    the subspace is the solver's vectors up to eight above them plus four seeded random ones.
+    """
+    values = np.asarray(eigenvalues, dtype=float)
+    index = np.arange(values.size)
+    low = np.flatnonzero((index >= rigid_count) & (values < REFINE_FACTOR * roundoff_rad2_per_s2))
+    if low.size == 0 or roundoff_rad2_per_s2 <= 0.0:
+        return eigenvalues, vectors
+    sigma = roundoff_rad2_per_s2
+    try:
+        factor = scipy.linalg.cho_factor(stiffness + sigma * mass, check_finite=False)
+    except np.linalg.LinAlgError:  # not positive definite after the shift: leave the solver's pairs
+        return eigenvalues, vectors
+    n = stiffness.shape[0]
+    span = min(vectors.shape[1], int(low.max()) + 9)  # the refined modes and a few above them
+    extra = np.random.default_rng(0).standard_normal((n, max(0, min(4, n - span))))
+    x = np.hstack([vectors[:, :span], extra])
+    previous = None
+    for _ in range(REFINE_ITERATIONS):
+        y = scipy.linalg.cho_solve(factor, mass @ x, check_finite=False)
+        a = y.T @ (mass @ y)
+        b = y.T @ (mass @ x)
+        # a subspace that has become (nearly) dependent makes ``a`` singular: solve the
+        # Ritz problem in the span of ``a``'s well-conditioned eigenvectors
+        # (``y -> y W``: ``a -> W^T a W``, ``b -> W^T b W``), which is the same subspace
+        a_values, a_vectors = scipy.linalg.eigh(0.5 * (a + a.T))
+        keep = a_values > RITZ_RANK_TOLERANCE * a_values.max()
+        w = a_vectors[:, keep] / np.sqrt(a_values[keep])
+        ritz_small, v_small = scipy.linalg.eigh(w.T @ (0.5 * (b + b.T)) @ w)
+        if ritz_small.size <= int(low.max()):
+            return eigenvalues, vectors  # the subspace lost the modes to refine: keep the solver's pairs
+        ritz, v = ritz_small, w @ v_small
+        x = y @ v
+        x = x / np.sqrt(np.sum(x * (mass @ x), axis=0))
+        current = ritz[low]
+        if previous is not None and np.all(np.abs(current - previous) <= REFINE_TOLERANCE * np.abs(current)):
+            break
+        previous = current
+    values = values.copy()
+    refined = np.array(vectors, dtype=float, copy=True)
+    values[low] = ritz[low] - sigma
+    refined[:, low] = x[:, low]
+    return values, refined
 
 
 def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.ndarray]:
@@ -738,10 +828,12 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
 
 
 def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str, float],
-           rigid_limit_hz: float = RIGID_BODY_LIMIT_HZ) -> str:
+           rigid_limit_hz: float = RIGID_BODY_LIMIT_HZ, rigid: bool | None = None) -> str:
     """Mode label (:func:`mbs_models.labels.mode_label`) from the energy split and the shape;
     with torsion also ``torsional`` and ``axial-torsional`` (:func:`torsion_label`)."""
-    if "torsion" in energy and freq >= rigid_limit_hz:
+    if rigid is None:
+        rigid = freq < rigid_limit_hz
+    if "torsion" in energy and not rigid:
         special = torsion_label(energy, _torsional_strain_share(model, shape))
         if special is not None:
             return special
@@ -755,4 +847,4 @@ def _label(model: LinearModel, shape: np.ndarray, freq: float, energy: dict[str,
         "nut": energy["nut"],
         "lateral": energy["lateral"] + energy["rotation"],
     }
-    return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz)
+    return mode_label(freq, groups, w, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz, rigid)

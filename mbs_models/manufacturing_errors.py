@@ -84,7 +84,7 @@ import numpy as np
 
 from contact_laws.assembly import roller_angles_rad
 
-from .parameter_ranges import ParameterError, _short
+from .parameter_ranges import ParameterError, _short, value_text
 
 __all__ = [
     "ERROR_FIELDS",
@@ -139,7 +139,7 @@ def _number(key: str, value: Any, spec: _Field) -> float:
     x = float(value)
     if not (math.isfinite(x) and spec.low <= x <= spec.high):
         allowed = f"[{spec.low:g}, {spec.high:g}] {spec.unit}"
-        raise ParameterError.out_of_range(key, f"{x:g} {spec.unit}", allowed)
+        raise ParameterError.out_of_range(key, f"{value_text(x)} {spec.unit}", allowed)
     return x
 
 

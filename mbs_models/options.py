@@ -368,8 +368,15 @@ class ModelOptions:
                 f"nut_housing_axial_stiffness_n_per_m = {self.nut_housing_axial_stiffness_n_per_m!r} is out of range; "
                 "allowed (0, inf) N/m or None"
             )
-        if self.thread_stiffness_n_per_m is not None and not (self.thread_stiffness_n_per_m > 0.0):
-            raise ValueError(f"thread_stiffness_n_per_m must be > 0, got {self.thread_stiffness_n_per_m}")
+        if self.thread_stiffness_n_per_m is not None and not (
+            self.thread_stiffness_n_per_m > 0.0 and math.isfinite(self.thread_stiffness_n_per_m)
+        ):
+            # no floor here (the CLI's --thread-stiffness and the design files have one,
+            # mbs_models.parameter_ranges.MIN_THREAD_STIFFNESS_N_PER_M): limit studies such as a
+            # free rod use 1e-30 N/m, and a contact mode below the model's resolution becomes one
+            # of its counted rigid-body motions (labels.rigid_body_modes), not a wrong frequency
+            raise ValueError(f"thread_stiffness_n_per_m = {self.thread_stiffness_n_per_m!r} is out of range; "
+                             "allowed (0, inf) N/m or None")
         if not (self.stiffness_scale > 0.0 and math.isfinite(self.stiffness_scale)):
             raise ValueError(f"stiffness_scale must be > 0, got {self.stiffness_scale}")
         if self.added_mass_kg is not None and not (self.added_mass_kg >= 0.0):

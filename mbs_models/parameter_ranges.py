@@ -109,6 +109,73 @@ def range_message(name: str, value_text: str, allowed: str, reason: str = "", se
     return f"{name}{separator}{value_text} is out of range; allowed {allowed}" + (f": {reason}" if reason else "")
 
 
+def value_text(value: float) -> str:
+    """A value for a range error, as the user gave it: the fewest digits (at least 6)
+    that read back as the value to 12 digits, so ``89.99999`` deg stays ``89.99999``
+    (``%g`` would print the ``90`` that the range excludes) while a unit conversion's
+    round-off (``89.99999000000001``) is not shown; non-finite values as ``inf``/``nan``."""
+    x = float(value)
+    if not math.isfinite(x) or x == 0.0:
+        return f"{x:g}"
+    for digits in range(6, 18):
+        text = f"{x:.{digits}g}"
+        if abs(float(text) - x) <= 1e-12 * abs(x):
+            return text
+    return repr(x)
+
+
+# -- floors of loads and stiffnesses: below them the solvers cannot resolve the contacts ----
+#: Smallest total axial load [N] (the design's ``axial_preload_n``, ``--preload``,
+#: ``--axial-load`` of every command, the Python functions that take an axial load).
+#: Below 1 mN the thread contacts (stiffness ~ F^(1/3)) no longer hold the rollers:
+#: Table 1 at 1 mN has 1.7 µN per thread, just above :data:`MIN_THREAD_LOAD_N`.
+MIN_AXIAL_LOAD_N = 1e-3
+#: Smallest normal load on one thread contact [N] (``--thread-load``,
+#: :func:`comparisons.studies.stiffness.stiffness_summary`).  The Hertz approach of a
+#: thread's two contacts in series is F / k_secant: on Table 1 (k_secant = 0.0243 N/µm
+#: at 1 µN, from ``prsa stiffness --thread-load 1e-6``) 1 µN gives 41 pm, 1.9e4 times
+#: the double-precision resolution of a position 10 m from the origin (2.2e-16 x 10 m
+#: = 2.2e-15 m, the longest screw allowed), so the approach and the stiffness taken
+#: from the model's positions keep 4 significant digits (the stiffest material allowed,
+#: E = 2 TPa, makes the approach 4.5x smaller: 3 digits); at 1e-12 N the approach (4 fm) is the
+#: resolution itself and the contact is numerical noise.
+MIN_THREAD_LOAD_N = 1e-6
+#: Smallest series tangent stiffness of a thread given as such [N/m]
+#: (``prsa modes --thread-stiffness`` and the design files; the Python API's
+#: ``ModelOptions.thread_stiffness_n_per_m`` takes any positive value, for limit studies).  The
+#: contact modes go as sqrt(k): on Table 1 the swing mode is at 268 Hz x sqrt(k [N/µm])
+#: (``prsa modes --thread-stiffness``: 8.5 Hz at 1e-3 N/µm, 0.27 Hz at 1e-6 N/µm).  At
+#: 1e-3 N/µm = 1e3 N/m its eigenvalue (2 pi f)^2 is 1000x that of 0.27 Hz, where the
+#: eigenvalues of Table 1's 490-coordinate model are round-off of its rigid-body modes
+#: (its ``rigid_body_limit_hz`` of 0.266 Hz); at 1e-6 N/µm the swing mode sits on that
+#: limit and at 1e-9 N/µm below it (``prsa modes`` reported f2 = null and a 949 Hz mode
+#: as f1, unflagged).
+#: It is also 36x below Hertz's tangent stiffness at :data:`MIN_THREAD_LOAD_N` on
+#: Table 1 (0.0365 N/µm), so the two floors do not contradict each other.
+MIN_THREAD_STIFFNESS_N_PER_M = 1e3
+
+
+def below_floor(name: str, value: float, floor: float, unit: str, scale: float = 1.0, why: str = "",
+                high: float = math.inf) -> "ParameterError | None":
+    """The range error of a load or stiffness below its floor (or not finite and
+    positive, or above ``high``), in the unit shown (``scale`` from SI); None if it is in range."""
+    x = float(value)
+    if math.isfinite(x) and floor <= x <= high:
+        return None
+    top = f"{_fmt(high * scale)}]" if math.isfinite(high) else "inf)"
+    return ParameterError.out_of_range(name, f"{value_text(x * scale)}{' ' + unit if unit else ''}",
+                                       f"[{_fmt(floor * scale)}, {top}{' ' + unit if unit else ''}", why)
+
+
+#: Why the floors are there (appended to their range errors).
+LOAD_FLOOR_REASON = ("below it the contacts' Hertz approach is lost in the double-precision resolution of the "
+                     "positions (docs/parameters.md)")
+AXIAL_LOAD_FLOOR_REASON = ("below it the thread contacts (stiffness ~ F^(1/3)) no longer hold the rollers "
+                           "(docs/parameters.md)")
+STIFFNESS_FLOOR_REASON = ("below it the contact modes cannot be told from the rigid-body modes "
+                          "(docs/parameters.md)")
+
+
 class GeometryWarning(UserWarning):
     """The design's geometry is not self-consistent (see :func:`geometry_inconsistencies`)."""
 
@@ -174,7 +241,7 @@ RANGES: dict[str, _Range] = {
     "roller_helix_angle_rad": _HELIX,
     "contact_angle_rad": _Range(0.0, math.pi / 2, high_open=True, scale=_DEG, unit="deg"),
     # below 1 mN the thread contacts (stiffness ~ F^(1/3)) no longer hold the rollers
-    "axial_preload_n": _Range(1e-3, 1e8, low_open=False, unit="N"),
+    "axial_preload_n": _Range(MIN_AXIAL_LOAD_N, 1e8, low_open=False, unit="N"),
     "nut_centre_m": _LENGTH,
     "first_roller_angle_rad": _Range(-2 * math.pi, 2 * math.pi, low_open=False, scale=_DEG, unit="deg"),
     "roller_profile_radius_m": _LENGTH,
@@ -216,5 +283,5 @@ def _check_value(key: str, value: Any, kind: type, allowed: _Range) -> None:
     if not ok_type:
         raise ParameterError(key, f"{key} must be {type_name}, got {_short(value)}", type_name)
     if not allowed.contains(float(value)):
-        shown = f"{_fmt(float(value) * allowed.scale)}{' ' + allowed.unit if allowed.unit else ''}"
+        shown = f"{value_text(float(value) * allowed.scale)}{' ' + allowed.unit if allowed.unit else ''}"
         raise ParameterError.out_of_range(key, shown, allowed.text())

@@ -51,6 +51,7 @@ from mbs_models.parameter_ranges import (
     ParameterError,
     _check_value,
     _fmt,
+    value_text,
 )
 
 STEEL = Material(youngs_modulus_pa=210.0e9, poisson_ratio=0.3, density_kg_per_m3=7850.0)
@@ -459,6 +460,11 @@ def _mm(x: float) -> str:
     return f"{x * 1e3:.6g}"
 
 
+def _mm_value(x: float) -> str:
+    """An offending length in mm, as given (:func:`~mbs_models.parameter_ranges.value_text`)."""
+    return value_text(x * 1e3)
+
+
 def _error(field: str, value_text: str, allowed: str, reason: str, related: tuple[str, ...] = (),
            alternative: Callable[[str], Any] | None = None) -> Exception:
     from .parameter_ranges import ParameterError
@@ -471,11 +477,11 @@ def _check_nut(d: "PRSADesign") -> None:
     if d.nut_outer_radius_m <= d.nut_radius_m:
         def statement(field: str) -> Exception:
             if field == "nut_radius_m":
-                return _error("nut_radius_m", f"{_mm(d.nut_radius_m)} mm",
+                return _error("nut_radius_m", f"{_mm_value(d.nut_radius_m)} mm",
                               f"({_mm(d.screw_radius_m)}, {_mm(d.nut_outer_radius_m)}) mm",
                               f"the nut's pitch radius must lie inside its outer radius "
                               f"nut_outer_radius = {_mm(d.nut_outer_radius_m)} mm", related, statement)
-            return _error("nut_outer_radius_m", f"{_mm(d.nut_outer_radius_m)} mm", f"({_mm(d.nut_radius_m)}, 10000] mm",
+            return _error("nut_outer_radius_m", f"{_mm_value(d.nut_outer_radius_m)} mm", f"({_mm(d.nut_radius_m)}, 10000] mm",
                           f"the nut's outer radius must exceed its pitch radius nut_radius = {_mm(d.nut_radius_m)} mm",
                           related, statement)
 
@@ -484,10 +490,10 @@ def _check_nut(d: "PRSADesign") -> None:
     if d.nut_radius_m <= d.screw_radius_m:
         def statement2(field: str) -> Exception:
             if field == "screw_radius_m":
-                return _error("screw_radius_m", f"{_mm(d.screw_radius_m)} mm", f"(0, {_mm(d.nut_radius_m)}) mm",
+                return _error("screw_radius_m", f"{_mm_value(d.screw_radius_m)} mm", f"(0, {_mm(d.nut_radius_m)}) mm",
                               f"the screw must lie inside the nut (nut_radius = {_mm(d.nut_radius_m)} mm)",
                               related2, statement2)
-            return _error("nut_radius_m", f"{_mm(d.nut_radius_m)} mm",
+            return _error("nut_radius_m", f"{_mm_value(d.nut_radius_m)} mm",
                           f"({_mm(d.screw_radius_m)}, {_mm(d.nut_outer_radius_m)}) mm",
                           f"the nut must enclose the screw (screw_radius = {_mm(d.screw_radius_m)} mm)",
                           related2, statement2)
@@ -519,16 +525,16 @@ def _check_roller_fit(d: "PRSADesign") -> None:
     def statement(field: str) -> Exception:
         if field == "nut_radius_m":
             low = d.screw_radius_m + 2.0 * d.roller_radius_m / (1.0 + FIT_TOLERANCE)
-            return _error(field, f"{_mm(d.nut_radius_m)} mm", f"[{_mm(low)}, {_mm(d.nut_outer_radius_m)}) mm",
+            return _error(field, f"{_mm_value(d.nut_radius_m)} mm", f"[{_mm(low)}, {_mm(d.nut_outer_radius_m)}) mm",
                           f"{fits}, with roller_radius = {_mm(d.roller_radius_m)} mm and screw_radius = "
                           f"{_mm(d.screw_radius_m)} mm", related, statement)
         if field == "screw_radius_m":
             high = d.nut_radius_m - 2.0 * d.roller_radius_m / (1.0 + FIT_TOLERANCE)
             allowed = f"(0, {_mm(high)}] mm" if high > 0 else "none for this roller and nut radius"
-            return _error(field, f"{_mm(d.screw_radius_m)} mm", allowed,
+            return _error(field, f"{_mm_value(d.screw_radius_m)} mm", allowed,
                           f"{fits}, with roller_radius = {_mm(d.roller_radius_m)} mm and nut_radius = "
                           f"{_mm(d.nut_radius_m)} mm", related, statement)
-        return _error("roller_radius_m", f"{_mm(d.roller_radius_m)} mm", f"(0, {_mm(roller_radius_limit_m(d))}] mm",
+        return _error("roller_radius_m", f"{_mm_value(d.roller_radius_m)} mm", f"(0, {_mm(roller_radius_limit_m(d))}] mm",
                       f"{fits}: r_s = {_mm(d.screw_radius_m)} mm, r_n = {_mm(d.nut_radius_m)} mm", related, statement)
 
     raise statement("roller_radius_m")
@@ -540,10 +546,10 @@ def _check_lengths(d: "PRSADesign") -> None:
 
         def statement(field: str) -> Exception:
             if field == "roller_length_m":
-                return _error(field, f"{_mm(d.roller_length_m)} mm", f"(0, {_mm(d.screw_length_m)}] mm",
+                return _error(field, f"{_mm_value(d.roller_length_m)} mm", f"(0, {_mm(d.screw_length_m)}] mm",
                               f"the rollers must lie on the screw (screw_length = {_mm(d.screw_length_m)} mm)",
                               related, statement)
-            return _error("screw_length_m", f"{_mm(d.screw_length_m)} mm", f"[{_mm(d.roller_length_m)}, 10000] mm",
+            return _error("screw_length_m", f"{_mm_value(d.screw_length_m)} mm", f"[{_mm(d.roller_length_m)}, 10000] mm",
                           f"the screw must be at least as long as the rollers (roller_length = {_mm(d.roller_length_m)} mm)",
                           related, statement)
 
@@ -551,7 +557,7 @@ def _check_lengths(d: "PRSADesign") -> None:
     half = 0.5 * d.roller_length_m
     low, high = half, d.screw_length_m - half
     if not (low <= d.nut_centre_m <= high):
-        raise _error("nut_centre_m", f"{_mm(d.nut_centre_m)} mm", f"[{_mm(low)}, {_mm(high)}] mm",
+        raise _error("nut_centre_m", f"{_mm_value(d.nut_centre_m)} mm", f"[{_mm(low)}, {_mm(high)}] mm",
                      f"the engaged zone (roller_length = {_mm(d.roller_length_m)} mm) must lie on the screw; "
                      f"outside it puts the engaged zone off the screw")
 
@@ -601,11 +607,11 @@ def _check_curvature(d: "PRSADesign") -> None:
 
     def statement(field: str) -> Exception:
         if field == "roller_profile_radius_m" and d.roller_profile_radius_m is not None:
-            return _error(field, f"{_mm(d.roller_profile_radius_m)} mm", "a smaller profile radius (more convex flank)",
+            return _error(field, f"{_mm_value(d.roller_profile_radius_m)} mm", "a smaller profile radius (more convex flank)",
                           reason, related, statement)
         limit = contact_angle_limit_rad(d)
         allowed = f"(0, {limit * _DEG:.4g}] deg" if limit is not None else "none for this geometry"
-        return _error("contact_angle_rad", f"{d.contact_angle_rad * _DEG:.6g} deg", allowed, reason, related, statement)
+        return _error("contact_angle_rad", f"{value_text(d.contact_angle_rad * _DEG)} deg", allowed, reason, related, statement)
 
     raise statement("contact_angle_rad")
 
@@ -661,7 +667,7 @@ def check_roller_spacing(d: "PRSADesign") -> None:
             high = roller_spacing_limit_m(d)
             nut = roller_radius_limit_m(d, nut_follows=True)
             upper = f"{_mm(high)}]" if high < nut else f"{_mm(nut)})"
-            return _error(field, f"{_mm(d.roller_radius_m)} mm", f"[{_mm(low)}, {upper} mm",
+            return _error(field, f"{_mm_value(d.roller_radius_m)} mm", f"[{_mm(low)}, {upper} mm",
                           f"{why} (screw_radius = {_mm(d.screw_radius_m)} mm, roller_count = {d.roller_count})",
                           related, statement)
         return _error("roller_count", str(d.roller_count), f"[1, {roller_count_limit(d)}]",

@@ -202,17 +202,25 @@ class _ModalBasis:
 
 
 def modal_basis(model: LinearModel) -> _ModalBasis:
-    """Every mode of the free DOF (``scipy.linalg.eigh``), rigid-body eigenvalues set to 0
-    at the model's rigid-body limit, and the modal damping matrix ``Phi^T C Phi``."""
-    from .labels import rigid_body_limit_hz
+    """Every mode of the free DOF (``scipy.linalg.eigh``), the rigid-body modes' eigenvalues
+    set to 0 (:func:`mbs_models.labels.rigid_body_modes`: as many as the model's boundary
+    conditions leave rigid motions free, below its round-off level), and the modal
+    damping matrix ``Phi^T C Phi``."""
+    from .rigid_motions import zero_stiffness_motion_count
+    from .labels import rigid_body_limit_hz, rigid_body_modes
+    from .linear import refine_low_modes
 
     m_red, k_red = model.reduced()
     with threadpoolctl.threadpool_limits(1):
         eigenvalues, vectors = scipy.linalg.eigh(k_red, m_red, check_finite=False)
-    limit = (2.0 * math.pi * rigid_body_limit_hz(np.diag(k_red), np.diag(m_red))) ** 2
+    limit_hz = rigid_body_limit_hz(np.diag(k_red), np.diag(m_red))
+    limit = (2.0 * math.pi * limit_hz) ** 2
     if np.any(eigenvalues < -limit):
         raise RuntimeError(f"negative eigenvalue {eigenvalues.min():.3g}: the stiffness matrix is not positive semi-definite")
-    eigenvalues = np.where(np.abs(eigenvalues) < limit, 0.0, eigenvalues)
+    rigid_count = zero_stiffness_motion_count(model)
+    eigenvalues, vectors = refine_low_modes(k_red, m_red, eigenvalues, vectors, rigid_count, limit)
+    rigid = rigid_body_modes(eigenvalues, rigid_count, limit_hz)
+    eigenvalues = np.where(rigid, 0.0, np.maximum(eigenvalues, 0.0))
     c_red = model.reduced_damping()
     return _ModalBasis(np.sqrt(eigenvalues) / (2.0 * math.pi), vectors, vectors.T @ c_red @ vectors)
 

@@ -17,7 +17,8 @@ Errors (impossible physics, docs/parameters.md):
 * the relative curvature of both thread contacts is positive definite (Hertz
   theory applies); the allowed contact angles are computed for the design;
 * the models fit in memory (:func:`check_model_size`: dense linear model, Exudyn
-  model).
+  model; :func:`check_design_size`: also the per-thread model of a lumped one, the same
+  limit in every command).
 
 Warnings (``geometry_inconsistencies``): helix angles that do not match the
 pitch (Table 1 rounds them), a gap between rollers and nut (rollers smaller than
@@ -134,6 +135,18 @@ def check_model_size(design: "PRSADesign", options: "ModelOptions") -> None:
             f"it would have {contacts} contact springs ({per_roller} per roller); the limit is "
             f"MAX_CONTACTS = {MAX_CONTACTS} (docs/parameters.md)",
         )
+
+
+def check_design_size(design: "PRSADesign", options: "ModelOptions") -> None:
+    """:func:`check_model_size` for ``options`` and for the same design with per-thread
+    contacts on the study mesh (``options.at_contact_fidelity(None)``): the one limit of
+    the design's size in every command.  A lumped model (``prsa frf``, ``prsa hbm``) of a
+    design with 100 000 threads per roller would fit, but its per-thread reference (``prsa
+    modes``, the lumping check, the reports' linear facts) would not, so every command
+    refuses it with the same range."""
+    check_model_size(design, options)
+    if not options.bare and options.lumped_contacts is not None:
+        check_model_size(design, options.at_contact_fidelity(None))
 
 
 def _gib(dof: int) -> str:

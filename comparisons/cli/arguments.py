@@ -24,7 +24,7 @@ from comparisons.runtime.errors import (
     PrsaError,
     RunFailed,
 )
-from mbs_models.parameter_ranges import ParameterError
+from mbs_models.parameter_ranges import ParameterError, value_text
 from mbs_models.parameters import PRSADesign, check_roller_spacing, geometry_inconsistencies
 from mbs_models.design_files import load_design
 from mbs_models.presets import DEFAULT_PRESET, PRESETS
@@ -51,22 +51,34 @@ _OPTION_OF_FIELD = {
 }
 
 
-def _positive(name: str, unit: str, high: float = math.inf, why: str = "") -> Callable[[str], float]:
-    """A number in (0, high] (finite)."""
+def _positive(name: str, unit: str, high: float = math.inf, why: str = "", low: float = 0.0,
+              low_why: str = "") -> Callable[[str], float]:
+    """A number in (0, high] (finite); with a floor ``low`` > 0 (the solvers' resolution,
+    :mod:`mbs_models.parameter_ranges`), in [low, high], ``low_why`` saying why."""
 
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not (value > 0.0 and math.isfinite(value) and value <= high):
+        above = value >= low if low > 0.0 else value > 0.0
+        if not (above and math.isfinite(value) and value <= high):
+            opening = f"[{low:g}" if low > 0.0 else "(0"
+            reason = low_why if (low > 0.0 and math.isfinite(value) and 0.0 < value < low and low_why) else why
             raise argparse.ArgumentTypeError(
-                f"{name} = {text} is out of range; allowed (0, {high:g}{']' if math.isfinite(high) else ')'} {unit}"
-                + (f": {why}" if why else "")
+                f"{name} = {text} is out of range; allowed {opening}, {high:g}{']' if math.isfinite(high) else ')'} {unit}"
+                + (f": {reason}" if reason else "")
             )
         return value
 
     return parse
+
+
+def _axial_load(option: str, high: float = math.inf) -> Callable[[str], float]:
+    """A total axial load [N] from the floor :data:`~mbs_models.parameter_ranges.MIN_AXIAL_LOAD_N` up."""
+    from mbs_models.parameter_ranges import AXIAL_LOAD_FLOOR_REASON, MIN_AXIAL_LOAD_N
+
+    return _positive(option, "N", high=high, low=MIN_AXIAL_LOAD_N, low_why=AXIAL_LOAD_FLOOR_REASON)
 
 
 def _number(text: str) -> float:
@@ -88,8 +100,20 @@ def _nonempty(option: str, text: str) -> str:
 
 
 def _input_file(option: str) -> Callable[[str], str]:
-    """A path to read (checked when read: :func:`mbs_models.design_files.load_design`)."""
-    return lambda text: _nonempty(option, text)
+    """A path to read: a regular file if it is there (a FIFO that nobody writes would
+    block the read for ever, a device is no input file); a missing file or a directory
+    is said when it is read (:func:`mbs_models.design_files.load_design`), in the words
+    of what the reader expected."""
+
+    def parse(text: str) -> str:
+        from mbs_models.design_files import not_a_regular_file
+
+        problem = not_a_regular_file(_nonempty(option, text))
+        if problem is not None and not Path(text).is_dir():  # a directory: its reader says what it expected
+            raise argparse.ArgumentTypeError(f"{option} {text}: {problem}")
+        return text
+
+    return parse
 
 
 def _writable_place(option: str, path: Path) -> None:
@@ -285,7 +309,7 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
                     break
         if error.field in _OPTION_OF_FIELD and error.field in given:
             option, factor, _ = _OPTION_OF_FIELD[error.field]
-            value = f"{(overrides[error.field] or 0.0) * factor:g}"
+            value = value_text((overrides[error.field] or 0.0) * factor)  # as given, not rounded to the range's end
             raise UsageError(str(error.named(option, separator=" ", value_text=value))) from None
         where = f" (with the design of --params {args.params})" if getattr(args, "params", None) else ""
         options = ", ".join(_OPTION_OF_FIELD[f][0] for f in given if f in _OPTION_OF_FIELD)
@@ -294,16 +318,25 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
 
 def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None,
                  nonlinear: bool = False) -> None:
-    """Model sizes (:func:`mbs_models.validation.check_model_size`) before building; with
-    ``nonlinear``, also what the nonlinear models cannot take
+    """Model sizes (:func:`mbs_models.validation.check_design_size`: the same limit in
+    every command) before building; a lumped contact set that cannot hold the assembly
+    (:func:`mbs_models.contact_set_check.contact_set_refusal`, with the smallest count
+    that can); with ``nonlinear``, also what the nonlinear models cannot take
     (:func:`mbs_models.contacts.nonlinear_model_refusal`)."""
+    from mbs_models.contact_set_check import contact_set_refusal
     from mbs_models.contacts import nonlinear_model_refusal
-    from mbs_models.validation import check_model_size
+    from mbs_models.validation import check_design_size
 
     try:
-        check_model_size(design, options)
+        check_design_size(design, options)
     except ParameterError as exc:
         raise UsageError(f"{_design_source(args)}{exc}") from None
+    try:
+        held = contact_set_refusal(design, options)
+    except ParameterError as exc:
+        raise UsageError(f"{_design_source(args)}{exc}") from None
+    if held is not None:
+        raise UsageError(held)
     refusal = nonlinear_model_refusal(design) if nonlinear else None
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
@@ -322,7 +355,9 @@ def _emit(args: argparse.Namespace, result: Any) -> None:
     if args.json:
         args._json_result = result.to_dict()
         return
-    print(result.to_text())
+    from comparisons.output.console import print_stdout
+
+    print_stdout(result.to_text())  # a full disk behind stdout: exit status 3, not lost output
 
 
 def _json_object(args: argparse.Namespace, error: str | None = None, status: int | None = None) -> dict[str, Any] | None:
@@ -353,6 +388,16 @@ def _note_warnings(args: argparse.Namespace, messages: list[str]) -> None:
         collected = []
         args._warnings = collected
     collected.extend(m for m in messages if m not in collected)
+
+
+def _checkpoint_rejections(args: argparse.Namespace, notes: Any) -> None:
+    """Every checkpoint a resumed run did not reuse (and why): one ``prsa: warning:`` line
+    each on stderr, kept for the JSON object's ``warnings`` too (the result's own list,
+    e.g. ``rejected_checkpoints``, stays as it is)."""
+    lines = [f"checkpoint not reused: {' '.join(str(note).split())}" for note in notes or ()]
+    for line in lines:
+        print(f"prsa: warning: {line}", file=sys.stderr)
+    _note_warnings(args, lines)
 
 
 def _geometry_notes(design: PRSADesign, args: argparse.Namespace) -> list[str]:
@@ -416,6 +461,17 @@ def _band(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(f"--band must be LOW:HIGH in Hz, got {text!r}") from None
     if not (0.0 < low < high and math.isfinite(high)):
         raise argparse.ArgumentTypeError(f"--band {text} is out of range; allowed 0 < LOW < HIGH Hz")
+    return low, high
+
+
+def _range_n(text: str) -> tuple[float, float]:
+    """``prsa hbm --range LOW:HIGH``: a force or preload range [N], finite, 0 < LOW < HIGH."""
+    try:
+        low, high = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--range must be LOW:HIGH in N, got {text!r}") from None
+    if not (0.0 < low < high and math.isfinite(high)):
+        raise argparse.ArgumentTypeError(f"--range {text} is out of range; allowed 0 < LOW < HIGH N (finite)")
     return low, high
 
 

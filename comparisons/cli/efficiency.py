@@ -7,7 +7,7 @@ import argparse
 import math
 from typing import Any
 
-from comparisons.cli.arguments import _add_common, _design, _emit, _geometry_notes, _positive
+from comparisons.cli.arguments import _add_common, _axial_load, _design, _emit, _geometry_notes, _positive
 
 
 def _friction_coefficient(text: str) -> float:
@@ -37,7 +37,7 @@ def _register_efficiency(sub: Any) -> None:
     from comparisons.studies.efficiency import DEFAULT_FRICTION_COEFFICIENT, DEFAULT_SPEED_RPM
 
     p = sub.add_parser("efficiency", help="quasi-static friction torque and forward / back-drive efficiency")
-    p.add_argument("--axial-load", type=_positive("--axial-load", "N", high=1e8), default=None, metavar="N",
+    p.add_argument("--axial-load", type=_axial_load("--axial-load", high=1e8), default=None, metavar="N",
                    help="axial load the nut carries [N] (default: the design's preload)")
     p.add_argument("--friction-coefficient", type=_friction_coefficient, default=DEFAULT_FRICTION_COEFFICIENT,
                    metavar="MU", help=f"Coulomb friction coefficient at the thread contacts, [0, 0.5] "

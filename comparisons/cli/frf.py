@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from comparisons.cli.arguments import (
+    _checkpoint_rejections,
     _PRESET_HELP,
     UsageError,
     _add_allow_long,
@@ -125,6 +126,7 @@ def _cmd_frf(args: argparse.Namespace) -> None:
                              planned=(plans, facts))
         except OSError as exc:
             raise RunFailed(_disk_failure(exc, args.out)) from exc
+        _checkpoint_rejections(args, result.rejected_checkpoints)
         if out is not None:
             from comparisons.frf.plots import plot_backbones, plot_frf_run
 

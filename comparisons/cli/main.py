@@ -23,7 +23,9 @@ raising :class:`~comparisons.runtime.errors.InputError` / ``RunFailed`` /
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import os
 import signal
 import sys
 import traceback
@@ -44,8 +46,10 @@ from comparisons.cli.study import _register_study
 from comparisons.cli.sweep import _register_sweep
 from comparisons.cli.tolerance import _register_tolerance
 from comparisons.cli.verify import _register_verify
-from comparisons.output.console import StdoutGuard
+from comparisons.output.console import StdoutFailed, StdoutGuard, flush_stdout, print_stdout
 from comparisons.runtime.errors import (
+    EXIT_BROKEN_PIPE,
+    EXIT_FAILED,
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     EXIT_OK,
@@ -122,14 +126,110 @@ def _message(error: BaseException) -> str:
     return f"prsa: error: {text}".replace("prsa: error: prsa", "prsa")
 
 
-def _interrupt(signum: int, frame: Any) -> None:
-    """SIGTERM (and SIGINT) in the main process: the KeyboardInterrupt path of every
-    command (finished work is kept, workers are stopped, the exit status is 130);
-    the flag of :mod:`mbs_models.interrupts` stops a running time integration."""
+#: Interrupts after the first that are absorbed while the command stops and saves
+#: (a double Ctrl-C must not cut the saving short); the next one stops at once.
+ABSORBED_INTERRUPTS = 1
+
+
+def _interrupt_handler() -> Any:
+    """The SIGTERM (and SIGINT) handler of one command run in the main process: the
+    KeyboardInterrupt path of every command (finished work is kept, workers are
+    stopped, the exit status is 130); the flag of :mod:`mbs_models.interrupts` stops a
+    running time integration.  The first signal raises KeyboardInterrupt; the next
+    :data:`ABSORBED_INTERRUPTS` only repeat the request, so that a double Ctrl-C does
+    not break into the command while it stops its workers, saves what finished and
+    prints the resume hint; one more raises again (an impatient user still gets out)."""
     from mbs_models import interrupts
 
-    interrupts.request()
-    raise KeyboardInterrupt
+    seen = [0]
+
+    def handle(signum: int, frame: Any) -> None:
+        interrupts.request()
+        seen[0] += 1
+        if seen[0] == 1 or seen[0] > 1 + ABSORBED_INTERRUPTS:
+            raise KeyboardInterrupt
+
+    return handle
+
+
+def _interrupted_line(args: argparse.Namespace | None) -> str:
+    """The line of an interrupt that reached the boundary as a bare KeyboardInterrupt;
+    for a resumable command (one with ``--resume``) it says how to go on, so that the
+    hint is there however the interrupt arrived (a second Ctrl-C while stopping)."""
+    if args is None or not hasattr(args, "resume") or not getattr(args, "argv", None):
+        return "prsa: interrupted"
+    saves_without_out = getattr(args, "command", None) in _SAVED_WITHOUT_OUT
+    if not getattr(args, "out", None) and not saves_without_out:
+        return "prsa: interrupted (nothing saved: no --out)"
+    import shlex
+
+    words = [w for w in args.argv if w not in ("--resume", "--debug")]
+    return f"prsa: interrupted; what finished is saved; resume with: prsa {shlex.join(words + ['--resume'])}"
+
+
+#: Resumable commands that save into a default directory when ``--out`` is not given.
+_SAVED_WITHOUT_OUT = frozenset({"sweep", "tolerance"})
+
+
+def _environment_line(exc: OSError) -> str:
+    """One line for an OSError that reached the boundary (exit status 3): the file (if
+    known) and the system's reason; a full disk says that the finished work is kept
+    (every result file is written atomically: :mod:`comparisons.runtime.checkpoints`)."""
+    where = f"{exc.filename}: " if exc.filename is not None else ""
+    reason = exc.strerror or _one_line(exc)
+    kept = "; the results finished before it are kept" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
+    return f"prsa: error: {where}{reason}{kept}"
+
+
+def _detach_stdout() -> None:
+    """stdout cannot take more (its reader went away, ``prsa ... | head``, or the disk
+    behind it is full): point fd 1 at /dev/null and drop what is buffered, so that
+    the interpreter's final flush cannot fail again (the Python docs' "Note on
+    SIGPIPE"); a closed pipe then ends quietly with :data:`EXIT_BROKEN_PIPE`."""
+    if not _has_fd(sys.stdout):  # an in-memory stream (tests): nothing to detach
+        return
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, sys.stdout.fileno())
+        finally:
+            os.close(devnull)
+        sys.stdout.flush()
+    except (OSError, ValueError):  # pragma: no cover
+        pass
+
+
+def _has_fd(stream: Any) -> bool:
+    try:
+        stream.fileno()
+        return True
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def _is_broken_pipe(exc: BaseException, guard: StdoutGuard | None = None) -> bool:
+    """``exc`` is stdout's closed pipe (EPIPE, and the real stdout's reader is gone):
+    not a broken pipe of something else (a worker's queue), which stays a failure."""
+    if not (isinstance(exc, BrokenPipeError) or (isinstance(exc, OSError) and exc.errno == errno.EPIPE)):
+        return False
+    fd = guard.real_stdout_fd() if guard is not None else (sys.stdout.fileno() if _has_fd(sys.stdout) else None)
+    return fd is None or _reader_gone(fd)
+
+
+def _reader_gone(fd: int) -> bool:
+    """The read end of the pipe ``fd`` writes to is closed (poll reports POLLERR on Linux
+    and the BSDs); True where it cannot be told."""
+    import select
+
+    if not hasattr(select, "poll"):  # pragma: no cover
+        return True
+    poller = select.poll()
+    poller.register(fd, select.POLLOUT)
+    try:
+        events = poller.poll(0)
+    except OSError:  # pragma: no cover
+        return True
+    return any(mask & (select.POLLERR | select.POLLHUP) for _, mask in events)
 
 
 def _show_warning(message: Any, category: type, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
@@ -178,10 +278,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(parser: argparse.ArgumentParser, raw: list[str], debug: bool) -> int:
     in_main_thread = _is_main_thread()
-    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)} if in_main_thread else {}
+    handler = _interrupt_handler()
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)} if in_main_thread else {}
     guard: StdoutGuard | None = None
     args: argparse.Namespace | None = None
     as_json = _json_requested(raw)
+    stdout_lost = False  # stdout cannot take more (a closed pipe, a full disk): detached at the end
     try:
         try:
             args = parser.parse_args(_join_dash_values(parser, raw))
@@ -199,30 +301,52 @@ def _main(parser: argparse.ArgumentParser, raw: list[str], debug: bool) -> int:
             status = EXIT_OK if status is None else int(status)
             if as_json:
                 _print_json(guard, _json_object(args))
+            flush_stdout()  # a closed pipe or a full disk shows here, inside the boundary
             return status
         except PrsaError as exc:
+            stdout_lost = isinstance(exc, StdoutFailed)
             line = _report(exc, debug, f"prsa: {' '.join(str(exc).split())}" if isinstance(exc, RunInterrupted) else None)
             status = exc.exit_status
         except ParameterError as exc:
             line = _report(exc, debug)
             status = 2
         except KeyboardInterrupt:
-            line = _report(None, debug, "prsa: interrupted")
+            line = _report(None, debug, _interrupted_line(args))
             status = EXIT_INTERRUPTED
+        except OSError as exc:  # the environment: a closed pipe, a full disk, a file that cannot be written
+            if _is_broken_pipe(exc, guard):
+                stdout_lost = True
+                return EXIT_BROKEN_PIPE
+            line = _report(exc, debug, _environment_line(exc))
+            status = EXIT_FAILED
         except MemoryError as exc:
             line = _report(exc, debug, "prsa: error: out of memory; a smaller design or --contacts lumped:N needs less")
             status = RunFailed.exit_status
         except Exception as exc:  # a bug: one line, the traceback with --debug
             line = _report(exc, debug, f"prsa: internal error: {_one_line(exc)} (rerun with --debug for the traceback)")
             status = EXIT_INTERNAL
-        if as_json:  # the failure as the one JSON object on stdout (with the result so far, if any)
-            _print_json(guard, _json_object(args if args is not None else argparse.Namespace(), line, status))
+        if as_json and not stdout_lost:  # the failure as the one JSON object on stdout (with the result so far)
+            try:
+                _print_json(guard, _json_object(args if args is not None else argparse.Namespace(), line, status))
+            except (OSError, PrsaError) as exc:  # stdout itself fails: the line on stderr said the rest
+                stdout_lost = True
+                if _is_broken_pipe(exc, guard):
+                    return EXIT_BROKEN_PIPE
+        if not stdout_lost:
+            try:
+                sys.stdout.flush()
+            except OSError as exc:
+                stdout_lost = True
+                if _is_broken_pipe(exc):
+                    return EXIT_BROKEN_PIPE
         return status
     finally:
         if guard is not None:
             guard.__exit__(None, None, None)
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        if stdout_lost:
+            _detach_stdout()
+        for sig, previous_handler in previous.items():
+            signal.signal(sig, previous_handler)
 
 
 def _print_json(guard: StdoutGuard | None, data: dict[str, Any] | None) -> None:
@@ -238,8 +362,7 @@ def _print_json(guard: StdoutGuard | None, data: dict[str, Any] | None) -> None:
     if guard is not None:
         guard.write(text)
     else:
-        print(text)
-        sys.stdout.flush()
+        print_stdout(text)
 
 
 def _report(error: BaseException | None, debug: bool, line: str | None = None) -> str:
@@ -247,8 +370,8 @@ def _report(error: BaseException | None, debug: bool, line: str | None = None) -
     if debug and error is not None:
         traceback.print_exception(error, file=sys.stderr)
     text = line if line is not None else _message(error)  # type: ignore[arg-type]
-    print(text, file=sys.stderr)
-    try:
+    try:  # stderr may be a closed pipe too (prsa ... 2>&1 | head)
+        print(text, file=sys.stderr)
         sys.stderr.flush()
     except (OSError, ValueError):  # pragma: no cover
         pass

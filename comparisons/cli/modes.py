@@ -22,6 +22,7 @@ from comparisons.cli.arguments import (
     _solver_step,
 )
 from comparisons.cli.statespace import _add_drive_options, _drive_model_options
+from mbs_models.parameter_ranges import MIN_THREAD_STIFFNESS_N_PER_M, STIFFNESS_FLOOR_REASON
 from mbs_models.presets import DEFAULT_PRESET
 
 
@@ -56,8 +57,9 @@ def _register_modes(sub: Any) -> None:
     p.add_argument("--form", choices=("study", "roller"), default=None, help="model form (default: the preset's, study)")
     p.add_argument(
         "--thread-stiffness",
-        type=_positive("--thread-stiffness", "N/µm", high=1e6,
-                       why="above 1e6 N/µm the threads act as rigid (the modes change by < 0.01 %) and round-off takes over"),
+        type=_positive("--thread-stiffness", "N/µm", high=1e6, low=MIN_THREAD_STIFFNESS_N_PER_M * 1e-6,
+                       why="above 1e6 N/µm the threads act as rigid (the modes change by < 0.01 %) and round-off takes over",
+                       low_why=STIFFNESS_FLOOR_REASON),
         metavar="N_PER_UM",
         help="series tangent stiffness per thread [N/µm] (screw and nut side in series, as `prsa stiffness` prints "
              "it: 7.47 for Table 1 at the preload), used as given for every thread spring instead of Hertz at the "

@@ -18,8 +18,10 @@ from comparisons.cli.arguments import (
     _emit,
     _geometry_notes,
     _number,
+    _axial_load,
     _positive,
 )
+from mbs_models.parameter_ranges import LOAD_FLOOR_REASON, MIN_AXIAL_LOAD_N, MIN_THREAD_LOAD_N, value_text
 
 
 # -- sub-commands -----------------------------------------------------------------------
@@ -27,7 +29,7 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
     from comparisons.studies.stiffness import stiffness_summary
 
     if args.contact_angle is not None and not (0.0 < args.contact_angle < 90.0):
-        raise UsageError(f"--contact-angle {args.contact_angle:g} is out of range; allowed (0, 90) deg")
+        raise UsageError(f"--contact-angle {value_text(args.contact_angle)} is out of range; allowed (0, 90) deg")
     design = _design(
         args,
         contact_angle_rad=None if args.contact_angle is None else math.radians(args.contact_angle),
@@ -59,8 +61,10 @@ def _register_stiffness(sub: Any) -> None:
     p.add_argument("--contact-angle", type=_number, metavar="DEG", help="thread contact angle from the radial plane [deg], (0, 90)")
     p.add_argument("--roller-radius", type=_number, metavar="MM", help="roller pitch radius [mm]; the nut radius follows")
     load = p.add_mutually_exclusive_group()
-    load.add_argument("--thread-load", type=_positive("--thread-load", "N"), metavar="N", help="normal load on one thread contact [N]")
-    load.add_argument("--axial-load", type=_positive("--axial-load", "N"), metavar="N", help="total axial load [N] (default: the design preload)")
+    load.add_argument("--thread-load", type=_positive("--thread-load", "N", low=MIN_THREAD_LOAD_N, low_why=LOAD_FLOOR_REASON),
+                      metavar="N", help=f"normal load on one thread contact [N], at least {MIN_THREAD_LOAD_N:g}")
+    load.add_argument("--axial-load", type=_axial_load("--axial-load"), metavar="N",
+                      help=f"total axial load [N], at least {MIN_AXIAL_LOAD_N:g} (default: the design preload)")
     p.add_argument("--method", choices=("exact", "hamrock-brewe"), default="exact", help="Hertz solution (default exact)")
     _add_load_share(p)
     _add_common(p)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import argparse
-import sys
+import shlex
 from typing import Any
 
 from comparisons.cli.arguments import (
@@ -16,6 +16,7 @@ from comparisons.cli.arguments import (
     _input_file,
     _output_dir,
 )
+from comparisons.runtime.errors import RunInterrupted
 
 
 def _cmd_sweep(args: argparse.Namespace) -> None:
@@ -31,14 +32,14 @@ def _cmd_sweep(args: argparse.Namespace) -> None:
     except EngineError as exc:
         raise UsageError(str(exc)) from None
     except SweepInterrupted as exc:
+        # as prsa frf: the result so far (--json: the one object, status "interrupted",
+        # with the command that resumes), then one line with the same hint, exit 130
         r = exc.result
-        params = f" --params {args.params}" if args.params else ""
-        print(
-            f"prsa: sweep interrupted: {r.done} done and {r.failed} failed of {r.points} points are saved in {out}; "
-            f"continue with: prsa sweep {args.spec}{params} --out {out} --resume",
-            file=sys.stderr,
-        )
-        raise KeyboardInterrupt from None
+        resume = shlex.join(["prsa", "sweep", str(args.spec), *(["--params", str(args.params)] if args.params else []),
+                             "--out", str(out), "--resume"])
+        args._json_result = {**r.to_dict(), "resume": resume}
+        raise RunInterrupted(f"sweep interrupted: {r.done} done and {r.failed} failed of {r.points} points are saved in {out}; "
+                             f"continue with: {resume}") from None
     _emit(args, result)
 
 

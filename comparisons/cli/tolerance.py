@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from comparisons.cli.arguments import (
+    _axial_load,
     _run_messages_on_stderr,
     UsageError,
     _add_common,
@@ -22,9 +23,8 @@ from comparisons.cli.arguments import (
     _emit,
     _geometry_notes,
     _output_dir,
-    _positive,
 )
-from comparisons.runtime.errors import RunFailed
+from comparisons.runtime.errors import RunFailed, RunInterrupted
 
 
 @dataclass(frozen=True)
@@ -111,9 +111,10 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         again += [f"--preset {args.preset}"] if args.preset else []
         again += [f"--axial-load {args.axial_load:g}"] if args.axial_load is not None else []
         again += [f"--params {args.params}"] if args.params else []
-        print(f"prsa: tolerance study interrupted: {r.done} done and {r.failed} failed of {r.spec.samples} samples are "
-              f"saved in {out}; continue with: prsa tolerance {' '.join(again)} --out {out} --resume", file=sys.stderr)
-        raise KeyboardInterrupt from None
+        # the one line of the interrupt (exit 130), with the hint (not a second line from the boundary)
+        raise RunInterrupted(f"tolerance study interrupted: {r.done} done and {r.failed} failed of {r.spec.samples} "
+                             f"samples are saved in {out}; continue with: prsa tolerance {' '.join(again)} --out {out} "
+                             "--resume") from None
     _emit(args, result)
     if result.done == 0:
         first = result.failures()[0]["error"] if result.failures() else "no sample finished"
@@ -139,7 +140,7 @@ def _register_tolerance(sub: Any) -> None:
                         "needs the bifurcations issue)")
     p.add_argument("--preset", default=None, metavar="NAME",
                    help=f"modelling preset of --job modes (default {DEFAULT_MODES_PRESET}: physical Hertz threads)")
-    p.add_argument("--axial-load", type=_positive("--axial-load", "N"), default=None, metavar="N",
+    p.add_argument("--axial-load", type=_axial_load("--axial-load"), default=None, metavar="N",
                    help="axial load every sample carries [N] (default: the design's preload)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, tcp://HOST:PORT (default: a LocalCluster)")
     p.add_argument("--workers", type=_count("--workers", 1, 1024), default=None,

@@ -28,6 +28,32 @@ def _opt(x: Any) -> float | None:
     return None if x is None else float(x)
 
 
+def _exact_preimage(stored: Any, forward: Any, backward: Any) -> np.ndarray:
+    """The SI value(s) ``x`` with ``forward(x) == stored`` bit for bit, near ``backward(stored)``.
+
+    The JSON holds values in display units (``response_amplitude_um = 1e6 * m``,
+    ``phase_deg = degrees(rad)``).  Reading back with the plain inverse
+    (``1e-6 * um``) can land one ulp off, and the resumed run then writes a number
+    one ulp off the uninterrupted one.  The value that ``forward`` maps onto the
+    stored number exists (the stored number was made that way) and lies within a few
+    ulps of the plain inverse: step towards it until the round trip is exact.
+    """
+    target = np.asarray(stored, dtype=float)
+    x = np.asarray(backward(target), dtype=float).copy()
+    for _ in range(8):
+        image = np.asarray(forward(x), dtype=float)
+        off = (image != target) & np.isfinite(target)
+        if not off.any():
+            break
+        x[off] = np.nextafter(x[off], np.where(image[off] < target[off], np.inf, -np.inf))
+    return x
+
+
+def _from_micro(value: Any) -> float:
+    """SI value of a ``*_um`` JSON number, exact on the round trip (:func:`_exact_preimage`)."""
+    return float(_exact_preimage(float(value), lambda m: 1e6 * m, lambda u: 1e-6 * u))
+
+
 @dataclass(frozen=True, eq=False)
 class FRFCurve:
     """A receptance curve [m/N] of one run (complex, phasor convention ``Re(H e^{i w t})``)."""
@@ -56,7 +82,8 @@ class FRFCurve:
 def envelope_from_dict(data: dict[str, Any]) -> Envelope:
     """The tracking-filter envelope of a sweep from its JSON (:meth:`Envelope.to_dict`)."""
     freq = np.asarray(data["frequency_hz"], dtype=float)
-    return Envelope(freq, np.asarray(data["amplitude"], dtype=float), np.radians(np.asarray(data["phase_deg"], dtype=float)),
+    phase_rad = _exact_preimage(np.asarray(data["phase_deg"], dtype=float), np.degrees, np.radians)
+    return Envelope(freq, np.asarray(data["amplitude"], dtype=float), phase_rad,
                     np.zeros(freq.size), data["direction"])
 
 
@@ -217,7 +244,7 @@ class SweepResult:
             damping_ratio=_opt(data.get("damping_ratio")),
             identification=data.get("identification"),
             peak_frequency_hz=_opt(data.get("peak_frequency_hz")),
-            response_amplitude_m=None if data.get("response_amplitude_um") is None else 1e-6 * float(data["response_amplitude_um"]),
+            response_amplitude_m=None if data.get("response_amplitude_um") is None else _from_micro(data["response_amplitude_um"]),
             frf=FRFCurve.from_dict(data["frf"]) if "frf" in data else None,
             envelope=envelope_from_dict(data["envelope"]) if "envelope" in data else None,
             steady_state_points=data.get("steady_state_points"),
@@ -238,7 +265,7 @@ class PreloadCheck:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "PreloadCheck":
-        return cls(1e-6 * float(data["displacement_um"]), 1e-6 * float(data["expected_displacement_um"]),
+        return cls(_from_micro(data["displacement_um"]), _from_micro(data["expected_displacement_um"]),
                    float(data["force_error"]), int(data["negative_eigenvalues"]))
 
     def to_dict(self) -> dict[str, Any]:

@@ -386,7 +386,8 @@ def run_frf(
                         problem = "stopped early"
                     if problem != "missing":
                         rejected.append(f"mode {plan.mode} at {_amplitude_text(amplitude)} N: {problem}; recomputed")
-                        logger.warning("checkpoint of mode %d at %g N not reused: %s", plan.mode, amplitude, problem)
+                        # INFO: the command line prints every rejection as a warning (rejected_checkpoints)
+                        logger.info("checkpoint of mode %d at %g N not reused: %s", plan.mode, amplitude, problem)
         todo = [(plan, a) for plan, a in jobs if (plan.mode, a) not in done]
         n_workers = max(1, min(len(todo), workers or os.cpu_count() or 1)) if todo else 0
         total_steps = sum(_steps(plan, spec) for plan, _ in todo) * len(spec.directions)

@@ -257,7 +257,13 @@ class FRFRunSpec:
 
 @dataclass(frozen=True)
 class BandPlan:
-    """Excitation plan of one analysed mode."""
+    """Excitation plan of one analysed mode.
+
+    ``mode`` is the run's number of the mode (1: the study's f1, the lowest resonant mode;
+    2: f2, the lowest axial one); ``linear_mode`` its place among the linear model's elastic
+    modes (1-based).  Mode 1 is not the linear model's first elastic mode when the lower
+    ones are damped beyond ``MAX_DAMPING_RATIO`` and skipped (e.g. a 10 m screw's 0.15 Hz
+    swing and its bending pairs below 12.8 Hz): :attr:`name` then says so."""
 
     mode: int
     label: str
@@ -274,6 +280,16 @@ class BandPlan:
     contact_loss_force_n: float
     amplitudes_n: tuple[float, ...]
     peak_receptance_m_per_n: float | None = None
+    linear_mode: int | None = None
+
+    @property
+    def name(self) -> str:
+        """``mode N`` in the messages; mode 1 with the linear model's elastic mode number when
+        lower modes were skipped as over-damped."""
+        if self.mode != 1 or self.linear_mode is None or self.linear_mode == 1:
+            return f"mode {self.mode}"
+        return (f"mode {self.mode} (the linear model's elastic mode {self.linear_mode}: the "
+                f"{self.linear_mode - 1} below it are damped beyond zeta = {MAX_DAMPING_RATIO:g})")
 
     @property
     def record_s(self) -> float:
@@ -333,8 +349,9 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
     elastic = result.elastic
     if elastic.size == 0:
         raise RunSpecError(
-            "--params", f"the design has no elastic mode among its lowest 16 linear modes (all below the rigid-body "
-            f"limit {result.rigid_body_limit_hz:.3g} Hz): nothing to excite"
+            "--params", f"the design has no elastic mode among its lowest 16 linear modes (all rigid-body modes: "
+            f"{result.rigid_body_count} rigid motion(s) free, below the round-off level "
+            f"{result.rigid_body_limit_hz:.3g} Hz): nothing to excite"
         )
     # a mode damped beyond what the single-mode fit identifies has no resonance to
     # analyse (e.g. the swing of a short engaged zone under heavy damping): the next one
@@ -383,6 +400,7 @@ def plan_run(design: PRSADesign, spec: FRFRunSpec) -> tuple[list[BandPlan], "Lin
             BandPlan(
                 number, label, channel, f, z, low, high, duration, tail, step, output_every,
                 direction, loss, amplitudes, peak,  # type: ignore[arg-type]
+                int(np.flatnonzero(elastic == index)[0]) + 1,
             )
         )
     facts = LinearFacts(
@@ -431,7 +449,7 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec, time_domain: bool =
             hint = " or --modes 1" if spec.modes == 2 and plan.mode == 2 else ""
             raise RunSpecError(
                 "--band",
-                f"{band} holds no mode: mode {plan.mode} ({plan.label}) is at {plan.linear_hz:.4g} Hz "
+                f"{band} holds no mode: {plan.name} ({plan.label}) is at {plan.linear_hz:.4g} Hz "
                 f"(the analysed modes: {others}); give a band around it{hint}",
             )
         half_width = plan.damping_ratio * plan.linear_hz
@@ -440,7 +458,7 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec, time_domain: bool =
             wide = MIN_BAND_HALF_WIDTHS * half_width
             raise RunSpecError(
                 "--band",
-                f"{band} is too narrow around mode {plan.mode} ({plan.label}, {plan.linear_hz:.4g} Hz, zeta "
+                f"{band} is too narrow around {plan.name} ({plan.label}, {plan.linear_hz:.4g} Hz, zeta "
                 f"{plan.damping_ratio:.3g}): it reaches {reach:.2g} half-power half-widths (zeta f = {half_width:.3g} Hz) "
                 f"beyond the mode, at least {MIN_BAND_HALF_WIDTHS:g} are needed: e.g. --band "
                 f"{plan.linear_hz - wide:.4g}:{plan.linear_hz + wide:.4g}",
@@ -451,8 +469,8 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec, time_domain: bool =
                 need = minimum_band_width_hz(plan, spec)
                 raise RunSpecError(
                     "--band",
-                    f"{band} is too narrow for the frequency resolution: mode {plan.mode}'s record of "
-                    f"{plan.record_s:.3g} s resolves {1.0 / plan.record_s:.3g} Hz, so its band of "
+                    f"{band} is too narrow for the frequency resolution: the record of {plan.name}, "
+                    f"{plan.record_s:.3g} s, resolves {1.0 / plan.record_s:.3g} Hz, so its band of "
                     f"{plan.high_hz - plan.low_hz:.3g} Hz holds {bins:.3g} FFT bins; at least {MIN_BAND_BINS} are needed, "
                     f"a band at least {need:.3g} Hz wide around {plan.linear_hz:.4g} Hz",
                 )
@@ -476,7 +494,7 @@ def check_plans(plans: Sequence[BandPlan], spec: FRFRunSpec, time_domain: bool =
                 )
                 raise RunSpecError(
                     "--amplitudes",
-                    f"{source}: {amplitude:g} N is out of range for mode {plan.mode} ({plan.label}, "
+                    f"{source}: {amplitude:g} N is out of range for {plan.name} ({plan.label}, "
                     f"{plan.linear_hz:.4g} Hz); allowed [{low:.3g}, {high:.3g}] N: {why}",
                 )
 

@@ -126,9 +126,14 @@ MAX_MEASURED_BYTES = 64 * 2**20
 def read_frf_file(path: str | Path) -> list[MeasuredFRF]:
     """The FRFs of a UFF (58) or CSV file; :class:`MeasuredFileError` says what is wrong
     (every message names ``--measured`` and the file)."""
+    from mbs_models.design_files import not_a_regular_file
+
     path = Path(path)
     if path.is_dir():
         raise MeasuredFileError(f"--measured {path}: is a directory, not a file")
+    problem = not_a_regular_file(path)  # a FIFO that nobody writes would block the read for ever
+    if problem is not None:
+        raise MeasuredFileError(f"--measured {path}: {problem}")
     if not path.is_file():
         raise MeasuredFileError(f"--measured {path}: no such file")
     size = path.stat().st_size
@@ -192,6 +197,7 @@ def _read_csv(path: Path) -> list[MeasuredFRF]:
             "(or magnitude_m_per_n, phase_deg); docs/frf.md"
         )
     groups: dict[tuple[str, str], list[tuple[float, complex]]] = defaultdict(list)
+    lines: dict[tuple[str, str], list[int]] = defaultdict(list)  # the file line of every point
     for line, row in enumerate(rows, start=2):
         try:
             f = float(row["frequency_hz"])
@@ -202,14 +208,35 @@ def _read_csv(path: Path) -> list[MeasuredFRF]:
                                                                math.sin(math.radians(float(row["phase_deg"]))))
         except (TypeError, ValueError):
             raise MeasuredFileError(f"--measured {path}: line {line} holds a value that is not a number") from None
-        groups[(row.get("name") or "measured", (row.get("channel") or "axial").strip())].append((f, h))
+        group = (row.get("name") or "measured", (row.get("channel") or "axial").strip())
+        groups[group].append((f, h))
+        lines[group].append(line)
     out = []
     for (name, channel), points in groups.items():
         if channel not in DIRECTION_CODE:
             raise MeasuredFileError(f"--measured {path}: channel {channel!r} is unknown; allowed axial or lateral")
-        f, h = zip(*sorted(points))
-        out.append(MeasuredFRF(name, np.array(f), np.array(h), channel))  # type: ignore[arg-type]
+        _refuse_repeated_frequencies(path, name, channel, points, lines[(name, channel)])
+        order = sorted(range(len(points)), key=lambda i: points[i][0])  # rows in any order (by frequency only)
+        f = np.array([points[i][0] for i in order])
+        h = np.array([points[i][1] for i in order])
+        out.append(MeasuredFRF(name, f, h, channel))  # type: ignore[arg-type]
     return out
+
+
+def _refuse_repeated_frequencies(path: Path, name: str, channel: str, points: list[tuple[float, complex]],
+                                 lines: list[int]) -> None:
+    """Two rows of one FRF at the same frequency are refused, not merged: a receptance
+    has one value per frequency, and which of two differing values (or their mean) is
+    the measurement only the person who made the file knows."""
+    first_line: dict[float, int] = {}
+    for (f, _), line in zip(points, lines):
+        if f in first_line:
+            raise MeasuredFileError(
+                f"--measured {path}: lines {first_line[f]} and {line} both hold frequency_hz = {f!r} for the FRF "
+                f"{name!r} ({channel}); the frequencies of an FRF must be distinct (the rows are read in any order "
+                "and sorted by frequency): remove or average the repeated row"
+            )
+        first_line[f] = line
 
 
 def write_frf_csv(path: str | Path, frfs: Sequence[MeasuredFRF]) -> Path:

@@ -9,9 +9,45 @@ with ``--json``.
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 from typing import Any, TextIO
+
+from comparisons.runtime.errors import RunFailed
+
+
+class StdoutFailed(RunFailed):
+    """stdout cannot take the output (a full disk behind a redirection, exit status 3).
+
+    A closed pipe (EPIPE) is not one: it propagates as ``BrokenPipeError`` and the
+    command ends quietly (:func:`comparisons.cli.main.main`)."""
+
+
+def _stdout_failed(exc: OSError) -> StdoutFailed:
+    kept = "; the results finished before it are kept" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else ""
+    return StdoutFailed(f"writing stdout failed: {exc.strerror or exc}{kept}")
+
+
+def flush_stdout() -> None:
+    """Flush stdout: a full disk raises :class:`StdoutFailed`, a closed pipe ``BrokenPipeError``."""
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        if exc.errno == errno.EPIPE:
+            raise
+        raise _stdout_failed(exc) from exc
+
+
+def print_stdout(text: str) -> None:
+    """``print(text)`` on stdout and flush it, with the failures of :func:`flush_stdout`."""
+    try:
+        print(text)
+    except OSError as exc:
+        if exc.errno == errno.EPIPE:
+            raise
+        raise _stdout_failed(exc) from exc
+    flush_stdout()
 
 
 class StdoutGuard:
@@ -47,15 +83,24 @@ class StdoutGuard:
         if self._saved_stream is not None:
             sys.stdout = self._saved_stream
 
+    def real_stdout_fd(self) -> int | None:
+        """The file descriptor of the real stdout (saved while guarded), if it has one."""
+        if self._saved_fd is not None:
+            return self._saved_fd
+        stream = self._saved_stream if self._saved_stream is not None else sys.stdout
+        try:
+            return stream.fileno()
+        except (AttributeError, OSError, ValueError):
+            return None
+
     def write(self, text: str) -> None:
         """Write ``text`` and a newline to the real stdout (then guard again)."""
         if not self.active:
-            print(text)
+            print_stdout(text)
             return
         self._restore()
         try:
-            print(text, file=sys.stdout)
-            _flush(sys.stdout)
+            print_stdout(text)  # a full stdout is a failure, not silently lost output
         finally:
             if self._saved_fd is not None:
                 os.dup2(2, 1)

@@ -25,6 +25,7 @@ import hashlib
 import io
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Any, Iterator
@@ -161,11 +162,13 @@ def lock_owner(directory: str | Path, name: str = LOCK_NAME) -> str | None:
     path = Path(directory) / name
     if str(path.resolve()) in _HELD or not path.exists():
         return None
-    try:
-        fd = os.open(path, os.O_RDONLY)
+    try:  # non-blocking: a FIFO put in the lock file's place must not hang the check
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError:
         return None
     try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None  # not a lock file: directory_lock refuses it (LockFileError)
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except OSError:
@@ -174,6 +177,41 @@ def lock_owner(directory: str | Path, name: str = LOCK_NAME) -> str | None:
         return None
     finally:
         os.close(fd)
+
+
+def _open_lock_file(path: Path, directory: Path, what: str) -> int:
+    """The lock file's descriptor; a lock file that is not a regular file (a directory,
+    a FIFO, a symbolic link put in its place) or cannot be opened is refused in one line
+    (:class:`LockFileError`, exit status 2), never opened in a way that blocks."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NONBLOCK | os.O_NOFOLLOW, 0o644)
+    except OSError as exc:
+        kind = _file_kind(path)
+        problem = f"is {kind}, not the lock file prsa writes" if kind else f"cannot be opened ({exc.strerror or exc})"
+        raise LockFileError(f"{what} {directory}: {path.name} {problem}; remove it (no prsa run uses it) and run again") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise LockFileError(f"{what} {directory}: {path.name} is {_file_kind(path) or 'not a regular file'}, not the "
+                            "lock file prsa writes; remove it and run again")
+    os.set_blocking(fd, True)
+    return fd
+
+
+def _file_kind(path: Path) -> str | None:
+    """``'a directory'``, ``'a FIFO'``, ... for a path that is there but no regular file; else None."""
+    try:
+        mode = os.lstat(path).st_mode
+    except OSError:
+        return None
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISLNK, "a symbolic link"),
+                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):
+        if test(mode):
+            return name
+    return None
+
+
+class LockFileError(InputError):
+    """The lock file of an output directory is not a usable file (exit status 2)."""
 
 
 @contextlib.contextmanager
@@ -200,7 +238,7 @@ def directory_lock(directory: str | Path, name: str = LOCK_NAME, what: str = "--
         finally:
             _HELD[held][1] -= 1
         return
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    fd = _open_lock_file(path, directory, what)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

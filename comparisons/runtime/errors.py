@@ -16,7 +16,12 @@ status meaning
        disk; what finished is kept (and said)
 130    interrupted (SIGINT / Ctrl-C or SIGTERM); what finished is kept, ``--resume``
        goes on
+141    stdout was closed by its reader (``prsa ... | head``): the command ends quietly,
+       without a message, as other command-line tools do (128 + SIGPIPE)
 ====== =================================================================================
+
+An ``OSError`` that reaches the boundary (a full disk, a file that cannot be written)
+is an environment failure: status 3 with one line naming the file.
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ EXIT_INTERNAL = 1
 EXIT_USAGE = 2
 EXIT_FAILED = 3
 EXIT_INTERRUPTED = 130
+#: stdout closed by its reader (128 + SIGPIPE, what a shell reports for ``yes | head``)
+EXIT_BROKEN_PIPE = 141
 
 #: (status, meaning) for ``prsa --help`` and the README.
 EXIT_STATUSES = (
@@ -34,6 +41,7 @@ EXIT_STATUSES = (
     (EXIT_USAGE, "bad input, refused before any work (options, files, cost limit, locked --out)"),
     (EXIT_FAILED, "the run failed (solver failure, a failed or aborted job, full disk); finished results are kept"),
     (EXIT_INTERRUPTED, "interrupted (SIGINT or SIGTERM); finished results are kept, --resume goes on"),
+    (EXIT_BROKEN_PIPE, "stdout closed by its reader (prsa ... | head): ends quietly, no message"),
 )
 
 

@@ -10,6 +10,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 from typing import Any, Callable, Sequence
 
 
@@ -67,8 +68,15 @@ def keep_freed_memory(retained_bytes: int = RETAINED_HEAP_BYTES) -> bool:
 
 
 def init_worker() -> None:
-    """Set-up of every worker process (see the module docstring)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """Set-up of every worker process of the package (see the module docstring): the
+    ``prsa frf`` and ``prsa hbm`` pools, the sweep's process pool
+    (:mod:`comparisons.sweeps.engines`) and its Dask ``LocalCluster`` workers (the
+    preload :mod:`comparisons.sweeps.worker`, which Dask runs in the worker's main
+    thread).  Ctrl-C is ignored only when called from the main thread (``signal.signal``
+    works there only); the kernel keeps the parent-death signal per thread, so it is
+    meant to be called from the main thread too."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
     keep_freed_memory()
     try:

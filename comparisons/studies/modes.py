@@ -102,9 +102,11 @@ class ModesReport:
                 f"  {i + 1:>4} {f:>10.2f}  {label:<22}{e['lateral'][i]:>8.2f}{e['axial'][i]:>7.2f}"
                 f"{e['rotation'][i]:>6.2f}{e['rollers'][i]:>7.2f}"
             )
+        count = self.result.rigid_body_count
         lines.append(
-            f"  rigid-body: modes below {self.result.rigid_body_limit_hz:.3g} Hz, the round-off level of this "
-            "model's eigenvalues (frequency 0)"
+            f"  rigid-body (frequency 0): {'the' if count is None else count} rigid motion(s) the supports and contacts "
+            f"leave free, among the modes below {self.result.rigid_body_limit_hz:.3g} Hz (the round-off level of this "
+            "model's eigenvalues); every other mode is elastic"
         )
         if not self.bare:
             k = (self.thread_stiffness_n_per_m or 0.0) * 1e-6

@@ -147,7 +147,8 @@ class StudyTable:
             f"load share {self.load_share}" + (f" ({self.loading})" if self.load_share == "elastic" else "") + "\n"
             f"  K_H: series tangent stiffness per thread at the axial preload; K_H(Q_ref): at the fixed "
             f"normal load {self.reference_thread_load_n:.3g} N; K_ax: Hertz assembly axial stiffness; "
-            f"f1: lowest mode above the rigid-body limit (round-off level, "
+            f"f1: lowest elastic mode (the rigid-body modes are the rigid motions the supports leave free, "
+            f"below the round-off level "
             f"{max((r.rigid_body_limit_hz or 0.0) for r in self.rows) if self.rows else 0.0:.3g} Hz)\n"
             + ("  INFEASIBLE: the row is computed, but its design cannot be built (the reason follows the row)\n"
                if any(not r.feasible for r in self.rows) else "")
@@ -234,7 +235,8 @@ def parameter_study(
         if elastic.size == 0:
             raise RuntimeError(
                 f"{parameter} = {value:g}: no elastic mode among the lowest {mode_count} modes "
-                f"(all below the rigid-body limit {result.rigid_body_limit_hz:.3g} Hz)"
+                f"(all rigid-body modes: {result.rigid_body_count} rigid motion(s) free, below the round-off "
+                f"level {result.rigid_body_limit_hz:.3g} Hz)"
             )
         axial = result.first_of("axial")
         rows.append(

@@ -151,6 +151,24 @@ class StiffnessSummary:
         return "\n".join(lines)
 
 
+def _check_load_floors(thread_load_n: float | None, axial_load_n: float | None) -> None:
+    """The loads' floors (:mod:`mbs_models.parameter_ranges`, the same as the CLI's):
+    :class:`~mbs_models.parameter_ranges.ParameterError` below them."""
+    from mbs_models.parameter_ranges import (
+        AXIAL_LOAD_FLOOR_REASON,
+        LOAD_FLOOR_REASON,
+        MIN_AXIAL_LOAD_N,
+        MIN_THREAD_LOAD_N,
+        below_floor,
+    )
+
+    for name, value, floor, why in (("thread_load_n", thread_load_n, MIN_THREAD_LOAD_N, LOAD_FLOOR_REASON),
+                                    ("axial_load_n", axial_load_n, MIN_AXIAL_LOAD_N, AXIAL_LOAD_FLOOR_REASON)):
+        error = None if value is None else below_floor(name, value, floor, "N", why=why)
+        if error is not None:
+            raise error
+
+
 def stiffness_summary(
     design: PRSADesign,
     thread_load_n: float | None = None,
@@ -183,6 +201,7 @@ def stiffness_summary(
     """
     if thread_load_n is not None and axial_load_n is not None:
         raise ValueError("give thread_load_n or axial_load_n, not both")
+    _check_load_floors(thread_load_n, axial_load_n)
     meshing = design.thread_meshing(method)
     count = design.roller_count * design.threads_per_roller
     sin_b = math.sin(design.contact_angle_rad)

@@ -28,7 +28,6 @@ import importlib.util
 import logging
 import multiprocessing
 import os
-import signal
 import uuid
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterable, Iterator, Protocol
@@ -138,19 +137,13 @@ class SerialEngine:
 
 
 def _init_pool_worker() -> None:
-    """Process-pool worker set-up: one BLAS thread, freed memory kept for reuse; Ctrl-C
-    is the parent's business."""
-    from comparisons.runtime.workers import keep_freed_memory
+    """Process-pool worker set-up: one BLAS thread, then the package's one worker start-up
+    (:func:`comparisons.runtime.workers.init_worker`: Ctrl-C is the parent's business,
+    killed by the kernel when the parent dies, freed memory kept for reuse)."""
+    from comparisons.runtime.workers import init_worker
 
     os.environ.update(THREAD_ENV)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    keep_freed_memory()
-    try:
-        import threadpoolctl
-
-        threadpoolctl.threadpool_limits(1)
-    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
-        pass
+    init_worker()
 
 
 class ProcessEngine:

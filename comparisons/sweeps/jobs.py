@@ -3,8 +3,8 @@
 A job kind turns one design into one row of results.  Each kind is one entry of
 :data:`JOBS`: a parser of its options table in the spec (``[modes]``,
 ``[stiffness]``, ``[frf]``), its result columns, its run function and the
-columns the sweep maps show.  Adding a kind (the harmonic-balance job, once it
-exists) is one run function and one :class:`JobKind` entry.
+columns the sweep maps show.  Adding a kind is one run function and one :class:`JobKind` entry (the
+harmonic-balance job's live in :mod:`comparisons.sweeps.hbm_job`).
 
 :func:`run_point` is the task every engine runs: one point, one BLAS thread,
 every exception caught and returned as a failed outcome, so that one bad point
@@ -38,6 +38,10 @@ MAX_VALUES = 10_000
 
 class SweepSpecError(ParameterError):
     """A sweep spec is invalid: names the key (``sweep.contact_angle_deg``) and its allowed range."""
+
+
+class PointFailed(RuntimeError):
+    """A point's job ran but did not complete with a valid result (the point is ``failed``)."""
 
 
 # -- value lists ----------------------------------------------------------------------
@@ -83,6 +87,9 @@ def _range_values(key: str, table: Mapping[str, Any]) -> list[float]:
         if name not in table:
             raise SweepSpecError(f"{key}.{name}", f"range table {key} needs {name!r} (and num or step)", "start, stop and num or step")
     start, stop = _number(f"{key}.start", table["start"]), _number(f"{key}.stop", table["stop"])
+    if not math.isfinite(float(stop) - float(start)):  # e.g. -1.7e308 to 1.7e308: the span overflows
+        raise SweepSpecError(key, f"range table {key} from start = {start!r} to stop = {stop!r} spans more than the largest float; "
+                             "allowed a finite stop - start", "a finite stop - start")
     if ("num" in table) == ("step" in table):
         raise SweepSpecError(key, f"range table {key} needs exactly one of 'num' and 'step'", "num or step")
     if "num" in table:
@@ -93,14 +100,22 @@ def _range_values(key: str, table: Mapping[str, Any]) -> list[float]:
             raise SweepSpecError(f"{key}.num", f"{key}.num = 1 needs start = stop; allowed integers [2, {MAX_VALUES}] for start != stop", f"[2, {MAX_VALUES}]")
         values = np.linspace(start, stop, num)
         values[0], values[-1] = start, stop
-        return [_plain(v, start, stop) for v in values]
-    step = _number(f"{key}.step", table["step"])
-    if step == 0 or (stop - start) * step < 0:
-        raise SweepSpecError(f"{key}.step", f"{key}.step = {step!r} does not lead from start = {start!r} to stop = {stop!r}; allowed a non-zero step with the sign of stop - start", "a step towards stop")
-    count = math.floor((stop - start) / step + 1e-9) + 1
-    if count > MAX_VALUES:
-        raise SweepSpecError(key, f"{key} has {count} values, out of range; allowed [1, {MAX_VALUES}] values", f"[1, {MAX_VALUES}] values")
-    return [_plain(start + k * step, start, stop) for k in range(count)]
+        out = [_plain(v, start, stop) for v in values]
+    else:
+        step = _number(f"{key}.step", table["step"])
+        if step == 0 or (stop - start) * step < 0:
+            raise SweepSpecError(f"{key}.step", f"{key}.step = {step!r} does not lead from start = {start!r} to stop = {stop!r}; allowed a non-zero step with the sign of stop - start", "a step towards stop")
+        steps = (float(stop) - float(start)) / float(step)  # inf for a step of 5e-324: refused before counting
+        if not math.isfinite(steps) or steps + 1 > MAX_VALUES:
+            count_text = f"{steps + 1:.3g}" if math.isfinite(steps) else "more than 1e308"
+            raise SweepSpecError(key, f"{key} with step = {step!r} has {count_text} values, out of range; allowed [1, {MAX_VALUES}] values",
+                                 f"[1, {MAX_VALUES}] values")
+        count = math.floor(steps + 1e-9) + 1
+        out = [_plain(start + k * step, start, stop) for k in range(count)]
+    for i, v in enumerate(out):
+        if not math.isfinite(v):
+            raise SweepSpecError(key, f"{key}: value {i} of the range is {v!r}; allowed finite values", "finite values")
+    return out
 
 
 def _plain(value: float, start: float, stop: float) -> float:
@@ -349,6 +364,10 @@ def _run_frf(design: PRSADesign, preset: str | None, spec: Any) -> dict[str, Any
     from comparisons.studies.stiffness import stiffness_summary
 
     result = run_frf(design, spec, None, progress=False, workers=1)
+    if not result.ok:  # a point is done only when every job of its run completed with a result
+        problems = result.problems() or ["jobs missing"]
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise PointFailed(f"{problems[0]}{more}")
     plans, facts, missing = list(result.plans), result.facts, result.missing
     row: dict[str, Any] = {
         "f1_hz": plans[0].linear_hz,
@@ -427,7 +446,30 @@ JOBS: dict[str, JobKind] = {
         lambda spec: ("f1_hz", "f2_hz", "axial_stiffness_n_per_um")
         + tuple(f"mode{m}_peak_shift_pct" for m in range(1, spec.modes + 1)),
     ),
+    "hbm": JobKind(
+        "hbm",
+        "harmonic balance per mode: peak, folds, Neimark-Sacker interval, contact-loss force at resonance (prsa hbm)",
+        DEFAULT_PRESET,
+        lambda raw, preset: _hbm_options(raw, preset),
+        lambda options: _hbm_job().columns(options),
+        lambda design, preset, options: _hbm_job().run(design, preset, options),
+        lambda options: _hbm_job().map_columns(options),
+    ),
 }
+
+
+def _hbm_job() -> Any:
+    """The ``hbm`` job's module (:mod:`comparisons.sweeps.hbm_job`), imported on first use."""
+    from comparisons.sweeps import hbm_job
+
+    return hbm_job
+
+
+def _hbm_options(raw: Mapping[str, Any], preset: str | None) -> Any:
+    try:
+        return _hbm_job().parse_options(raw, preset)
+    except ParameterError as exc:
+        raise SweepSpecError(exc.key, str(exc), exc.allowed) from None
 
 
 def get_job(name: Any) -> JobKind:

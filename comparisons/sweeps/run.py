@@ -10,7 +10,8 @@ range.
 
 :func:`run_sweep` runs the points that are not done yet on an engine
 (:mod:`comparisons.sweeps.engines`: Dask distributed, a process pool, or
-serially), writes every finished point at once as its own file
+serially) under the lock of the sweep directory (:func:`sweep_directory_lock`, as
+``prsa frf``), writes every finished point at once as its own file
 (:mod:`comparisons.sweeps.store`), and at the end the table (``results.csv``, and
 ``results.parquet`` when pyarrow is installed) with a row per point and a column
 per swept parameter and result, and the maps (``sweep.png``).
@@ -40,12 +41,14 @@ from comparisons.sweeps.engines import failed_outcome, make_engine
 from comparisons.sweeps.jobs import (
     PointBatch,
     PointTask,
+    SweepSpecError,
     points_per_task,
     run_batch,
     run_point,
 )
 from comparisons.sweeps.spec import SweepSpec, default_out_dir, manifest_of
 from comparisons.sweeps.store import (
+    MANIFEST,
     SweepStore,
     atomic_write_text,
 )
@@ -122,16 +125,26 @@ class SweepResult:
     def failed(self) -> int:
         return sum(1 for o in self.outcomes.values() if o["status"] == "failed")
 
+    @property
+    def status(self) -> str:
+        """``"interrupted"``, ``"failed"`` (some point failed: see the table's ``error``
+        column) or ``"done"`` (every point done)."""
+        if self.interrupted:
+            return "interrupted"
+        return "failed" if self.failed else "done"
+
     def rows(self) -> list[dict[str, Any]]:
         """One row per point (in index order): swept values, results, warnings, status, error."""
         return table_rows(self.spec, self.outcomes)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON object of ``prsa sweep --json`` (public keys: points, done, failed, table, engine, workers)."""
+        """JSON object of ``prsa sweep --json`` (public keys: points, done, failed, table, engine, workers;
+        ``status``: done, failed or interrupted)."""
         return {
             "points": self.points,
             "done": self.done,
             "failed": self.failed,
+            "status": self.status,
             "table": None if self.table is None else str(self.table),
             "engine": self.engine,
             "workers": self.workers,
@@ -281,6 +294,9 @@ def run_sweep(
     ------
     SweepSpecError
         Refused directory or changed spec on resume (before anything runs).
+    comparisons.runtime.checkpoints.DirectoryLockedError
+        Another run holds the lock of ``out_dir`` (:func:`sweep_directory_lock`), before
+        anything is read or run.
     comparisons.sweeps.engines.EngineError
         No usable engine (before anything runs).
     SweepInterrupted
@@ -289,8 +305,15 @@ def run_sweep(
     """
     started = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else default_out_dir(spec)
-    points = spec.points
     chosen = make_engine(engine, scheduler, workers)
+    with sweep_directory_lock(out):
+        return _run_locked(spec, out, chosen, resume, progress, figures, started)
+
+
+def _run_locked(spec: SweepSpec, out: Path, chosen: Any, resume: bool, progress: bool, figures: bool,
+                started: float) -> SweepResult:
+    """:func:`run_sweep` once the lock of ``out`` is held (the state is read under it)."""
+    points = spec.points
     store = SweepStore(out, len(points))
     manifest = manifest_of(spec)
     state = store.open(manifest, [p.key for p in points], resume)
@@ -346,6 +369,48 @@ def run_sweep(
 
     atomic_write_text(out / SUMMARY, json.dumps(result.to_dict(), indent=1, allow_nan=False) + "\n")
     return result
+
+
+@contextlib.contextmanager
+def sweep_directory_lock(out: Path) -> Iterator[None]:
+    """Hold the lock of the sweep directory ``out`` for the whole run, as ``prsa frf``
+    holds its ``--out`` (:func:`comparisons.runtime.checkpoints.directory_lock`: the file
+    ``out/.prsa-lock``, ``flock``-ed, so a lock left by a dead process is taken over).
+
+    A second run into the same directory (two ``--resume`` runs at once) is refused at
+    once with :class:`~comparisons.runtime.checkpoints.DirectoryLockedError` (exit
+    status 2) naming the lock, before it reads the directory.  A lock that cannot be
+    taken is one line too: a ``.prsa-lock`` that is no regular file (a directory) is
+    refused by the lock helper (exit 2; :class:`SweepSpecError` naming ``--out`` should
+    the OS report it as ``IsADirectoryError``), another OS error is
+    :class:`~comparisons.runtime.errors.RunFailed` (exit 3).  A directory that this call created is removed again when the run
+    fails before it wrote anything (a refused spec or engine leaves nothing).
+    """
+    from comparisons.runtime.checkpoints import LOCK_NAME, DirectoryLockedError, directory_lock
+    from comparisons.runtime.errors import RunFailed
+
+    lock_path = out / LOCK_NAME
+    created = not out.exists()
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(directory_lock(out, LOCK_NAME, "--out"))
+        except DirectoryLockedError as exc:
+            text = str(exc)
+            raise DirectoryLockedError(text if LOCK_NAME in text else f"{text} (lock {lock_path})") from None
+        except IsADirectoryError:
+            raise SweepSpecError("--out", f"--out {out}: the lock file {lock_path} is a directory; remove it or choose "
+                                 "another --out DIR", "a directory whose .prsa-lock is a file (or absent)") from None
+        except OSError as exc:
+            raise RunFailed(f"cannot lock --out {out} ({lock_path}): {exc.strerror or exc}") from None
+        try:
+            yield
+        except BaseException:
+            if created and not (out / MANIFEST).exists():
+                stack.close()  # release the lock, then remove what this run created
+                with contextlib.suppress(OSError):
+                    lock_path.unlink()
+                    out.rmdir()
+            raise
 
 
 def run_on_engine(

@@ -49,6 +49,18 @@ Combine = Literal["grid", "zip"]
 MAX_POINTS = 100_000
 
 
+#: Deepest nesting of tables and arrays in a spec (``[frf.damping]`` and range tables use 2).
+MAX_NESTING = 8
+
+
+#: Longest sweep ``name`` [characters]; it names the directory ``sweeps/<name>``.
+MAX_NAME_CHARS = 100
+
+
+NAME_RULE = (f"a safe single path component: 1 to {MAX_NAME_CHARS} printable characters, "
+             "no '/', '\\' or control characters, not '.' or '..', no leading or trailing spaces")
+
+
 _TOP_KEYS = ("name", "job", "preset", "params", "combine", "design", "sweep")
 
 
@@ -211,6 +223,9 @@ def load_sweep_spec(path: str | Path, params: str | Path | None = None) -> Sweep
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SweepSpecError("spec", f"{path} is not valid TOML: {exc}", "valid TOML") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise SweepSpecError("spec", f"{path} nests arrays or tables too deep to read; allowed at most {MAX_NESTING} levels",
+                             f"at most {MAX_NESTING} levels") from None
     return parse_sweep_spec(data, path.parent, path.stem, params)
 
 
@@ -218,6 +233,7 @@ def parse_sweep_spec(
     data: Mapping[str, Any], base_dir: str | Path = ".", name: str = "sweep", params: str | Path | None = None
 ) -> SweepSpec:
     """A :class:`SweepSpec` from a TOML mapping (see :func:`load_sweep_spec`)."""
+    _check_nesting(data)
     known = set(_TOP_KEYS) | set(JOBS)
     for key in data:
         if key not in known:
@@ -228,9 +244,7 @@ def parse_sweep_spec(
     for other in JOBS:
         if other != kind.name and other in data:
             raise SweepSpecError(other, f"[{other}] options given, but job = {kind.name!r}; only [{kind.name}] applies", f"[{kind.name}]")
-    label = data.get("name", name)
-    if not isinstance(label, str) or not label.strip() or any(c in label for c in "/\\"):
-        raise SweepSpecError("name", f"name = {label!r} must be a non-empty string without slashes", "a file-name-like string")
+    label = check_name(data.get("name", name), "name" if "name" in data else "name (the spec file's stem)")
     preset = data.get("preset", kind.default_preset)
     if kind.default_preset is None and "preset" in data:
         raise SweepSpecError("preset", f"preset has no meaning for job = {kind.name!r}; allowed: no preset", "no preset")
@@ -246,6 +260,51 @@ def parse_sweep_spec(
     _check_shape(spec)
     spec.points  # build and validate every point's design now
     return spec
+
+
+def check_name(label: Any, key: str = "name") -> str:
+    """``label`` if it is a safe single path component (:data:`NAME_RULE`), else
+    :class:`SweepSpecError` naming ``name`` and the rule.
+
+    The name is the directory of the sweep (``sweeps/<name>``): ``..`` would put the sweep
+    into the current directory, ``a/b`` elsewhere, and a 300-character name or a NUL
+    character fail only when the directory is made.
+    """
+    text = repr(label) if len(repr(label)) <= 40 else repr(label)[:37] + "..."
+    problem = None
+    if not isinstance(label, str) or not label:
+        problem = "is not a non-empty string"
+    elif len(label) > MAX_NAME_CHARS or len(label.encode("utf-8", "surrogatepass")) > 255:
+        problem = f"has {len(label)} characters"
+    elif label in (".", ".."):
+        problem = "is a relative directory, not a name"
+    elif any(c in "/\\" for c in label):
+        problem = "holds a path separator"
+    elif not label.isprintable():
+        problem = "holds a control character"
+    elif label != label.strip():
+        problem = "has leading or trailing spaces"
+    if problem is not None:
+        raise SweepSpecError("name", f"{key} = {text} {problem}; allowed {NAME_RULE}", NAME_RULE)
+    return label
+
+
+def _check_nesting(data: Any) -> None:
+    """Refuse tables and arrays nested deeper than :data:`MAX_NESTING` (without recursion)."""
+    stack: list[tuple[Any, int, str]] = [(data, 0, "")]
+    while stack:
+        value, depth, where = stack.pop()
+        if isinstance(value, Mapping):
+            children: Any = ((f"{where}.{k}" if where else str(k), v) for k, v in value.items())
+        elif isinstance(value, list):
+            children = ((f"{where}[{i}]", v) for i, v in enumerate(value))
+        else:
+            continue
+        if depth >= MAX_NESTING:
+            key = where.split(".")[0].split("[")[0] or "spec"
+            raise SweepSpecError(key, f"{key} nests tables or arrays more than {MAX_NESTING} levels deep; allowed at most "
+                                 f"{MAX_NESTING} levels", f"at most {MAX_NESTING} levels")
+        stack.extend((v, depth + 1, k) for k, v in children)
 
 
 def _base_design(data: Mapping[str, Any], base_dir: Path, params: str | Path | None) -> tuple[PRSADesign, str]:

@@ -2,6 +2,10 @@
 
 Run by each worker process when it starts, restarted workers included:
 
+* the worker is killed by the kernel when its parent (the ``prsa sweep`` process, which
+  holds the cluster's nannies) dies, even by SIGKILL
+  (:func:`comparisons.runtime.workers.die_with_parent`), so that no worker outlives the
+  sweep and burns CPU for nothing;
 * Ctrl-C in a terminal reaches the whole process group; the workers ignore it, so
   that only ``prsa sweep`` reacts (it cancels the tasks and closes the cluster)
   instead of every worker printing a KeyboardInterrupt traceback;
@@ -15,18 +19,12 @@ Workers of a cluster started by hand do not load this module.
 
 from __future__ import annotations
 
-import signal
-import threading
 from typing import Any
 
 
 def dask_setup(worker: Any) -> None:
-    """Dask preload hook."""
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import threadpoolctl
+    """Dask preload hook: the package's one worker start-up
+    (:func:`comparisons.runtime.workers.init_worker`)."""
+    from comparisons.runtime.workers import init_worker
 
-    from comparisons.runtime.workers import keep_freed_memory
-
-    threadpoolctl.threadpool_limits(1)
-    keep_freed_memory()
+    init_worker()

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from ..labels import mode_label, rigid_body_limit_hz
+from ..labels import mode_label, rigid_body_limit_hz, rigid_body_modes
 from .preload import solve_preload
 from .system import _check_int
 from .tangent import LinearizationMethod, _linearize
@@ -38,8 +38,9 @@ def linearized_modes(
     count : int
         Number of modes returned (after dropping rigid-body modes).
     drop_rigid_body_modes : bool
-        Leave out modes below the model's rigid-body limit
-        (:func:`mbs_models.labels.rigid_body_limit_hz`)
+        Leave out the rigid-body modes (:func:`mbs_models.labels.rigid_body_modes`: as
+        many as the boundary conditions leave rigid motions free, below the round-off
+        level :func:`mbs_models.labels.rigid_body_limit_hz`)
         (otherwise they are reported with frequency 0).
     method : {"central", "exudyn"}
         ``"central"``: central differences (~1e-8, 3.4 s for the full model);
@@ -55,10 +56,9 @@ def linearized_modes(
     m, k, free = _linearize(model, method=method)
     n_free = free.size
     limit_hz = rigid_body_limit_hz(np.diag(k), np.diag(m))
-    limit = (2.0 * math.pi * limit_hz) ** 2
     want = min(n_free, count + (12 if drop_rigid_body_modes else 0))
     values, vectors = scipy.linalg.eigh(k, m, subset_by_index=[0, want - 1], driver="gvx", check_finite=False)
-    rigid = np.abs(values) < limit
+    rigid = rigid_body_modes(values, _rigid_body_count(model), limit_hz)
     if drop_rigid_body_modes:
         keep = np.flatnonzero(~rigid)[:count]
     else:
@@ -68,11 +68,23 @@ def linearized_modes(
     shapes[free] = vectors[:, keep]
     m_full = np.zeros((shapes.shape[0], shapes.shape[0]))
     m_full[np.ix_(free, free)] = m
-    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full, limit_hz) for i in range(keep.size)]
+    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full, limit_hz, bool(rigid[keep[i]])) for i in range(keep.size)]
     return ExudynModes(freqs, labels, shapes, int(np.count_nonzero(rigid)))
 
 
-def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray, rigid_limit_hz: float) -> str:
+def _rigid_body_count(model: ExudynModel) -> int | None:
+    """Rigid motions the model's supports and contacts leave free, from its linear model
+    (:func:`mbs_models.contact_set_check.rigid_body_count`, ~10 ms); None (every mode
+    below the round-off level is rigid) for the Hertz oscillator."""
+    if model.mesh is None or model.options is None:
+        return None
+    from ..contact_set_check import rigid_body_count
+
+    return rigid_body_count(model.design, model.options)
+
+
+def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray, rigid_limit_hz: float,
+           rigid: bool | None = None) -> str:
     """Mode label (:func:`mbs_models.labels.mode_label`, the linear model's labeller)
     from the kinetic-energy split on Exudyn's coordinates and the screw's deflection."""
     if model.mesh is None:  # the Hertz oscillator: one mode
@@ -97,4 +109,5 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray,
         deflection = np.stack([shape[starts], shape[starts + 1]], axis=1)
     groups["lateral"] = float(np.sum(screw_energy[:, [0, 1, 3, 4]]))
     groups["axial"] = float(np.sum(screw_energy[:, 2]))
-    return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz)
+    return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz,
+                      rigid)

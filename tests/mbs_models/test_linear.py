@@ -194,3 +194,18 @@ def test_contact_loss_force_against_the_single_mode_closed_form():
         estimate = contact_loss_force_n(model, f, b)
         print(f"contact loss at {f:.2f} Hz: {estimate:.4g} N, single-mode closed form {closed_form:.4g} N")
         assert estimate == pytest.approx(closed_form, rel=0.01)  # measured: equal to 4 digits
+
+
+def test_soft_thread_springs_give_sqrt_k_contact_modes_not_a_solver_failure():
+    """Below the CLI's floor the Python API still answers: the swing pair of Table 1 is
+    spring-dominated, so its frequency scales as sqrt(k) (the 1e3 N/m result scaled to
+    1 N/m); the low-mode refinement once raised LinAlgError on its dependent subspace there."""
+    from mbs_models.linear import build_linear_model, solve_modes
+    from mbs_models.options import ModelOptions
+    from mbs_models.parameters import PRSADesign
+
+    design = PRSADesign()
+    stiff = solve_modes(build_linear_model(design, ModelOptions(thread_stiffness_n_per_m=1e3)), 4)
+    soft = solve_modes(build_linear_model(design, ModelOptions(thread_stiffness_n_per_m=1.0)), 4)
+    assert soft.labels[0] == "swing" and soft.labels[1] == "swing"
+    assert soft.frequencies_hz[:2] == pytest.approx(stiff.frequencies_hz[:2] / np.sqrt(1e3), rel=1e-3)

@@ -136,3 +136,19 @@ def test_random_design_files_load_or_exit_2(tmp_path_factory, text):
     assert "Traceback" not in err.getvalue()
     if code == 2:
         assert len(err.getvalue().strip().splitlines()) == 1 and "--params" in err.getvalue()
+
+
+def test_threads_per_roller_limit_is_the_same_in_modes_and_frf(tmp_path, capsys):
+    """Issue 24: 100 000 threads per roller were refused by ``prsa modes`` and run by
+    ``prsa frf`` (its lumped model fits); every command now checks the per-thread model too."""
+    from mbs_models.validation import check_design_size
+
+    big = dataclasses.replace(PRSADesign(), threads_per_roller=100_000)
+    with pytest.raises(ParameterError, match="threads_per_roller"):
+        check_design_size(big, get_preset("study-calibrated").options_for("roller").at_contact_fidelity(15))
+    check_design_size(PRSADesign(), get_preset("study-calibrated").options_for("roller").at_contact_fidelity(15))
+    path = tmp_path / "threads.toml"
+    path.write_text("threads_per_roller = 100000\n")
+    for command in (["modes"], ["frf"], ["hbm"], ["crosscheck", "--contacts", "lumped:15"]):
+        assert main([*command, "--params", str(path)]) == 2, command
+        assert "threads_per_roller = 100000 is out of range" in capsys.readouterr().err

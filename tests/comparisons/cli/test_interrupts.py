@@ -35,14 +35,19 @@ def params(tmp_path_factory) -> str:
 
 
 @pytest.fixture(scope="module")
-def reference(params, tmp_path_factory) -> dict:
+def reference_run(params, tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("reference")
     proc = subprocess.run(prsa("frf", "--params", params, *RUN, "--workers", "1", "--out", str(out)),
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["status"] == "ok" and [p["status"] for p in data["peaks"]] == ["ok", "ok"]
-    return data
+    return out, data
+
+
+@pytest.fixture(scope="module")
+def reference(reference_run) -> dict:
+    return reference_run[1]
 
 
 def descendants(pid: int) -> set[int]:
@@ -87,9 +92,15 @@ def wait_for(condition, timeout: float, what: str) -> None:
         time.sleep(0.1)
 
 
+#: What may differ between a resumed run and an uninterrupted one: how it ran, not what it found.
+HOW_IT_RAN = {"reused_checkpoints", "rejected_checkpoints", "wall_s", "workers", "warnings"}
+
+
 def same_results(a: dict, b: dict) -> None:
+    """Bit-identical results (every number of the JSON object compared exactly, issue 24)."""
     keys = ("amplitude_n", "frequency_hz", "damping_ratio", "response_amplitude_um", "peak_frequency_hz", "status")
     assert [[p[k] for k in keys] for p in a["peaks"]] == [[p[k] for k in keys] for p in b["peaks"]]
+    assert {k: v for k, v in a.items() if k not in HOW_IT_RAN} == {k: v for k, v in b.items() if k not in HOW_IT_RAN}
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, pytest.param(signal.SIGTERM, marks=pytest.mark.slow)],
@@ -160,3 +171,25 @@ def test_sigkill_then_resume_gives_the_uninterrupted_results(params, reference, 
                              capture_output=True, text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr
     same_results(json.loads(resumed.stdout), reference)
+
+
+@pytest.mark.slow  # the stderr line is also checked fast, with fake jobs (tests/comparisons/runtime/test_checkpoints_boundary.py)
+def test_a_rejected_checkpoint_is_said_on_stderr_and_recomputed_bit_identically(params, reference_run, tmp_path):
+    """An edited checkpoint of a finished run: one warning line on stderr (and in the JSON's
+    warnings), the job recomputed, the results bit-identical to the uninterrupted run."""
+    import shutil
+
+    source, reference = reference_run
+    out = tmp_path / "run"
+    shutil.copytree(source, out)
+    body = json.loads((out / "mode1_0p2N.json").read_text())
+    body["payload_sha256"] = "0" * 64
+    (out / "mode1_0p2N.json").write_text(json.dumps(body))
+    resumed = subprocess.run(prsa("frf", "--params", params, *RUN, "--workers", "1", "--out", str(out), "--resume"),
+                             capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    data = json.loads(resumed.stdout)
+    warned = [x for x in resumed.stderr.splitlines() if x.startswith("prsa: warning: checkpoint not reused: mode 1 at 0.2 N")]
+    assert len(warned) == 1 and "hash mismatch" in warned[0], resumed.stderr
+    assert data["reused_checkpoints"] == 1 and len(data["rejected_checkpoints"]) == 1
+    same_results(data, reference)

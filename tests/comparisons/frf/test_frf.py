@@ -317,3 +317,26 @@ def test_stepped_sine_reports_non_convergence_and_short_records():
         stepped_sine_point(t, force, x, f, min_blocks=4)
     with pytest.raises(ValueError, match="tolerance = 0 is out of range"):
         stepped_sine_point(t, force, x, f, tolerance=0)
+
+
+def test_frf_names_the_linear_mode_it_analyses_for_a_10_m_screw():
+    """Issue 24: on a 10 m screw ``prsa frf`` called the 12.8 Hz 6-node bending "mode 1"
+    without a word.  Its first elastic modes (the 0.148 Hz swing, bending pairs up to
+    8.5 Hz) are real (no longer zeroed as rigid-body) and damped beyond what the fit
+    identifies (Rayleigh mass damping: zeta = a / 2 omega); the plan says which linear
+    mode its mode 1 is, and the default design's mode 1 is the linear model's first."""
+    import dataclasses
+
+    from comparisons.frf.identification import MAX_DAMPING_RATIO
+    from comparisons.frf.spec import FRFRunSpec, plan_run
+    from mbs_models.parameters import PRSADesign
+
+    long_screw = dataclasses.replace(PRSADesign(), screw_length_m=10.0)
+    plans, facts = plan_run(long_screw, FRFRunSpec(modes=1))
+    (plan,) = plans
+    assert facts.labels[0] == "swing" and facts.modes_hz[0] < 0.3
+    assert all(z >= MAX_DAMPING_RATIO for z in facts.damping_ratios[: plan.linear_mode - 1])
+    assert plan.linear_mode > 1 and facts.modes_hz[plan.linear_mode - 1] == pytest.approx(plan.linear_hz)
+    assert f"elastic mode {plan.linear_mode}" in plan.name
+    default, _ = plan_run(PRSADesign(), FRFRunSpec())
+    assert [p.linear_mode for p in default][0] == 1 and default[0].name == "mode 1" and default[1].name == "mode 2"

@@ -90,7 +90,7 @@ def test_grid_zip_and_roller_radius(tmp_path):
 
 BAD_SPECS = [
     ('job = "modes"\ncolour = 1\n[sweep]\ncontact_angle_deg = [30]', "unknown key 'colour'"),
-    ('job = "hbm"\n[sweep]\ncontact_angle_deg = [30]', "job = 'hbm' is not a known job; allowed: stiffness, modes, frf"),
+    ('job = "nope"\n[sweep]\ncontact_angle_deg = [30]', "job = 'nope' is not a known job; allowed: stiffness, modes, frf"),
     ('job = "modes"\n[sweep]\npitch_mm = [0.4]', "unknown design parameter sweep.'pitch_mm'"),
     ('job = "modes"\n[sweep]\ncontact_angle_deg = [30]\n[modes]\nn = 3', "unknown option modes.'n'"),
     ('job = "modes"\n[sweep]\ncontact_angle_deg = []', "sweep.contact_angle_deg is empty; allowed a non-empty list"),
