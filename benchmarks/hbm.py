@@ -7,6 +7,12 @@
 * its ratio to the default ``prsa frf`` run measured in the same ``benchmarks/run.py``
   invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- target >= 10.
 
+* ``sweep_point_wall_s``: one design point of the ``hbm`` job of ``prsa sweep``
+  (:mod:`comparisons.sweeps.hbm_job`: both modes at their default forces, Hill stability
+  at every branch point, the contact-loss force at resonance), through the engines' task
+  :func:`comparisons.sweeps.jobs.run_point` in this process, one BLAS thread -- target
+  <= 3 s (:func:`measure_sweep_point`; also ``sweep_point_cpu_s``, the process time).
+
 ``--quick``: one mode (f2, the axial mode) only.  ``tiny``: :data:`benchmarks.common.TINY_DESIGN`,
 f1 only at its highest default amplitude (a branch with folds) and its backbone, H = 3,
 R = 4, in the library and through the command line (``--params`` the tiny design).
@@ -26,6 +32,7 @@ from typing import Any
 from benchmarks.common import TINY_DESIGN, Size, benchmark_size, peak_rss_mb, size_keys
 
 TARGET_BRANCH_S = 5.0
+TARGET_SWEEP_POINT_S = 3.0
 TARGET_RUN_S = 30.0
 TARGET_RATIO = 10.0
 
@@ -46,6 +53,40 @@ def _tiny_spec() -> Any:
     spec = HBMSpec(modes=1, harmonics=TINY_HARMONICS, reduction=TINY_REDUCTION)
     (plan,), _ = plan_run(TINY_DESIGN, spec.frf_spec())
     return HBMSpec(modes=1, harmonics=TINY_HARMONICS, reduction=TINY_REDUCTION, amplitudes_n=(max(plan.amplitudes_n),))
+
+
+def measure_sweep_point(size: Size | bool = "full") -> dict[str, Any]:
+    """One point of the ``hbm`` sweep job: the default design and options (tiny: the tiny
+    design, f1 only, H = 3, R = 4), wall and process time, after one warm-up point of the
+    tiny design (imports, first calls)."""
+    from dataclasses import replace
+
+    import threadpoolctl
+
+    from comparisons.sweeps.hbm_job import HBMJobOptions
+    from comparisons.sweeps.jobs import PointTask, run_point
+    from mbs_models.parameters import PRSADesign
+
+    size = benchmark_size(size)
+    tiny = HBMJobOptions(modes=1, harmonics=TINY_HARMONICS, reduction=TINY_REDUCTION)
+    options, design = (tiny, TINY_DESIGN) if size == "tiny" else (HBMJobOptions(), PRSADesign())
+    with threadpoolctl.threadpool_limits(1):
+        run_point(PointTask(0, "warm-up", "hbm", None, replace(tiny, contact_loss=False), TINY_DESIGN))
+        load = os.getloadavg()[0]
+        cpu = time.process_time()
+        outcome = run_point(PointTask(0, "point", "hbm", None, options, design))
+        cpu = time.process_time() - cpu
+    if outcome["status"] != "done":
+        raise RuntimeError(f"the hbm sweep point failed: {outcome['error']}")
+    row = outcome["result"]
+    return {
+        "sweep_point_wall_s": outcome["wall_s"],
+        "sweep_point_cpu_s": cpu,
+        "target_sweep_point_wall_s": TARGET_SWEEP_POINT_S,
+        "sweep_point_modes": options.modes,
+        "sweep_point_contact_loss_force_n": [row.get(f"mode{m}_contact_loss_force_n") for m in range(1, options.modes + 1)],
+        "sweep_point_load_average_1min": load,
+    }
 
 
 def measure(size: Size | bool = "full") -> dict[str, Any]:
@@ -91,7 +132,9 @@ def measure(size: Size | bool = "full") -> dict[str, Any]:
     if size == "tiny":
         argv += ["--params", "TINY.toml"]
     worst = max(b["wall_s"] for b in branches)
+    point = measure_sweep_point(size)
     return {
+        **point,
         "branches": branches,
         "backbones": backbones,
         "max_branch_wall_s": worst,

@@ -21,7 +21,8 @@ resident set of the benchmark process and of any process it waited for):
   (``benchmarks/reduced_screw.py``).
 * ``hbm``: the harmonic balance (``benchmarks/hbm.py``): every branch of the default run
   (target <= 5 s each), the whole default ``prsa hbm`` (target <= 30 s) and its ratio to
-  ``frf_default`` of the same invocation (target >= 10);
+  ``frf_default`` of the same invocation (target >= 10), and one point of the ``hbm``
+  sweep job on one core (``sweep_point_wall_s``, target <= 3 s);
 * ``sweep``: 40 ``modes`` points serially and on a 2-worker Dask ``LocalCluster``
   (``benchmarks/sweep.py``; target: parallel efficiency >= 0.8), and the
   scheduler's per-task overhead.
@@ -207,6 +208,11 @@ def _print(name: str, r: dict[str, Any]) -> None:
         print(f"  slowest branch {r['max_branch_wall_s']:.2f} s (target <= {r['target_branch_wall_s']:g} s: "
               f"{ok(r['max_branch_wall_s'] <= r['target_branch_wall_s'])}); {r['cli_command']}: {r['cli_run_wall_s']:.1f} s "
               f"(target <= {r['target_run_wall_s']:g} s: {ok(r['cli_run_wall_s'] <= r['target_run_wall_s'])})")
+        if "sweep_point_wall_s" in r:
+            print(f"  one point of the hbm sweep job ({r['sweep_point_modes']} mode(s), one core): "
+                  f"{r['sweep_point_wall_s']:.2f} s wall, {r['sweep_point_cpu_s']:.2f} s CPU (target <= "
+                  f"{r['target_sweep_point_wall_s']:g} s: {ok(r['sweep_point_wall_s'] <= r['target_sweep_point_wall_s'])}; "
+                  f"load {r['sweep_point_load_average_1min']:.1f})")
         if r.get("ratio_to_frf_default") is not None:
             print(f"  default prsa frf / default prsa hbm = {r['ratio_to_frf_default']:.1f} (same run; target >= "
                   f"{r['target_ratio_to_frf_default']:g}: {ok(r['ratio_to_frf_default'] >= r['target_ratio_to_frf_default'])})")

@@ -26,6 +26,26 @@ projects it on a :mod:`mbs_models.reduction` basis (the preloaded system's lowes
 modes plus static correction modes for the force and the sensor), ``q = T eta``:
 the harmonic balance solves the reduced system, and the reduced Exudyn screw uses
 the same building block.
+
+**Degenerate pairs are kept whole.**  The axisymmetric screw has pairs of equal
+frequencies (the x and y versions of every lateral and bending mode, e.g. the 5343 Hz
+pair of the default design's 10-mode basis).  A basis cut between the two modes of a
+pair keeps one direction and not the other, so x and y motions are represented
+unequally.  :func:`reduce_contact_system` therefore *adds the partner(s)*: while the next mode's frequency lies within
+``PAIR_TOLERANCE`` (relative) of the last kept one, it is kept too.  Adding rather than
+dropping keeps every mode the caller asked for (the basis only grows, by at most the
+multiplicity of the cut cluster), so a convergence study in the number of modes stays
+monotonic in its content.  ``ReducedContactSystem.requested_modes`` is the number asked
+for, ``reduction.normal_modes`` the number kept.  (Measured on the default 300 N axial
+branch, ``benchmarks/hbm_stability_convergence.py``: keeping the 5343 Hz partner moves
+the Neimark-Sacker end by 0.01 Hz and the stable peak by less than 0.01 µm; the pair is
+a 4-node bending mode, far from the critical lateral and 2-node bending motion.)
+
+**Mode labels.**  With the linear model given, every basis column (a mode of the
+reduced tangent system) is named by the project's labeller (:mod:`mbs_models.labels`
+through :mod:`mbs_models.linear`): ``axial``, ``swing``, ``lateral``, ``bending (k
+nodes)``, ... (``ReducedContactSystem.mode_labels``; the harmonic balance names the
+critical motion of a bifurcation with them).
 """
 
 from __future__ import annotations
@@ -58,6 +78,15 @@ class ReducedContactSystem:
 
     system: ContactSystem
     reduction: Reduction
+    requested_modes: int = 0
+    mode_labels: tuple[str, ...] = ()
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...] | None:
+        """``"<label> <frequency> Hz"`` of every reduced coordinate (None without labels)."""
+        if not self.mode_labels:
+            return None
+        return tuple(f"{label} {f:.1f} Hz" for label, f in zip(self.mode_labels, self.reduction.frequencies_hz))
 
     def expand(self, eta: np.ndarray) -> np.ndarray:
         """Free DOF of the linear model from reduced coordinates (R,) or (R, k)."""
@@ -134,15 +163,60 @@ def receptance(system: ContactSystem, frequency_hz: np.ndarray) -> np.ndarray:
     return out
 
 
-def reduce_contact_system(system: ContactSystem, modes: int, static_corrections: bool = True) -> ReducedContactSystem:
+#: Two modes whose frequencies differ by less than this (relative) are one degenerate
+#: cluster, kept whole by :func:`reduce_contact_system` (the default design's pairs are
+#: equal to 1e-12; a mistuned pair splits by more than 1e-4 and is two modes).
+PAIR_TOLERANCE = 1e-6
+
+
+def whole_cluster_count(frequencies_hz: np.ndarray, modes: int, tolerance: float = PAIR_TOLERANCE) -> int:
+    """``modes`` raised until the cut does not split a cluster of (near-)equal frequencies.
+
+    ``frequencies_hz`` ascending (at least ``modes``; a cut at its end is left as it is).
+    """
+    f = np.asarray(frequencies_hz, dtype=float)
+    while modes < f.size and abs(f[modes] - f[modes - 1]) <= tolerance * max(abs(f[modes - 1]), 1e-300):
+        modes += 1
+    return modes
+
+
+def reduce_contact_system(system: ContactSystem, modes: int, static_corrections: bool = True,
+                          model: LinearModel | None = None) -> ReducedContactSystem:
     """Project ``system`` on the lowest ``modes`` modes of its preloaded tangent system
+    (plus the partners of a degenerate pair cut by that number, module docstring)
     plus (``static_corrections``) the static correction modes of the force shape and
-    the sensor row (:func:`mbs_models.reduction.modal_reduction`)."""
+    the sensor row (:func:`mbs_models.reduction.modal_reduction`).  With ``model`` (the
+    linear model ``system`` came from) the basis modes are labelled."""
+    import scipy.linalg
+
     modes = check_integer("modes", modes, 1, system.coordinate_count)
     loads = np.stack([system.excitation_shape, system.output_row], axis=1) if static_corrections else None
     k_t, c_t = tangent_matrices(system)
-    reduction = modal_reduction(system.mass_matrix, k_t, modes, static_loads=loads, damping=c_t)
-    return ReducedContactSystem(project_contact_system(system, reduction.basis), reduction)
+    kept = modes
+    n = system.coordinate_count
+    if modes < n:
+        top = min(n - 1, modes + 16)
+        omega2 = scipy.linalg.eigh(k_t, system.mass_matrix, eigvals_only=True, subset_by_index=[0, top],
+                                   driver="gvx", check_finite=False)
+        kept = whole_cluster_count(np.sqrt(np.maximum(omega2, 0.0)) / (2.0 * np.pi), modes)
+    reduction = modal_reduction(system.mass_matrix, k_t, kept, static_loads=loads, damping=c_t)
+    labels = reduced_mode_labels(model, reduction) if model is not None else ()
+    return ReducedContactSystem(project_contact_system(system, reduction.basis), reduction, modes, labels)
+
+
+def reduced_mode_labels(model: LinearModel, reduction: Reduction) -> tuple[str, ...]:
+    """The label of every basis column of a reduction of ``model``'s free DOF
+    (:func:`mbs_models.linear.solve_modes`' labeller on the expanded shapes)."""
+    from .labels import rigid_body_limit_hz
+    from .linear import _energy_fractions, _label
+
+    m_red, k_red = model.reduced()
+    limit_hz = rigid_body_limit_hz(np.diag(k_red), np.diag(m_red))
+    shapes = np.zeros((model.layout.total, reduction.size))
+    shapes[model.free] = reduction.basis
+    energy = _energy_fractions(model, shapes)
+    return tuple(_label(model, shapes[:, i], float(reduction.frequencies_hz[i]), {k: v[i] for k, v in energy.items()},
+                        limit_hz) for i in range(reduction.size))
 
 
 def project_contact_system(system: ContactSystem, basis: np.ndarray) -> ContactSystem:

@@ -14,6 +14,7 @@ from typing import Any
 from comparisons.cli.arguments import (
     _PRESET_HELP,
     UsageError,
+    _add_allow_long,
     _add_common,
     _add_damping,
     _add_physics,
@@ -31,6 +32,7 @@ from comparisons.cli.arguments import (
     _physics_design,
     _physics_options_text,
     _preset_name,
+    _range_n,
     _solver_step,
 )
 from comparisons.runtime.errors import (
@@ -87,8 +89,16 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
     # solver's resolution) are checked before anything is solved; no FFT-bin limit
     plans, _ = _solver_step("planning the run", lambda: plan_run(design, spec.frf_spec()))
     check_plans(plans, replace(spec.frf_spec(), method="stepped"), time_domain=False)
+    _check_band_range(plans, args)
     _check_bands_hold_the_changed_modes(design, spec, plans, changes, args)
+    track = _track_spec(args, spec)
+    if track is not None:
+        _check_track(design, spec, track, plans)
+    _check_cost(design, spec, options, plans, track, args)
     _geometry_notes(design, args)
+    if track is not None:
+        _run_track(design, spec, track, out, args)
+        return
     progress = None if args.json else (lambda label: print(f"prsa hbm: {label}", file=sys.stderr, flush=True))
     result = _solver_step("the harmonic balance", lambda: run_hbm(design, spec, progress=progress))
     if out is not None:
@@ -118,6 +128,100 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
             f"{first.amplitude_n:g} N: {first.branch.message}{more}; the points computed are "
             f"{'in ' + str(args.out) if out is not None else 'printed above'}"
         )
+
+
+def _track_spec(args: argparse.Namespace, spec: Any) -> Any:
+    """The :class:`comparisons.hbm.track.TrackSpec` of ``--track`` (None without it); ``--over``,
+    ``--range`` and ``--points`` need ``--track``."""
+    from comparisons.hbm.track import TrackSpec
+
+    if args.track is None:
+        given = [o for o, v in (("--over", args.over), ("--range", args.range), ("--points", args.points)) if v is not None]
+        if given:
+            raise UsageError(f"{', '.join(given)} needs --track folds|neimark-sacker")
+        return None
+    over = args.over or "amplitude"
+    if args.points is not None and args.track != "neimark-sacker":
+        raise UsageError("--points sets the branches of --track neimark-sacker; --track folds follows the fold itself")
+    if over == "amplitude" and args.amplitudes is not None:
+        raise UsageError("--track ... --over amplitude varies the force itself: give its range with --range LOW:HIGH, "
+                         "not --amplitudes")
+    if over == "preload" and args.amplitudes is not None and len(args.amplitudes) != 1:
+        raise UsageError(f"--track ... --over preload needs one force: --amplitudes with one value, got "
+                         f"{len(args.amplitudes)}")
+    return TrackSpec(kind=args.track, over=over, range_n=args.range,
+                     points=args.points if args.points is not None else TrackSpec().points)
+
+
+def _check_track(design: Any, spec: Any, track: Any, plans: Any) -> None:
+    from comparisons.hbm.track import check_track_ranges
+
+    try:
+        _solver_step("checking the range", lambda: check_track_ranges(design, spec, track, plans))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def _check_band_range(plans: Any, args: argparse.Namespace) -> None:
+    """``--band`` within ``[f / BAND_RATIO_LIMIT, BAND_RATIO_LIMIT f]`` of every analysed mode
+    (comparisons/hbm/cost.py): finite and ordered is checked when parsed, the mode inside
+    and the half-power widths by :func:`comparisons.frf.spec.check_plans`."""
+    from comparisons.hbm.cost import BAND_RATIO_LIMIT
+
+    if args.band is None:
+        return
+    low, high = args.band
+    for plan in plans:
+        f = plan.linear_hz
+        if low < f / BAND_RATIO_LIMIT or high > BAND_RATIO_LIMIT * f:
+            raise UsageError(
+                f"--band {low:g}:{high:g} is out of range for mode {plan.mode} ({plan.label}, {f:.4g} Hz); allowed "
+                f"{f / BAND_RATIO_LIMIT:.4g} <= LOW < HIGH <= {BAND_RATIO_LIMIT * f:.4g} Hz (within a factor "
+                f"{BAND_RATIO_LIMIT:g} of the mode)"
+            )
+
+
+def _check_cost(design: Any, spec: Any, options: Any, plans: Any, track: Any, args: argparse.Namespace) -> None:
+    """The run's estimated cost (comparisons/hbm/cost.py) against the limit of ``prsa frf``
+    (exit 2 naming ``--allow-long``)."""
+    from comparisons.frf.cost import check_cost
+    from comparisons.hbm.cost import HBMSize, default_time_samples, hbm_run_cost, track_cost
+    from mbs_models.validation import contact_count
+
+    contacts = _solver_step("estimating the cost", lambda: contact_count(design, options))
+    time_samples = spec.time_samples or default_time_samples(spec.harmonics)
+    size = HBMSize(spec.reduction + 3, int(contacts), spec.harmonics, time_samples)
+    sizes = [size for _ in plans]
+    if track is None:
+        cost = hbm_run_cost(sizes, [len(p.amplitudes_n) for p in plans], spec.backbones, spec.workers)
+        hint = "lower --harmonics or --reduction, or give fewer --amplitudes or --modes 1"
+    else:
+        cost = track_cost(sizes, track.kind, track.points + 6)
+        hint = "lower --harmonics or --reduction, or give --modes 1" + (
+            " or fewer --points" if track.kind == "neimark-sacker" else "")
+    check_cost(cost, args.allow_long, "prsa hbm", hint)
+
+
+def _run_track(design: Any, spec: Any, track: Any, out: Path | None, args: argparse.Namespace) -> None:
+    """``prsa hbm --track``: the tracks, printed, and with ``--out`` track.json and track.png."""
+    from comparisons.hbm.track import plot_tracks, run_track
+    from comparisons.runtime.checkpoints import atomic_write_text, directory_lock
+
+    progress = None if args.json else (lambda label: print(f"prsa hbm: {label}", file=sys.stderr, flush=True))
+    result = _solver_step("the bifurcation track", lambda: run_track(design, spec, track, progress=progress))
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            with directory_lock(out):
+                atomic_write_text(out / "track.json", json.dumps(result.to_dict(), allow_nan=False, indent=1))
+                plot_tracks(result, out / "track.png")
+        except OSError as exc:
+            raise RunFailed(f"writing{' ' + exc.filename if exc.filename else ''} failed: {exc.strerror or exc}") from exc
+    _emit(args, result)
+    failed = [t for t in result.tracks if not t.curve.completed]
+    if failed:
+        raise RunFailed(f"the track of mode {failed[0].mode} ({failed[0].label}) stopped early: {failed[0].curve.message}; "
+                        f"the points computed are {'in ' + str(args.out) if out is not None else 'printed above'}")
 
 
 def _check_bands_hold_the_changed_modes(design: Any, spec: Any, plans: Any, changes: dict[str, Any],
@@ -169,6 +273,19 @@ def _register_hbm(sub: Any) -> None:
                    help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
                    help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
+    p.add_argument("--track", choices=("folds", "neimark-sacker"), default=None,
+                   help="follow the folds (continuation of the fold point) or the Neimark-Sacker points (repeated "
+                        "branches) in a second parameter, with the cusp or onset; writes track.json and track.png "
+                        "with --out (docs/harmonic_balance.md)")
+    p.add_argument("--over", choices=("amplitude", "preload"), default=None,
+                   help="--track parameter: the force amplitude [N] (default) or the total axial preload [N] at the "
+                        "mode's top default force (or the one --amplitudes value)")
+    p.add_argument("--range", type=_range_n, default=None, metavar="LOW:HIGH",
+                   help="--track parameter range [N] (default: amplitude 0.2-1 x the mode's top default force; "
+                        "preload 0.5-1.5 x the design's)")
+    p.add_argument("--points", type=_count("--points", 2, 50), default=None, metavar="N",
+                   help="--track neimark-sacker: branches over the range, 2-50 (default 5), plus the onset's bisection")
+    _add_allow_long(p)
     # the physics options of modes/study/crosscheck and the contact damping: the model the
     # HB solves (the bands and default forces stay the preset's, as in the report's readings)
     _add_physics(p)

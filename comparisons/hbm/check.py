@@ -34,6 +34,10 @@ unstable branch* when its first harmonic moved by more than ``tolerance`` or the
 motion off the response channel grew more than tenfold.  Anything else is a
 disagreement (or *not settled* when a stable start's windows still differ, *undecided*
 when an unstable start's exponent is too small to act within the limit).
+
+Where an unstable start leaves a Neimark–Sacker-unstable branch, the motion it settles on
+(quasi-periodic: its envelope and second frequency) is :mod:`comparisons.hbm.quasiperiodic`,
+which reuses this module's models, initial states, seeds and process pool.
 """
 
 from __future__ import annotations
@@ -439,13 +443,20 @@ def run_check(
 def _map(tasks: list[_Task], workers: int, progress: Callable[[str], None] | None) -> list[Any]:
     """Run the tasks in this process (one worker) or in a pool of processes."""
     label = lambda t: f"time domain f{t.plan.mode} {t.amplitude_n:g} N at {t.frequency_hz:.2f} Hz"  # noqa: E731
+    return _map_function(run_task, tasks, workers, progress, label)
+
+
+def _map_function(function: Callable[[Any], Any], tasks: list[Any], workers: int,
+                  progress: Callable[[str], None] | None, label: Callable[[Any], str]) -> list[Any]:
+    """``function`` over the tasks in this process (one worker) or in a pool of processes,
+    in order (also :mod:`comparisons.hbm.quasiperiodic`)."""
     if workers <= 1 or len(tasks) <= 1:
         out = []
         for task in tasks:
             if progress is not None:
                 progress(label(task))
-            out.append(run_task(task))
+            out.append(function(task))
         return out
     from comparisons.runtime.workers import map_in_processes
 
-    return map_in_processes(run_task, tasks, workers, on_done=None if progress is None else (lambda t: progress(label(t))))
+    return map_in_processes(function, tasks, workers, on_done=None if progress is None else (lambda t: progress(label(t))))

@@ -25,6 +25,11 @@ def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray) -> list[tuple[np
 
 
 _UNSTABLE = (0, (5, 3))
+#: Unstable branch parts: one colour that no other curve of the figure has (the
+#: branches take C0, C1, ... and their sweep envelopes the same; the backbone is black).
+UNSTABLE_COLOUR = "#ff00ff"
+#: Markers of the located bifurcations other than folds (x).
+_BIFURCATION_MARKERS = {"neimark-sacker": "D", "period-doubling": "s", "branch-point": "P"}
 _SWEEP_UP = (0, (1, 1.5))
 _SWEEP_DOWN = (0, (6, 2, 1, 2))
 
@@ -35,27 +40,37 @@ def branch_colours(result: Any) -> dict[tuple[int, float], str]:
 
 
 def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: Any | None = None) -> Path:
-    """Per analysed mode: the HB branches of every amplitude (stable solid, unstable
-    dashed, folds ×, contact-loss onset ▼), the backbone (black), and where given the
-    time-domain steady states of the check (○ started on a stable point, □ started on an
-    unstable one) and the sweep envelopes of a time-domain FRF run (thin and pale: up
-    dotted, down dash-dotted)."""
+    """Per analysed mode: the HB branches of every amplitude (stable solid in the
+    amplitude's colour, unstable dashed in :data:`UNSTABLE_COLOUR`, folds ×,
+    Neimark-Sacker points ◇, period doublings □, branch points +; the frequency
+    intervals where a contact opens on a stable state as bars along the bottom), the
+    backbone (black), and where given the time-domain steady states of the check (○
+    started on a stable point, □ started on an unstable one) and the sweep envelopes of a
+    time-domain FRF run (thin and pale: up dotted, down dash-dotted)."""
     plans = list(result.plans)
     fig, axes = plt.subplots(1, len(plans), figsize=(6.4 * len(plans), 6.0), squeeze=False)
     for col, plan in enumerate(plans):
         ax = axes[0, col]
         colours = branch_colours(result)
-        for hb in result.branches_of(plan.mode):
+        kinds: set[str] = set()
+        any_open = False
+        for k, hb in enumerate(result.branches_of(plan.mode)):
             color = colours[(hb.mode, hb.amplitude_n)]
             f, a = hb.frequency_hz, 1e6 * hb.response_amplitude_m
             for xs, ys, stable in _segments(f, a, hb.branch.stable):
-                ax.plot(xs, ys, ls="-" if stable else _UNSTABLE, color=color, lw=1.6)
+                ax.plot(xs, ys, ls="-" if stable else _UNSTABLE, color=color if stable else UNSTABLE_COLOUR, lw=1.6)
             ax.plot([], [], "-", color=color, label=f"{hb.amplitude_n:g} N")
             for fold in hb.branch.folds:
                 ax.plot(fold.frequency_hz, 1e6 * fold.response_amplitude, "x", color=color, ms=9, mew=2)
-            onset = hb.branch.contact_loss_onset
-            if onset is not None:
-                ax.plot(onset.frequency_hz, 1e6 * onset.response_amplitude, "v", color=color, ms=8, mec="k")
+            for event in hb.branch.bifurcations:
+                if event.type in _BIFURCATION_MARKERS:
+                    kinds.add(event.type)
+                    ax.plot(event.frequency_hz, 1e6 * event.response_amplitude, _BIFURCATION_MARKERS[event.type],
+                            mfc="none", mec=color, ms=8, mew=1.6)
+            for lo, hi in hb.contact_open_intervals_hz:
+                any_open = True
+                ax.plot([lo, hi], [0.03 + 0.025 * k] * 2, "-", color=color, lw=4, solid_capstyle="butt",
+                        transform=ax.get_xaxis_transform())
             if frf_run is not None:
                 for sweep in frf_run.sweeps(plan.mode):
                     if sweep.amplitude_n == hb.amplitude_n and sweep.envelope is not None:
@@ -74,9 +89,12 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
             ax.plot([], [], "o", mfc="none", mec="k", label="Exudyn, started stable")
             if any(not p.started_stable for p in check.points_of(plan.mode)):
                 ax.plot([], [], "s", mfc="none", mec="k", label="Exudyn, started unstable")
-        ax.plot([], [], ls=_UNSTABLE, color="0.4", lw=1.6, label="unstable (Hill)")
+        ax.plot([], [], ls=_UNSTABLE, color=UNSTABLE_COLOUR, lw=1.6, label="unstable (Hill)")
         ax.plot([], [], "x", color="0.4", mew=2, label="fold")
-        ax.plot([], [], "v", color="0.4", mec="k", label="contact loss onset")
+        for kind in sorted(kinds):
+            ax.plot([], [], _BIFURCATION_MARKERS[kind], mfc="none", mec="0.4", mew=1.6, label=kind)
+        if any_open:
+            ax.plot([], [], "-", color="0.4", lw=4, label="contact open (stable states)")
         if frf_run is not None:
             ax.plot([], [], ls=_SWEEP_UP, color="0.4", lw=0.8, label="sweep envelope up")
             ax.plot([], [], ls=_SWEEP_DOWN, color="0.4", lw=0.8, label="sweep envelope down")

@@ -48,6 +48,7 @@ from mbs_models.presets import DEFAULT_PRESET, get_preset
 from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
+from comparisons.hbm.describe import bifurcation_dict, bifurcation_text, contact_text, event_dict
 from comparisons.runtime.workers import spawn_pool, terminate
 from comparisons.output.tables import fixed, number
 
@@ -155,8 +156,16 @@ class HBMBranch:
 
     @property
     def contact_loss_onset_hz(self) -> float | None:
+        """The first point along the continuation path where a contact opens [Hz] (stable
+        or not: not a frequency above which contacts stay open; see
+        :attr:`contact_open_intervals_hz`)."""
         onset = self.branch.contact_loss_onset
         return None if onset is None else onset.frequency_hz
+
+    @property
+    def contact_open_intervals_hz(self) -> list[tuple[float, float]]:
+        """Frequency intervals [Hz] over which a stable state has an open contact."""
+        return [(lo / (2.0 * math.pi), hi / (2.0 * math.pi)) for lo, hi in self.branch.contact_open_intervals_rad_s]
 
     def first_harmonic_frf(self, output_row: np.ndarray) -> np.ndarray:
         """The describing-function FRF along the branch: the first harmonic of the
@@ -195,10 +204,14 @@ class HBMBranch:
                  "contact_open_fraction": float(o)}
                 for f, a, s, o in zip(self.frequency_hz, b.response_amplitude, b.stable, b.open_fraction)
             ],
-            "peak": None if peak is None else {"frequency_hz": peak.frequency_hz, "response_amplitude_um": 1e6 * peak.response_amplitude},
+            "peak": event_dict(peak),
+            "unstable_peak": event_dict(b.unstable_peak),
+            "bifurcations": [bifurcation_dict(e) for e in b.bifurcations],
             "folds": [{"frequency_hz": e.frequency_hz, "response_amplitude_um": 1e6 * e.response_amplitude} for e in b.folds],
             "stability_changes": [{"frequency_hz": e.frequency_hz, "response_amplitude_um": 1e6 * e.response_amplitude,
                                    "detail": e.detail} for e in b.stability_changes],
+            "contact_open_intervals_hz": [list(iv) for iv in self.contact_open_intervals_hz],
+            "contact_loss_onset_along_path_hz": self.contact_loss_onset_hz,
             "contact_loss_onset_hz": self.contact_loss_onset_hz,
             "completed": bool(b.completed),
             "message": b.message,
@@ -286,6 +299,7 @@ class HBMResult:
             "fitted_parameters": get_preset(self.spec.preset).fitted_parameters(),
             "harmonics": self.spec.harmonics,
             "reduction": self.spec.reduction,
+            "normal_modes_kept": {str(k): v for k, v in self.normal_modes_kept.items()},
             "linear_hz": self.linear_hz,
             "branches": [b.to_dict() for b in self.branches],
             "backbones": [b.to_dict() for b in self.backbones],
@@ -299,11 +313,23 @@ class HBMResult:
             "wall_s": self.wall_s,
         }
 
+    @property
+    def normal_modes_kept(self) -> dict[int, int]:
+        """Per analysed mode the normal modes of its reduction: ``spec.reduction``, or more
+        where a degenerate pair was kept whole (:func:`mbs_models.contact_system.reduce_contact_system`)."""
+        return {mode: reduced.reduction.normal_modes for mode, reduced in sorted(self.systems.items())}
+
+    def reduction_text(self) -> str:
+        """E.g. ``10 modes (11 kept: a degenerate pair whole) + 2 static corrections (13 coordinates)``."""
+        kept = sorted(set(self.normal_modes_kept.values()))
+        extra = ("" if not kept or kept == [self.spec.reduction] else
+                 f" ({'/'.join(str(k) for k in kept)} kept: a degenerate pair whole)")
+        return f"{self.spec.reduction} modes{extra} + 2 static corrections ({self.coordinates} coordinates)"
+
     def to_text(self) -> str:
         lines = [
             f"PRSA harmonic balance: preset {self.spec.preset}, H = {self.spec.harmonics}, reduction "
-            f"{self.spec.reduction} modes + 2 static corrections ({self.coordinates} coordinates), {self.contacts} contacts, "
-            f"{self.wall_s:.1f} s",
+            f"{self.reduction_text()}, {self.contacts} contacts, {self.wall_s:.1f} s",
         ]
         if self.spec.model_changes:
             lines.append("  model changes (the bands and default forces are the preset's): " + ", ".join(
@@ -314,16 +340,20 @@ class HBMResult:
                          f"{fixed(plan.low_hz, 1)}–{fixed(plan.high_hz, 1)} Hz")
             for b in self.branches_of(plan.mode):
                 br = b.branch
-                peak = br.peak
+                peak, unstable = br.peak, br.unstable_peak
                 folds = ("folds at " + ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) + " Hz") if br.folds else "no fold"
-                onset = ("no contact loss" if b.contact_loss_onset_hz is None
-                         else f"contact loss from {fixed(b.contact_loss_onset_hz, 1)} Hz")
                 status = "" if br.completed else f"  [stopped at {fixed((br.stop_omega_rad_s or 0) / (2 * math.pi), 1)} Hz: {br.message}]"
+                largest = (f"largest unstable {number(1e6 * unstable.response_amplitude)} µm at "
+                           f"{fixed(unstable.frequency_hz, 2)} Hz" if unstable is not None else "no unstable point")
                 lines.append(
-                    f"    {number(b.amplitude_n):>6} N: peak {fixed(peak.frequency_hz if peak else None, 2)} Hz, "
-                    f"{number(1e6 * peak.response_amplitude if peak else None)} µm; {folds}; "
-                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}; {onset}{status}"
+                    f"    {number(b.amplitude_n):>6} N: peak (stable) {fixed(peak.frequency_hz if peak else None, 2)} Hz, "
+                    f"{number(1e6 * peak.response_amplitude if peak else None)} µm; {largest}; {folds}; "
+                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}{status}"
                 )
+                lines.append(f"            {contact_text(b)}")
+                for e in br.bifurcations:
+                    if e.type != "fold":
+                        lines.append(f"            {bifurcation_text(e)}")
         for bb in self.backbones:
             f = bb.frequency_hz
             lines.append(f"  backbone f{bb.mode} ({bb.label}): {fixed(f[0] if f.size else None, 2)} → "
@@ -381,6 +411,7 @@ class BranchTask:
     band_rad_s: tuple[float, float]
     harmonics: int
     time_samples: int | None
+    coordinate_labels: tuple[str, ...] | None = None
 
     @property
     def title(self) -> str:
@@ -411,7 +442,7 @@ def solve_branch(task: BranchTask) -> HBMBranch:
     t0 = time.perf_counter()
     with threadpoolctl.threadpool_limits(1):
         branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
-                                    time_samples=task.time_samples)
+                                    time_samples=task.time_samples, coordinate_labels=task.coordinate_labels)
     return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0)
 
 
@@ -483,12 +514,12 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
         for plan in plans:
             b, c = sensor_rows(model, plan, frf_spec.force_z_m)
             full = contact_system(model, b, c)
-            reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count))
+            reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count), model=model)
             systems[plan.mode] = reduced
             coordinates, contacts = reduced.system.coordinate_count, full.contact_count
             band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
             branch_tasks += [BranchTask(plan.mode, plan.label, float(a), reduced.system, band, spec.harmonics,
-                                        spec.time_samples) for a in plan.amplitudes_n]
+                                        spec.time_samples, reduced.coordinate_names) for a in plan.amplitudes_n]
         if pool is None:
             branches, backbones = _solve_here(plans, systems, branch_tasks, spec, progress)
         else:

@@ -27,19 +27,61 @@ def _backbone_end(bb: Any) -> str:
     return ("" if bb.completed else "stopped early: ") + bb.message
 
 
+#: How the report names the unstable multipliers of each class (:mod:`mbs_models.steady_state.bifurcations`).
+_CAUSES = {"real": "real μ > 1", "half": "real μ < −1", "complex": "complex pair |μ| > 1"}
+#: Short names of the bifurcation types in the table.
+_SHORT = {"fold": "fold", "branch-point": "BP", "period-doubling": "PD", "neimark-sacker": "NS"}
+
+
 def _unstable_ranges(branch: Any) -> str:
-    """Frequency ranges of the unstable points along the path."""
-    f, stable = branch.frequency_hz, branch.branch.stable
-    ranges, start = [], None
-    for i in range(f.size):
-        if not stable[i] and start is None:
-            start = i
-        if (stable[i] or i == f.size - 1) and start is not None:
-            stop = i if not stable[i] else i - 1
-            lo, hi = float(np.min(f[start : stop + 1])), float(np.max(f[start : stop + 1]))
-            ranges.append(f"{fixed(lo, 1)}–{fixed(hi, 1)}")
+    """The unstable parts along the path, each with its cause: consecutive points with
+    the same classes of unstable multipliers, bounded by the located bifurcations in
+    the segments at their ends (e.g. the middle branch between two folds and a
+    Neimark-Sacker interval on the upper branch are separate entries)."""
+    from mbs_models.steady_state.bifurcations import unstable_counts
+
+    br = branch.branch
+    f, stable = branch.frequency_hz, br.stable
+    if not br.stability_computed or br.floquet_exponents is None:
+        return "not computed"
+    tol = 1e-6
+    causes = [tuple(c for c, n in unstable_counts(br.floquet_exponents[i], float(br.omega_rad_s[i]), tol).items() if n)
+              if not stable[i] else () for i in range(f.size)]
+    events = {}
+    for e in br.bifurcations:
+        events.setdefault(e.segment, []).append(e.frequency_hz)
+    parts, start = [], None
+    for i in range(f.size + 1):
+        same = start is not None and i < f.size and causes[i] == causes[start]
+        if start is not None and not same:
+            ends = list(f[start:i]) + events.get(start - 1, []) + events.get(i - 1, [])
+            cause = ", ".join(_CAUSES[c] for c in causes[start]) or "unstable"
+            parts.append(f"{fixed(min(ends), 1)}–{fixed(max(ends), 1)} ({cause})")
             start = None
-    return ", ".join(ranges) if ranges else "none"
+        if start is None and i < f.size and causes[i]:
+            start = i
+    return "; ".join(parts) if parts else "none"
+
+
+def _bifurcation_list(branch: Any) -> str:
+    """The located bifurcations in path order, e.g. ``fold 750.6, NS 744.3 ↑, fold 716.1, NS 734.7 ↓``
+    (↑ the branch becomes unstable along the path, ↓ stable)."""
+    arrows = {"gains": " ↑", "loses": " ↓"}
+    return ", ".join(f"{_SHORT[e.type]} {fixed(e.frequency_hz, 1)}" + (arrows.get(e.direction, "") if e.type != "fold" else "")
+                     for e in branch.branch.bifurcations) or "none"
+
+
+def _open_intervals(branch: Any) -> str:
+    return ", ".join(f"{fixed(lo, 1)}–{fixed(hi, 1)}" for lo, hi in branch.contact_open_intervals_hz) or "none"
+
+
+def _critical_motions(hbm: Any) -> str:
+    """One sentence per Neimark-Sacker, period-doubling or branch point: its motion and second frequency."""
+    from comparisons.hbm.describe import bifurcation_text
+
+    lines = [f"- f{hb.mode} ({hb.label}) {number(hb.amplitude_n)} N: {bifurcation_text(e)}"
+             for hb in hbm.branches for e in hb.branch.bifurcations if e.type != "fold"]
+    return "\n".join(lines)
 
 
 def _exudyn_model_text(data: Any) -> str:
@@ -51,7 +93,8 @@ def _exudyn_model_text(data: Any) -> str:
 
 
 def sweep_bias_rows(hbm: Any, frf: Any) -> list[list[Any]]:
-    """Envelope peaks of the time-domain sweeps against the HB peak of the same amplitude."""
+    """Envelope peaks of the time-domain sweeps against the HB peak of the same amplitude
+    (the largest *stable* response: what a sweep can follow)."""
     rows = []
     for hb in hbm.branches:
         peak = hb.branch.peak
@@ -81,6 +124,13 @@ def _amplitude_text(hbm: Any, frf: Any) -> str:
     return f"at the forces {per_mode}"
 
 
+def _kept_text(hbm: Any) -> str:
+    kept = sorted(set(getattr(hbm, "normal_modes_kept", {}).values()))
+    if not kept or kept == [hbm.spec.reduction]:
+        return ""
+    return f"; {'/'.join(str(k) for k in kept)} normal modes kept, a degenerate pair whole"
+
+
 def hbm_section(data: Any, files: Any) -> str:
     from comparisons.hbm.plots import branch_rows, plot_check_errors, plot_hbm
 
@@ -95,10 +145,12 @@ def hbm_section(data: Any, files: Any) -> str:
         br = hb.branch
         peak = br.peak
         status = "" if br.completed else f" (stopped at {fixed((br.stop_omega_rad_s or 0) / (2 * np.pi), 1)} Hz: {br.message})"
+        unstable = br.unstable_peak
         rows.append([f"f{hb.mode} ({hb.label})", number(hb.amplitude_n), fixed(peak.frequency_hz if peak else None, 2),
                      number(1e6 * peak.response_amplitude if peak else None),
-                     ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none", _unstable_ranges(hb),
-                     fixed(hb.contact_loss_onset_hz, 1), f"{int(br.omega_rad_s.size)}{status}"])
+                     "none" if unstable is None else f"{number(1e6 * unstable.response_amplitude)} at {fixed(unstable.frequency_hz, 1)}",
+                     _bifurcation_list(hb), _unstable_ranges(hb), _open_intervals(hb),
+                     f"{int(br.omega_rad_s.size)}{status}"])
     backbone_rows = []
     for bb in hbm.backbones:
         f, a = bb.frequency_hz, bb.backbone.response_amplitude
@@ -110,13 +162,18 @@ def hbm_section(data: Any, files: Any) -> str:
         "## Steady-state nonlinear FRFs (harmonic balance)\n\n"
         f"The periodic steady state of the preloaded model (roller form, {hbm.contacts} unilateral Hertz contacts with the "
         f"Exudyn model's law and kinematics), reduced to {hbm.spec.reduction} normal modes plus 2 static corrections "
-        f"({hbm.coordinates} coordinates), by harmonic balance with H = {hbm.spec.harmonics} harmonics and alternating "
+        f"({hbm.coordinates} coordinates{_kept_text(hbm)}), by harmonic balance with H = {hbm.spec.harmonics} harmonics and alternating "
         "frequency–time evaluation of the contact forces, pseudo-arclength continuation through the band, every point's "
         f"stability by Hill's method; the same modes, bands, force points and sensor as the time-domain runs, {_amplitude_text(hbm, frf)}. "
         "Response: the first-harmonic amplitude at the sensor. "
         f"Computed in {hbm.wall_s:.0f} s.\n\n"
-        + markdown_table(["mode", "F [N]", "peak [Hz]", "peak [µm]", "folds [Hz]", "unstable [Hz]", "contact loss from [Hz]",
-                          "points"], rows)
+        + markdown_table(["mode", "F [N]", "stable peak [Hz]", "stable peak [µm]", "largest unstable [µm at Hz]",
+                          "bifurcations [Hz]", "unstable [Hz]", "contact open, stable states [Hz]", "points"], rows)
+        + "\n\nThe peak is the largest *stable* response (a sweep cannot follow an unstable one); bifurcations are "
+        "located on the branch from the Floquet multipliers (NS Neimark–Sacker, PD period doubling, BP branch point; ↑ the "
+        "branch becomes unstable along the path, ↓ stable again); the unstable parts are given with the multipliers that "
+        "make them unstable; contact loss is given as the frequency intervals where a stable state has an open contact."
+        + (("\n\n" + _critical_motions(hbm)) if _critical_motions(hbm) else "")
         + "\n\n**Backbones** (the nonlinear normal modes of the undamped conservative system, extended periodic motion "
         "concept):\n\n"
         + markdown_table(["mode", "linear [Hz]", "last point [Hz]", "at [µm]", "shift", "ended"], backbone_rows)
@@ -125,8 +182,9 @@ def hbm_section(data: Any, files: Any) -> str:
     if bias:
         text += (
             "\n\n**What the sweeps show against the steady state.** The tracking-filter envelope peaks of the time-domain "
-            "sweeps (the rate 2 (ζ f)² of `prsa frf`) against the HB peak at the same force:\n\n"
-            + markdown_table(["mode", "F [N]", "sweep", "HB peak [Hz]", "sweep peak [Hz]", "Δf", "HB [µm]", "sweep [µm]", "ΔA"], bias)
+            "sweeps (the rate 2 (ζ f)² of `prsa frf`) against the HB's largest stable response at the same force:\n\n"
+            + markdown_table(["mode", "F [N]", "sweep", "HB stable peak [Hz]", "sweep peak [Hz]", "Δf", "HB [µm]", "sweep [µm]",
+                              "ΔA"], bias)
         )
     if check is not None:
         files.json("hbm_check.json", "the Exudyn time-domain check of the HB branches", check.to_dict())
@@ -207,19 +265,20 @@ def readings_section(data: Any, files: Any) -> str:
             plan = next(p for p in result.plans if p.mode == hb.mode)
             shift = None if br.peak is None else br.peak.frequency_hz / plan.linear_hz - 1.0
             rows.append([name, f"f{hb.mode} ({hb.label})", number(hb.amplitude_n), percent(shift),
-                         ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none", fixed(hb.contact_loss_onset_hz, 1),
+                         ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none", _open_intervals(hb),
                          number(losses[hb.mode], 3), yes_no(br.completed) + ("" if br.completed else f" ({br.message})")])
             csv_rows.append([name, hb.mode, hb.amplitude_n, shift, [e.frequency_hz for e in br.folds], hb.contact_loss_onset_hz,
-                             losses[hb.mode], br.completed])
+                             [list(iv) for iv in hb.contact_open_intervals_hz], losses[hb.mode], br.completed])
     files.csv("readings.csv", "peak shift and contact loss per compliance reading", ["reading", "mode", "amplitude_n", "peak_shift",
-              "folds_hz", "contact_loss_onset_hz", "contact_loss_force_estimate_n", "completed"], csv_rows)
+              "folds_hz", "contact_loss_onset_along_path_hz", "contact_open_intervals_hz", "contact_loss_force_estimate_n",
+              "completed"], csv_rows)
     return (
         "## Where the compliance lives: the amplitude dependence of each reading\n\n"
         "The calibrated thread compliance (stiffness scale κ) can sit inside the Hertz law (the preset: every contact's "
         "Hertz coefficient scaled so its tangent is κ times Hertz) or be physical Hertz contacts in series with a linear "
         "spring of stiffness κ k_H / (1 − κ) (housing, nut body, rig; `ModelOptions.compliance`). Both give the same linear "
         "model and frequencies; their nonlinearity differs. HB runs of both at the same forces:\n\n"
-        + markdown_table(["reading", "mode", "F [N]", "peak shift", "folds [Hz]", "contact loss from [Hz]",
+        + markdown_table(["reading", "mode", "F [N]", "stable peak shift", "folds [Hz]", "contact open, stable states [Hz]",
                           "linear contact-loss force [N]", "completed"], rows)
         + "\n\nA branch that turns back below the band's lower end is reported as not completed (the bistable region of "
         "that reading reaches below the band)."

@@ -35,6 +35,7 @@ from comparisons.hbm.check import CheckSettings, run_check
 from comparisons.report.actuator_sections import compute_actuator
 from comparisons.report.chain_sections import compute_chain
 from comparisons.report.hbm_sections import reading_runs, run_readings
+from comparisons.report.quasiperiodic_sections import REPORT_QUASIPERIODIC, compute_quasiperiodic
 from comparisons.report.tolerance_sections import compute_tolerance
 from comparisons.studies.modes import ModesReport, modes_report
 from comparisons.frf.runs import FRFRunResult, linear_reference, run_frf
@@ -94,6 +95,7 @@ class ReportData:
     verification: Any | None
     hbm: Any | None = None
     hbm_check: Any | None = None
+    quasiperiodic: Any | None = None
     readings: Any | None = None
     chain: Any | None = None
     tolerance: Any | None = None
@@ -111,11 +113,14 @@ def compute_report(
     progress: bool = False,
     frf_dir: str | Path | None = None,
     check_settings: CheckSettings | None = None,
+    quasiperiodic_settings: Any | None = None,
 ) -> ReportData:
     """Run every part of the report (the progress bar names the running part).
 
     ``check_settings``: the Exudyn time-domain check of the HB branches at the
-    highest amplitude of each mode (None: no check).
+    highest amplitude of each mode (None: no check); ``quasiperiodic_settings``: the
+    quasi-periodic response where those branches are Neimark–Sacker unstable
+    (:mod:`comparisons.report.quasiperiodic_sections`; None: not computed).
     """
     spec = fitted_spec(quick_spec() if quick else report_spec(), design)
     hbm_spec = HBMSpec(preset=spec.preset, lumped_contacts=spec.lumped_contacts)
@@ -151,6 +156,9 @@ def compute_report(
         parts.append(("time-domain check of the HB", lambda: run_check(
             design, results["harmonic balance"], check_settings, amplitudes=lambda plan: [max(plan.amplitudes_n)],
             workers=workers or os.cpu_count() or 1)))
+    if quasiperiodic_settings is not None:
+        parts.append(("quasi-periodic response (time domain)", lambda: compute_quasiperiodic(
+            design, results["harmonic balance"], quasiperiodic_settings, workers)))
     if not quick:
         from comparisons.studies.verify import verify_hertz_oscillator
 
@@ -208,6 +216,7 @@ def compute_report(
         verification=results.get("Hertz-oscillator verification"),
         hbm=results["harmonic balance"],
         hbm_check=results.get("time-domain check of the HB"),
+        quasiperiodic=results.get("quasi-periodic response (time domain)"),
         readings=results.get("compliance readings (HB)"),
         chain=results["stiffness chain"],
         tolerance=results["tolerance study"],
@@ -347,7 +356,8 @@ def write_report_data(
         try:
             started = time.perf_counter()
             data = compute_report(design, quick, workers, progress, frf_dir=staging / "frf_run",
-                                  check_settings=None if quick else REPORT_CHECK)
+                                  check_settings=None if quick else REPORT_CHECK,
+                                  quasiperiodic_settings=None if quick else REPORT_QUASIPERIODIC)
             data.timings_s["total"] = time.perf_counter() - started
             command = "prsa report" + (" --quick" if quick else "")
             render_report(data, staging, command)

@@ -443,6 +443,10 @@ def render(data: Any, out: Path, command: str) -> Path:
         from comparisons.report.hbm_sections import hbm_section
 
         sections.append(hbm_section(data, files))
+    if getattr(data, "quasiperiodic", None) is not None:
+        from comparisons.report.quasiperiodic_sections import quasiperiodic_section
+
+        sections.append(quasiperiodic_section(data, files))
     sections.append(frf_section(data, files))
     if data.readings is not None:
         from comparisons.report.hbm_sections import readings_section

@@ -45,6 +45,9 @@ def quantity_label(column: str) -> str:
     """Axis or colour-bar label of a result column."""
     if column in _LABELS:
         return _LABELS[column]
+    for suffix, text in (("_contact_loss_force_n", "contact-loss force at resonance [N]"), ("_peak_hz", "peak frequency [Hz]")):
+        if column.startswith("mode") and column.endswith(suffix):  # the hbm job's maps
+            return f"{column.split('_', 1)[0].replace('mode', 'mode ')} {text}"
     if column.endswith("_peak_shift_pct"):
         mode = column.split("_", 1)[0].replace("mode", "mode ")
         return f"{mode} peak shift [%]\n(highest vs smallest force)"

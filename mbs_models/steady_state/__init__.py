@@ -14,16 +14,22 @@ aft                 contact forces on time samples -> Fourier coefficients, anal
 residual            HB residual R(Q, Omega, A) with dR/dQ, dR/dOmega
 newton              damped Newton with a backtracking line search
 continuation        pseudo-arclength continuation, step control, corners, turning points
-stability           Hill's method, Floquet exponents
-branch              Branch result type, located events (folds, stability changes, peak, onset)
+stability           Hill's method, Floquet exponents (each exponent once)
+bifurcations        folds, branch points, period doublings, Neimark-Sacker points located on a branch
+branch              Branch result type, located events (folds, stability changes, stable and unstable
+                    peaks, contact-loss onset, contact-open intervals on stable states)
 frequency_response  solve_periodic, frequency_response
 backbone            nonlinear normal modes by the extended periodic motion concept
+tracking            folds continued in a second parameter (force, preload) and their cusp;
+                    Neimark-Sacker onsets by repeated branches
+resonance           the peak followed in force: the contact-loss force at resonance
 examples            Duffing and Hertz oscillators, a synthetic reduced contact model
 
 See ``docs/harmonic_balance.md``.
 """
 
 from .backbone import Backbone, backbone
+from .bifurcations import BIFURCATION_TYPES, Bifurcation
 from .branch import Branch, BranchEvent
 from .continuation import ContinuationOptions
 from .fourier import FourierBasis, default_time_samples, first_harmonic_amplitude
@@ -35,7 +41,9 @@ from .stability import FloquetResult, floquet_exponents, hill_matrices
 from .system import ContactSystem, Linearisation, linear_modes, linearise, static_equilibrium
 
 __all__ = [
+    "BIFURCATION_TYPES",
     "Backbone",
+    "Bifurcation",
     "Branch",
     "BranchEvent",
     "ContactLaw",

@@ -28,7 +28,17 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .branch import Branch, BranchEvent, closed_samples_min, contact_loss_onset, locate_peak, locate_sign_changes
+from .bifurcations import BranchProbe, folds_only, locate_bifurcations
+from .branch import (
+    Branch,
+    BranchEvent,
+    closed_samples_min,
+    contact_loss_onset,
+    contact_open_intervals,
+    locate_peak,
+    locate_sign_changes,
+    stable_peak,
+)
 from .continuation import (
     ContinuationOptions,
     ExtendedFunction,
@@ -40,7 +50,7 @@ from .continuation import (
 from .fourier import FourierBasis, first_harmonic_amplitude
 from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
 from .residual import HBEvaluation, hb_residual
-from .stability import Sorting, floquet_exponents
+from .stability import Sorting, critical_eigenvector, floquet_exponents
 from .system import ContactSystem, Linearisation, linear_modes, linear_response, linearise
 from .validation import check_band, check_number
 
@@ -236,7 +246,8 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
                        harmonics: int = 5, time_samples: int | None = None, *, direction: Direction = "up",
                        options: ContinuationOptions = ContinuationOptions(), stability: bool = True,
                        sorting: Sorting = "imaginary", stability_tolerance: float = 1e-6,
-                       crossing_correction: bool = True, displacement_scale: float | None = None) -> Branch:
+                       crossing_correction: bool = True, displacement_scale: float | None = None,
+                       coordinate_labels: tuple[str, ...] | None = None) -> Branch:
     """Frequency-response branch over ``band_rad_s`` by pseudo-arclength continuation in Omega.
 
     Parameters
@@ -263,6 +274,9 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
         Exact quadrature of force jumps between samples (:mod:`.aft`).
     displacement_scale : float, optional
         q_ref [m] of the scaling (module docstring).
+    coordinate_labels : tuple of str, optional
+        A name for every coordinate (e.g. the reduced basis' mode labels), used for the
+        bifurcations' critical motion (:mod:`.bifurcations`).
 
     Returns
     -------
@@ -279,6 +293,8 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
     check_number("stability_tolerance", stability_tolerance, 0.0, 1.0, low_open=False)
     basis = FourierBasis.build(harmonics, time_samples)
     r = system.coordinate_count
+    if coordinate_labels is not None and len(coordinate_labels) != r:
+        raise ValueError(f"coordinate_labels has {len(coordinate_labels)} names; allowed {r} (one per coordinate)")
     lin = linearise(system)
     if displacement_scale is None:
         q_ref = displacement_reference_m(system, lin, (low, high), amplitude)
@@ -303,13 +319,49 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
         return _empty_branch(path.message, omega_start, amplitude, (low, high), basis, direction, r, stability)
     return _branch_from_path(system, basis, path.points, path.completed, path.message, fun, scales, amplitude,
                              (low, high), direction, options, stability, sorting, stability_tolerance,
-                             crossing_correction)
+                             crossing_correction, coordinate_labels)
+
+
+def _probe(system: ContactSystem, basis: FourierBasis, fun: ExtendedFunction, scales: _Scales, amplitude: float,
+           options: ContinuationOptions, sorting: Sorting, stability_tolerance: float,
+           crossing_correction: bool) -> BranchProbe:
+    """Evaluations on the path for :func:`.bifurcations.locate_bifurcations`."""
+    r = system.coordinate_count
+
+    def unscaled(z: FloatArray) -> tuple[FloatArray, float]:
+        return z[:-1] * scales.displacement, float(z[-1]) * scales.omega
+
+    last: dict[bytes, tuple[HBEvaluation, float, NDArray[np.complex128]]] = {}  # the latest z only
+
+    def evaluation(z: FloatArray) -> tuple[HBEvaluation, float, NDArray[np.complex128]]:
+        key = np.asarray(z, dtype=float).tobytes()
+        if key not in last:
+            q, w = unscaled(z)
+            ev = hb_residual(system, basis, q, w, amplitude, jacobian=True, crossing_correction=crossing_correction)
+            lam = floquet_exponents(system, basis, ev, w, sorting=sorting, tolerance=stability_tolerance).exponents
+            last.clear()
+            last[key] = (ev, w, lam)
+        return last[key]
+
+    def exponents(z: FloatArray) -> NDArray[np.complex128]:
+        return evaluation(z)[2]
+
+    def eigenvector(z: FloatArray, exponent: complex) -> NDArray[np.complex128]:
+        ev, w, _ = evaluation(z)
+        return critical_eigenvector(system, basis, ev, w, exponent)
+
+    def response(z: FloatArray) -> float:
+        q, _ = unscaled(z)
+        return first_harmonic_amplitude(q.reshape(basis.size, r), system.output_row)
+
+    return BranchProbe(fun, options.newton, lambda z: unscaled(z)[1], response, exponents, eigenvector)
 
 
 def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[PathPoint, ...], completed: bool,
                       message: str, fun: ExtendedFunction, scales: _Scales, amplitude: float,
                       band: tuple[float, float], direction: str, options: ContinuationOptions, stability: bool,
-                      sorting: Sorting, stability_tolerance: float, crossing_correction: bool) -> Branch:
+                      sorting: Sorting, stability_tolerance: float, crossing_correction: bool,
+                      coordinate_labels: tuple[str, ...] | None = None) -> Branch:
     r = system.coordinate_count
     n = len(points)
     omega = np.array([p.z[-1] * scales.omega for p in points])
@@ -342,6 +394,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
     arclength = np.array([p.arclength for p in points])
 
     folds = []
+    fold_points: list[FloatArray | None] = []
     for i in range(n - 1):
         g0, g1 = points[i].tangent[-1], points[i + 1].tangent[-1]
         if g0 * g1 >= 0.0:
@@ -353,7 +406,9 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
             folds.append(BranchEvent("fold", float(z[-1] * scales.omega),
                                      first_harmonic_amplitude(q.reshape(basis.size, r), system.output_row), s, i,
                                      "located on the branch"))
+            fold_points.append(z)
         else:
+            fold_points.append(None)
             w = g0 / (g0 - g1)
             folds.append(BranchEvent("fold", float(omega[i] + w * (omega[i + 1] - omega[i])),
                                      float(response[i] + w * (response[i + 1] - response[i])),
@@ -363,7 +418,22 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         assert exponents is not None
         changes = _stability_changes(arclength, omega, response, max_real - stability_tolerance * omega, exponents,
                                      tuple(folds))
-    peak = _refined_peak(system, basis, points, fun, scales, omega, response, arclength, options)
+    located_peak = _refined_peak(system, basis, points, fun, scales, omega, response, arclength, options)
+    if stability:
+        assert exponents is not None
+        probe = _probe(system, basis, fun, scales, amplitude, options, sorting, stability_tolerance,
+                       crossing_correction)
+        bifurcations = locate_bifurcations(points, exponents, omega, response, stability_tolerance,
+                                           list(zip(folds, fold_points)), probe, coordinate_labels,
+                                           refine=options.refine_folds)
+        peak = stable_peak(arclength, omega, response, stable, located_peak, bifurcations)
+        unstable_peak = stable_peak(arclength, omega, response, stable, located_peak, bifurcations,
+                                    want_stable=False)
+        intervals = contact_open_intervals(arclength, omega, min_approach, stable, bifurcations)
+    else:
+        bifurcations = folds_only(folds)
+        peak, unstable_peak = located_peak, None
+        intervals = contact_open_intervals(arclength, omega, min_approach, np.ones(n, dtype=bool))
     return Branch(
         omega_rad_s=omega,
         coefficients=coefficients,
@@ -391,6 +461,9 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         time_samples=basis.time_samples,
         direction=direction,
         stability_computed=stability,
+        bifurcations=bifurcations,
+        unstable_peak=unstable_peak,
+        contact_open_intervals_rad_s=intervals,
     )
 
 

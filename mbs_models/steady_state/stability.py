@@ -16,16 +16,28 @@ N = R (2H + 1)).
 
 Of its 2N eigenvalues only 2R approximate Floquet exponents; the others are copies
 shifted by ``i k Omega`` (exponents are defined modulo ``i Omega``) or artefacts of the
-truncation.  Two sorting criteria:
+truncation.  Two ranking criteria:
 
-* ``"imaginary"`` (default; Lazarus & Thomas 2010, C. R. Mecanique 338:510): the 2R
-  eigenvalues with the smallest ``|Im lambda|``.  Cheap (eigenvalues only).  An
-  exponent with ``|Im| > Omega / 2`` is returned as its representative shifted into
-  ``[-Omega/2, Omega/2]``, which has the same real part.
-* ``"symmetry"`` (Lazarus & Thomas 2010, eigenvector criterion): the 2R eigenvalues
-  whose eigenvectors' complex-exponential spectra ``c_k`` are most centred, i.e. with
-  the smallest ``|sum k |c_k|^2 / sum |c_k|^2|``.  Needs eigenvectors (slower); gives
-  the unshifted exponents.
+* ``"imaginary"`` (default; Lazarus & Thomas 2010, C. R. Mecanique 338:510): the
+  eigenvalues with the smallest ``|Im lambda|`` first.  Cheap (eigenvalues only).
+* ``"symmetry"`` (Lazarus & Thomas 2010, eigenvector criterion): the eigenvalues
+  whose eigenvectors' complex-exponential spectra ``c_k`` are most centred first, i.e.
+  with the smallest ``|sum k |c_k|^2 / sum |c_k|^2|``.  Needs eigenvectors (slower).
+
+**Each exponent once** (:func:`select_once`).  Taking simply the first 2R of either
+ranking can return two shifted copies of one exponent (``lambda`` and ``lambda +- i
+Omega``) and drop another exponent: a mode above about ``(H + 1/2) Omega`` has no copy
+inside the strip (its copies are ``i omega_j - i k Omega`` with ``|k| <= H``), so the 2R
+smallest ``|Im|`` hold the low exponents' first shifted copies instead (on the default
+PRSA branch, 8 of the 26 selected exponents were such copies at every point).  The ranked eigenvalues are
+therefore accepted one by one, and a candidate is rejected when its value folded
+into the strip ``-Omega/2 < Im <= Omega/2`` equals (within ``1e-4 Omega``) the folded
+value of an accepted one while their imaginary parts differ by more than ``Omega /
+2``: it is a shifted copy.  A genuinely repeated exponent (the x/y pairs of an
+axisymmetric screw) has copies at the same unfolded value and is kept twice.  With
+``"imaginary"`` the returned exponents are the folded representatives (``|Im| <=
+Omega / 2``; the real part, and so the multiplier, is that of every copy); with
+``"symmetry"`` the unshifted ones (the most centred copy).
 
 The solution is asymptotically stable iff all selected exponents have ``Re lambda <
 tolerance``; the default tolerance ``1e-6 Omega`` keeps marginal (undamped, Re = 0)
@@ -124,6 +136,73 @@ def spectrum_centroid(vectors: ComplexArray, basis: FourierBasis, coordinates: i
     return (orders * (plus - minus)).sum(axis=0) / np.where(total > 0.0, total, 1.0)
 
 
+#: Two eigenvalues whose folded values differ by less than this times Omega are copies
+#: of one exponent when their imaginary parts differ by more than Omega / 2 (:func:`select_once`).
+COPY_TOLERANCE = 1e-4
+
+
+def fold_into_strip(values: ComplexArray, omega_rad_s: float) -> ComplexArray:
+    """``lambda - i k Omega`` with the integer k that puts ``Im`` into ``(-Omega/2, Omega/2]``."""
+    values = np.asarray(values, dtype=complex)
+    shift = np.ceil(values.imag / omega_rad_s - 0.5)
+    return values - 1j * omega_rad_s * shift
+
+
+def select_once(eigenvalues: ComplexArray, order: NDArray[np.int64], count: int, omega_rad_s: float,
+                tolerance: float = COPY_TOLERANCE) -> NDArray[np.int64]:
+    """Indices of ``count`` eigenvalues, taken in ``order``, with no two shifted copies of one exponent.
+
+    A candidate is skipped when its folded value (:func:`fold_into_strip`) lies within
+    ``tolerance Omega`` (modulo ``i Omega``) of an accepted one's while their imaginary
+    parts differ by more than ``Omega / 2`` (module docstring).  If fewer than ``count``
+    survive (a degenerate spectrum), the skipped ones fill up in order.
+    """
+    folded = fold_into_strip(eigenvalues, omega_rad_s)
+    accepted: list[int] = []
+    skipped: list[int] = []
+    for k in order:
+        if len(accepted) == count:
+            break
+        k = int(k)
+        if accepted:
+            a = np.asarray(accepted)
+            d = folded[a] - folded[k]
+            d = d - 1j * omega_rad_s * np.round(d.imag / omega_rad_s)
+            copy = (np.abs(d) < tolerance * omega_rad_s) & (np.abs(eigenvalues[a].imag - eigenvalues[k].imag)
+                                                          > 0.5 * omega_rad_s)
+            if np.any(copy):
+                skipped.append(k)
+                continue
+        accepted.append(k)
+    accepted += skipped[: count - len(accepted)]
+    return np.asarray(accepted, dtype=np.int64)
+
+
+def critical_eigenvector(system: ContactSystem, basis: FourierBasis, evaluation: HBEvaluation, omega_rad_s: float,
+                         exponent: complex, include_damping: bool = True) -> ComplexArray:
+    """Hill eigenvector of the Floquet exponent ``exponent`` [1/s]: its Fourier coefficients (2H + 1, R).
+
+    Of the eigenvalues that are copies of ``exponent`` (folded values within
+    ``COPY_TOLERANCE Omega``) the one with the most centred spectrum
+    (:func:`spectrum_centroid`) is taken; its displacement part is returned,
+    normalised to unit norm.
+    """
+    delta0, delta1, _ = hill_matrices(system, basis, evaluation, omega_rad_s, include_damping)
+    r = system.coordinate_count
+    companion = _companion(delta0, delta1, system.mass_matrix, basis.size)
+    eigenvalues, vectors = scipy.linalg.eig(companion, check_finite=False)
+    target = fold_into_strip(np.array([exponent]), omega_rad_s)[0]
+    d = fold_into_strip(eigenvalues, omega_rad_s) - target
+    d = d - 1j * omega_rad_s * np.round(d.imag / omega_rad_s)
+    distance = np.abs(d)
+    candidates = np.flatnonzero(distance <= max(COPY_TOLERANCE * omega_rad_s, 1.0001 * float(distance.min())))
+    position = vectors[: delta0.shape[0]]
+    centroid = spectrum_centroid(position[:, candidates], basis, r)
+    best = int(candidates[int(np.argmin(np.abs(centroid)))])
+    v = position[:, best]
+    return (v / max(float(np.linalg.norm(v)), 1e-300)).reshape(basis.size, r)
+
+
 def floquet_exponents(system: ContactSystem, basis: FourierBasis, evaluation: HBEvaluation, omega_rad_s: float,
                       *, sorting: Sorting = "imaginary", tolerance: float = 1e-6,
                       include_damping: bool = True) -> FloquetResult:
@@ -147,12 +226,13 @@ def floquet_exponents(system: ContactSystem, basis: FourierBasis, evaluation: HB
     if sorting == "imaginary":
         eigenvalues = scipy.linalg.eigvals(companion, check_finite=False)
         order = np.lexsort((-eigenvalues.real, np.abs(eigenvalues.imag)))
-        selected = eigenvalues[order[:count]]
     else:
         eigenvalues, vectors = scipy.linalg.eig(companion, check_finite=False)
         centroid = spectrum_centroid(vectors[: delta0.shape[0]], basis, r)
         order = np.lexsort((np.abs(eigenvalues.imag), np.abs(centroid)))
-        selected = eigenvalues[order[:count]]
+    selected = eigenvalues[select_once(eigenvalues, order, count, omega_rad_s)]
+    if sorting == "imaginary":
+        selected = fold_into_strip(selected, omega_rad_s)
     selected = selected[np.argsort(-selected.real, kind="stable")]
     max_real = float(np.max(selected.real))
     return FloquetResult(selected, max_real, bool(max_real < tolerance * omega_rad_s), float(omega_rad_s))

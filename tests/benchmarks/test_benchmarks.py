@@ -106,7 +106,9 @@ def test_hbm(capsys):
 
     r = hbm.measure(TINY)
     check(r, positive=("max_branch_wall_s", "library_run_wall_s", "cli_run_wall_s", "harmonics", "reduction",
-                       "coordinates", "contacts", "cli_workers", "peak_rss_mb"))
+                       "coordinates", "contacts", "cli_workers", "peak_rss_mb", "sweep_point_wall_s",
+                       "sweep_point_cpu_s"))
+    assert r["sweep_point_contact_loss_force_n"][0] > 0  # the sweep point found its contact-loss force
     assert r["branches"] and r["backbones"]
     for item in r["branches"] + r["backbones"]:
         assert item["completed"] is True and item["points"] > 0 and _number(item["wall_s"]) and item["wall_s"] > 0

@@ -3,7 +3,8 @@
 * the Exudyn cross-check of the full model (one contact per thread, study mesh);
 * the default ``prsa frf`` run's small-amplitude peaks against the Exudyn linearisation;
 * the headline: the harmonic balance against Exudyn time-domain steady states for every
-  mode and default amplitude (comparisons/hbm/check.py).
+  mode and default amplitude (comparisons/hbm/check.py);
+* the quasi-periodic response past the 300 N Neimark–Sacker point (comparisons/hbm/quasiperiodic.py).
 """
 
 from __future__ import annotations
@@ -95,3 +96,36 @@ def test_swing_backbone_ends_naturally():
         # the kept points are the start of the path that closed: the same points, no loop
         assert on.omega_rad_s.size >= b.omega_rad_s.size
         np.testing.assert_array_equal(on.coefficients[: closed + 1], b.coefficients)
+
+
+def test_quasiperiodic_response_past_the_neimark_sacker_point_of_the_default_design():
+    """The default design's 300 N axial branch is Neimark–Sacker unstable on its upper part
+    (716–734 Hz in the HB).  At its three fastest-growing interior points the Exudyn time
+    domain started on the periodic solution leaves it for a stationary quasi-periodic
+    envelope: lateral motion of micrometres where the periodic solution has none, the
+    axial first harmonic below the periodic one; the second frequency of the growth phase
+    within 2 % of the critical multiplier's angle at two or more of them; on the torus the
+    lateral line and its partner sum to 2 f (the combination resonance of the lateral and
+    2-node bending modes, independent of the HB).  Up to 900 periods: at 727 Hz the time
+    domain grows much slower than the HB's 30 /s (0.8 µm lateral RMS after 340 periods)."""
+    from comparisons.hbm.quasiperiodic import QuasiPeriodicSettings, neimark_sacker_points, run_quasiperiodic
+
+    result = run_hbm(PRSADesign(), HBMSpec(backbones=False))
+    axial = [p for p in result.plans if p.channel == "axial"]
+    assert axial
+    (branch,) = [b for b in result.branches_of(axial[0].mode) if b.amplitude_n == max(axial[0].amplitudes_n)]
+    ns = neimark_sacker_points(branch)
+    assert len(ns) >= 3
+    f_ns = branch.frequency_hz[ns]
+    assert 710.0 < f_ns.min() and f_ns.max() < 740.0
+    qp = run_quasiperiodic(PRSADesign(), result, QuasiPeriodicSettings(frequencies=3, max_periods=900),
+                           amplitudes=lambda plan: [max(plan.amplitudes_n)] if plan.channel == "axial" else [], workers=2)
+    assert len(qp.points) == 3
+    for p in qp.points:
+        assert p.completed and p.settled, p.to_dict()
+        e = p.envelope
+        assert e.lateral_rms_m > 1e-6  # micrometres of lateral motion: the periodic solution is left
+        assert e.first_harmonic_max_m < p.hb_amplitude_m
+        assert p.growth is not None and p.measured_growth_rate_per_s > 0.0
+        assert p.lateral_peak_hz + p.partner_peak_hz == pytest.approx(2.0 * p.frequency_hz, rel=5e-3)
+    assert sum(bool(p.second_frequency_agrees) for p in qp.points) >= 2, [p.to_dict() for p in qp.points]

@@ -69,3 +69,28 @@ def test_static_correction_makes_the_static_response_exact(setup):
     corrected = receptance(reduce_contact_system(system, 3).system, np.array([0.0]))[0]
     assert abs(plain / exact - 1) > 1e-6
     assert corrected == pytest.approx(exact, rel=1e-8)
+
+
+def test_a_degenerate_pair_is_kept_whole(setup):
+    """Issue 21: a cut between the two modes of an x/y pair keeps the partner too (the
+    full model's own eigenvalues say where the pairs are), and the basis modes are named
+    by the model's labeller (the same labels as ``solve_modes``)."""
+    from mbs_models.contact_system import whole_cluster_count
+
+    assert whole_cluster_count(np.array([1.0, 2.0, 2.0, 3.0]), 2) == 3
+    assert whole_cluster_count(np.array([1.0, 2.0, 2.0, 2.0, 3.0]), 2) == 4
+    assert whole_cluster_count(np.array([1.0, 2.0, 2.1]), 2) == 2
+    assert whole_cluster_count(np.array([1.0, 2.0]), 2) == 2
+    model, _, _, system = setup
+    modes = solve_modes(model, 20)
+    f = modes.frequencies_hz
+    # modes k-1, k: a pair (above the 5 Hz swing, whose eigenvalues sit near round-off)
+    cut = next(k for k in range(1, 19) if f[k] > 50.0 and abs(f[k] - f[k - 1]) <= 1e-8 * f[k])
+    reduced = reduce_contact_system(system, cut, model=model)  # asks for the first of the pair only
+    assert reduced.requested_modes == cut and reduced.reduction.normal_modes == cut + 1
+    kept = reduced.reduction.frequencies_hz[: cut + 1]
+    assert np.allclose(np.sort(kept), f[: cut + 1], rtol=1e-6, atol=1e-3)
+    # the labels of the kept normal modes are those of the full model's modes
+    labels = reduced.mode_labels[: cut + 1]
+    assert sorted(labels) == sorted(modes.labels[: cut + 1])
+    assert len(reduced.coordinate_names) == reduced.system.coordinate_count

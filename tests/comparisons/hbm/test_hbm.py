@@ -85,6 +85,9 @@ def test_cli_json_and_files(tmp_path, capsys):
     assert {"mode", "label", "amplitude_n", "points", "peak", "folds", "contact_loss_onset_hz"} <= set(branch)
     assert {"frequency_hz", "response_amplitude_um", "stable", "contact_open_fraction"} <= set(branch["points"][0])
     assert {"frequency_hz", "response_amplitude_um"} <= set(branch["peak"]) and branch["contact_loss_onset_hz"] is None
+    # issue 21: the stable peak, the largest unstable one, the bifurcations, contact loss on stable states
+    assert branch["unstable_peak"] is None and branch["bifurcations"] == []
+    assert branch["contact_open_intervals_hz"] == [] and branch["contact_loss_onset_along_path_hz"] is None
     assert [b["amplitude_n"] for b in data["branches"]] == [0.001, 0.002]
     (backbone,) = data["backbones"]
     assert {"mode", "label", "points"} <= set(backbone) and backbone["points"]
@@ -153,7 +156,7 @@ def test_workers_out_of_range_exit_2(capsys):
 def test_text_says_no_fold_and_no_contact_loss(small_amplitude):
     _, result = small_amplitude
     text = result.to_text()
-    assert "no fold" in text and "no contact loss" in text
+    assert "no fold" in text and "no contact opens on a stable state" in text and "no unstable point" in text
     assert "folds at none" not in text and "from none" not in text
 
 
@@ -218,3 +221,77 @@ def test_a_branch_without_points_has_an_empty_frf():
     h = HBMBranch.first_harmonic_frf(full, np.array([1.0, 0.0]))
     # a_1 = q[:, 1, 0], b_1 = q[:, 2, 0]: (a_1 - i b_1) / A
     np.testing.assert_allclose(h, (np.array([2.0, 24.0]) - 1j * np.array([4.0, 26.0])) / 2.0)
+
+
+@pytest.fixture(scope="module")
+def bistable_swing():
+    """The reduced design's f1 at 23 N: two folds, and near them a complex pair of the
+    lateral pair crosses the unit circle twice (about 7 s)."""
+    return run_hbm(REDUCED, HBMSpec(modes=1, amplitudes_n=(23.0,), backbones=False))
+
+
+def test_bifurcations_peaks_and_contact_loss_reach_the_outputs(bistable_swing):
+    """Issue 21 on the PRSA: the JSON lists every bifurcation with the issue's keys, the
+    critical motion named by the basis modes' labels; the peak is the largest stable
+    response and the unstable one is separate; contact loss on stable states is an
+    interval list; the report separates the unstable parts by their cause."""
+    from comparisons.report.hbm_sections import _bifurcation_list, _unstable_ranges
+
+    (hb,) = bistable_swing.branches
+    br = hb.branch
+    data = hb.to_dict()
+    types = [b["type"] for b in data["bifurcations"]]
+    assert types.count("fold") == 2 and len(br.folds) == 2
+    labels = set(bistable_swing.systems[1].mode_labels)
+    for b in data["bifurcations"]:
+        assert {"type", "frequency_hz", "response_amplitude_um", "multipliers", "critical_motion"} <= set(b)
+        assert b["type"] in ("fold", "branch-point", "period-doubling", "neimark-sacker")
+        assert any(b["critical_motion"].startswith(label) for label in labels), b["critical_motion"]
+        if b["located"] != "interpolated" and b["type"] != "fold":
+            assert b["multiplier_modulus"] == pytest.approx([1.0] * len(b["multipliers"]), abs=1e-4)
+    # the stable peak: no stable point above it; the unstable peak: the largest unstable point or boundary
+    stable_max = float(np.max(br.response_amplitude[br.stable]))
+    assert br.peak.response_amplitude >= stable_max - 1e-12
+    assert data["peak"]["response_amplitude_um"] == pytest.approx(1e6 * br.peak.response_amplitude)
+    assert data["unstable_peak"]["response_amplitude_um"] >= 1e6 * float(np.max(br.response_amplitude[~br.stable])) - 1e-6
+    assert data["contact_open_intervals_hz"] and all(lo <= hi for lo, hi in data["contact_open_intervals_hz"])
+    assert data["contact_loss_onset_along_path_hz"] == data["contact_loss_onset_hz"]
+    text = bistable_swing.to_text()
+    assert "peak (stable)" in text and "largest unstable" in text and "contacts open on stable states" in text
+    assert "fold" in _bifurcation_list(hb) and "real μ > 1" in _unstable_ranges(hb)
+
+
+
+@pytest.mark.slow
+def test_default_300_n_axial_branch_bifurcations():
+    """The default design's 300 N axial branch (issue 21): folds at the turning points, a
+    Neimark-Sacker pair gained on the middle branch and lost on the upper branch, towards
+    lateral motion and 2-node bending (the independent shooting check of the issue: a
+    purely lateral eigenvector, lateral + 2-node bending combination resonance, end of the
+    interval at 732.4 Hz in converged bases; here within 0.5 % at the default H = 5); the
+    largest stable response 39-40 um at that end (the issue: 39-40 um near 732-736 Hz)."""
+    from mbs_models.contact_system import contact_system, reduce_contact_system
+    from mbs_models.parameters import PRSADesign
+    from mbs_models.steady_state import frequency_response
+
+    spec = HBMSpec()
+    frf_spec = spec.frf_spec()
+    design = PRSADesign()
+    plans, _ = plan_run(design, frf_spec)
+    plan = next(p for p in plans if p.label == "axial")
+    model = build_linear_model(design, model_options(frf_spec))
+    b, c = sensor_rows(model, plan, frf_spec.force_z_m)
+    reduced = reduce_contact_system(contact_system(model, b, c), spec.reduction, model=model)
+    branch = frequency_response(reduced.system, 300.0, (2 * math.pi * plan.low_hz, 2 * math.pi * plan.high_hz),
+                                spec.harmonics, coordinate_labels=reduced.coordinate_names)
+    kinds = [(e.type, e.direction) for e in branch.bifurcations]
+    assert kinds.count(("fold", "gains")) == 1 and kinds.count(("fold", "loses")) == 1
+    ns = [e for e in branch.bifurcations if e.type == "neimark-sacker"]
+    assert [e.direction for e in ns] == ["gains", "loses"]
+    end = ns[-1]
+    assert end.frequency_hz == pytest.approx(732.4, rel=5e-3)
+    assert "lateral" in end.critical_motion and "bending (2 nodes)" in end.critical_motion
+    assert [abs(m) for m in end.multipliers] == pytest.approx([1.0, 1.0], abs=1e-4)
+    assert 39.0e-6 <= branch.peak.response_amplitude <= 40.0e-6
+    assert branch.peak.frequency_hz == pytest.approx(end.frequency_hz, abs=1e-6)
+    assert branch.unstable_peak.response_amplitude > branch.peak.response_amplitude

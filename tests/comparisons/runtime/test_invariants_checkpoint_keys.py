@@ -19,7 +19,6 @@ model changes.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import shutil
 from dataclasses import fields, replace
@@ -32,7 +31,7 @@ import pytest
 from comparisons.frf import jobs, runs
 from comparisons.frf.results import JobResult, PreloadCheck, SweepResult
 from comparisons.frf.spec import FRFRunSpec, model_options
-from comparisons.runtime.checkpoints import read_checkpoint, write_checkpoint
+from comparisons.runtime.checkpoints import write_checkpoint
 from contact_laws import Material
 from mbs_models.design_files import design_from_dict, design_to_toml
 from mbs_models.options import DampingSpec
