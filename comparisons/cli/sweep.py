@@ -12,6 +12,7 @@ from comparisons.cli.arguments import (
     UsageError,
     _add_common,
     _count,
+    _checkpoint_rejections,
     _emit,
     _input_file,
     _output_dir,
@@ -35,11 +36,13 @@ def _cmd_sweep(args: argparse.Namespace) -> None:
         # as prsa frf: the result so far (--json: the one object, status "interrupted",
         # with the command that resumes), then one line with the same hint, exit 130
         r = exc.result
+        _checkpoint_rejections(args, [f"point {i}: {reason}" for i, reason in r.invalid])
         resume = shlex.join(["prsa", "sweep", str(args.spec), *(["--params", str(args.params)] if args.params else []),
                              "--out", str(out), "--resume"])
         args._json_result = {**r.to_dict(), "resume": resume}
         raise RunInterrupted(f"sweep interrupted: {r.done} done and {r.failed} failed of {r.points} points are saved in {out}; "
                              f"continue with: {resume}") from None
+    _checkpoint_rejections(args, [f"point {i}: {reason}" for i, reason in result.invalid])
     _emit(args, result)
 
 

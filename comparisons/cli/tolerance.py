@@ -20,6 +20,7 @@ from comparisons.cli.arguments import (
     _add_common,
     _count,
     _design,
+    _checkpoint_rejections,
     _emit,
     _geometry_notes,
     _output_dir,
@@ -106,6 +107,7 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         raise UsageError(str(exc)) from None
     except ToleranceInterrupted as exc:
         r = exc.result
+        _checkpoint_rejections(args, [f"sample {i}: {reason}" for i, reason in r.invalid])
         again = [f"--class {spec.tolerance_class.name}", f"--samples {spec.samples}", f"--seed {spec.seed}",
                  f"--job {spec.job}"]
         again += [f"--preset {args.preset}"] if args.preset else []
@@ -115,6 +117,7 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         raise RunInterrupted(f"tolerance study interrupted: {r.done} done and {r.failed} failed of {r.spec.samples} "
                              f"samples are saved in {out}; continue with: prsa tolerance {' '.join(again)} --out {out} "
                              "--resume") from None
+    _checkpoint_rejections(args, [f"sample {i}: {reason}" for i, reason in result.invalid])
     _emit(args, result)
     if result.done == 0:
         first = result.failures()[0]["error"] if result.failures() else "no sample finished"

@@ -255,6 +255,20 @@ def run_readings(design: Any, base: Any, runs: dict[str, Any] | None = None) -> 
     return out
 
 
+def folds_text(frequencies_hz: list[float]) -> str:
+    """Fold frequencies at 0.1 Hz, with more digits where that would show two folds as one
+    (a bistable sliver next to a cusp) and the width of the bistable interval then."""
+    if not frequencies_hz:
+        return "none"
+    digits = 1
+    while digits < 6 and len({round(f, digits) for f in frequencies_hz}) < len(set(frequencies_hz)):
+        digits += 1
+    text = ", ".join(fixed(f, digits) for f in frequencies_hz)
+    if digits > 1 and len(frequencies_hz) == 2:
+        text += f" (bistable over only {abs(frequencies_hz[0] - frequencies_hz[1]):.2g} Hz: next to a cusp)"
+    return text
+
+
 def readings_section(data: Any, files: Any) -> str:
     """Where the compliance lives changes the amplitude dependence: each reading's peak
     shift and contact loss at the same forces (the linear model is the same)."""
@@ -265,7 +279,7 @@ def readings_section(data: Any, files: Any) -> str:
             plan = next(p for p in result.plans if p.mode == hb.mode)
             shift = None if br.peak is None else br.peak.frequency_hz / plan.linear_hz - 1.0
             rows.append([name, f"f{hb.mode} ({hb.label})", number(hb.amplitude_n), percent(shift),
-                         ", ".join(fixed(e.frequency_hz, 1) for e in br.folds) or "none", _open_intervals(hb),
+                         folds_text([e.frequency_hz for e in br.folds]), _open_intervals(hb),
                          number(losses[hb.mode], 3), yes_no(br.completed) + ("" if br.completed else f" ({br.message})")])
             csv_rows.append([name, hb.mode, hb.amplitude_n, shift, [e.frequency_hz for e in br.folds], hb.contact_loss_onset_hz,
                              [list(iv) for iv in hb.contact_open_intervals_hz], losses[hb.mode], br.completed])

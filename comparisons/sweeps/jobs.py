@@ -360,9 +360,15 @@ def _frf_columns(spec: Any) -> tuple[str, ...]:
 def _run_frf(design: PRSADesign, preset: str | None, spec: Any) -> dict[str, Any]:
     """One FRF run (every mode and amplitude) in this process (one worker: no child
     processes, so it also runs inside a daemonic Dask worker)."""
+    from mbs_models.contact_set_check import contact_set_refusal
+
     from comparisons.frf.runs import run_frf
+    from comparisons.frf.spec import model_options
     from comparisons.studies.stiffness import stiffness_summary
 
+    refusal = contact_set_refusal(design, model_options(spec))  # as prsa frf refuses it (lumped:1)
+    if refusal is not None:
+        raise PointFailed(refusal)
     result = run_frf(design, spec, None, progress=False, workers=1)
     if not result.ok:  # a point is done only when every job of its run completed with a result
         problems = result.problems() or ["jobs missing"]

@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from comparisons.runtime.checkpoints import atomic_write_text, directory_lock
+from comparisons.runtime.checkpoints import atomic_write_text
 from comparisons.sweeps.engines import make_engine
 from comparisons.sweeps.jobs import SweepSpecError
-from comparisons.sweeps.run import run_on_engine, table_csv
+from comparisons.sweeps.run import run_on_engine, sweep_directory_lock, table_csv
 from comparisons.sweeps.store import SweepStore
 from comparisons.tolerance.jobs import (
     SampleBatch,
@@ -294,13 +294,14 @@ def run_tolerance(
     chosen = make_engine(engine, scheduler, workers)
     store = SweepStore(out, len(samples))
     manifest = spec.manifest()
-    try:
-        state = store.open(manifest, [s.key for s in samples], resume)
-    except SweepSpecError as exc:  # the store's words are a sweep's
-        text = str(exc).replace("holds a sweep already", "holds a study already").replace(
-            "the spec differs from the sweep in", "the study differs from the one in")
-        raise ToleranceSpecError(exc.key, text, exc.allowed) from None
-    with directory_lock(out):
+    # the lock first, then the directory's state (two --resume runs must not both read it)
+    with sweep_directory_lock(out):
+        try:
+            state = store.open(manifest, [s.key for s in samples], resume)
+        except SweepSpecError as exc:  # the store's words are a sweep's
+            text = str(exc).replace("holds a sweep already", "holds a study already").replace(
+                "the spec differs from the sweep in", "the study differs from the one in")
+            raise ToleranceSpecError(exc.key, text, exc.allowed) from None
         if state.resumed:
             log.info("resuming %s: %d of %d samples done%s%s", out, len(state.reused), len(samples),
                      f", {len(state.retried)} failed sample(s) run again" if state.retried else "",

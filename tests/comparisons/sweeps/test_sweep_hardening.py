@@ -60,6 +60,22 @@ def test_failed_frf_point_is_failed_with_its_reason(capsys, monkeypatch, tmp_pat
     assert json.loads(point.read_text())["status"] == "failed"
 
 
+def test_a_contact_set_that_cannot_hold_the_assembly_fails_its_point(capsys, monkeypatch, tmp_path):
+    """frf.contacts = "lumped:1" leaves the rollers' tilts free (prsa frf refuses it); a
+    sweep point with it failed only deep inside the run, or ran on a singular model: now
+    it is failed at once with the refusal and the smallest count that holds."""
+    monkeypatch.setenv("PRSA_SWEEP_ENGINE", "serial")
+    spec = write(tmp_path, 'job = "frf"\n[frf]\ncontacts = "lumped:1"\namplitudes_n = [1.0]\nmodes = 1\n'
+                           '[sweep]\ncontact_angle_deg = [40]\n')
+    out = tmp_path / "out"
+    code, stdout, err = run(capsys, "sweep", spec, "--out", out, "--json")
+    assert code == 0, err
+    summary = json.loads(stdout)
+    assert (summary["done"], summary["failed"]) == (0, 1)
+    (row,) = read_table(out / "results.csv")
+    assert row["status"] == "failed" and "cannot hold the preloaded assembly" in row["error"] and "lumped:2" in row["error"]
+
+
 # -- workers die with their parent --------------------------------------------------------
 _ENGINE_CHILD = (
     "import sys\n"
@@ -349,3 +365,21 @@ def test_frf_checkpoint_round_trip_is_bit_identical():
     envelope = Envelope(np.linspace(1, 2, 400), amplitudes_m, phase, np.zeros(400), "up")
     stored = envelope.to_dict()
     assert envelope_from_dict(json.loads(json.dumps(stored))).to_dict() == stored
+
+
+def test_a_point_file_that_does_not_verify_is_one_warning_line_on_stderr(capsys, monkeypatch, tmp_path):
+    """A resumed sweep recomputes a point file that does not verify; it says so on stderr
+    (one ``prsa: warning:`` line naming the point), not only in the JSON."""
+    monkeypatch.setenv("PRSA_SWEEP_ENGINE", "serial")
+    spec = _stiffness_spec(tmp_path)
+    out = tmp_path / "out"
+    assert run(capsys, "sweep", spec, "--out", out)[0] == 0
+    first = sorted((out / "points").glob("*.json"))[0]
+    first.write_text("{garbage")
+    code, stdout, err = run(capsys, "sweep", spec, "--out", out, "--resume", "--json")
+    assert code == 0, err
+    data = json.loads(stdout)
+    assert [entry["point"] for entry in data["recomputed_invalid"]] == [0]
+    warnings = [line for line in err.splitlines() if line.startswith("prsa: warning: checkpoint not reused")]
+    assert len(warnings) == 1 and "point 0" in warnings[0]
+    assert any("point 0" in w for w in data["warnings"])

@@ -215,3 +215,33 @@ def test_the_study_keeps_the_designs_own_errors():
     assert sample.design.load_share == "three-body"
     assert spec.to_dict()["design_errors"] == {"nut_lead_error_um": 1.0}
     assert "[errors]" in design_to_toml(replace(sample.design))
+
+
+def test_a_held_lock_refuses_before_the_directory_is_read(tmp_path, monkeypatch):
+    """Two runs into one directory: the second is refused by the lock before it reads the
+    directory's state (it once read the state first and locked after, so two --resume runs
+    could both plan the same samples)."""
+    import subprocess
+    import sys
+
+    from comparisons.runtime.checkpoints import DirectoryLockedError
+    from comparisons.sweeps.store import SweepStore
+
+    out = tmp_path / "held"
+    out.mkdir()
+    opened = []
+    original = SweepStore.open
+    monkeypatch.setattr(SweepStore, "open", lambda self, *a, **k: opened.append(1) or original(self, *a, **k))
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time\n"
+        "from comparisons.runtime.checkpoints import LOCK_NAME, directory_lock\n"
+        f"with directory_lock({str(out)!r}, LOCK_NAME, '--out'):\n"
+        "    print('held', flush=True); time.sleep(60)\n")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        with pytest.raises(DirectoryLockedError):
+            run_tolerance(make_tolerance_spec("G3", 2, 5), out, engine="serial", figures=False, resume=True)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert opened == []
