@@ -3,9 +3,11 @@
 * the wall time of every amplitude branch of the default run (over the default band at
   the default fidelity, with Hill stability at every point) -- target <= 5 s each;
 * the wall time of the whole default ``prsa hbm --json`` through the command line
-  (its default ``--workers``: all cores) -- target <= 30 s;
+  (its default ``--workers``: all cores) -- target <= 10 s on 2 cores (issue 21; it was 30 s);
 * its ratio to the default ``prsa frf`` run measured in the same ``benchmarks/run.py``
-  invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- target >= 10.
+  invocation (``run.py`` fills ``ratio_to_frf_default`` when both ran) -- printed for
+  reference only: the >= 10 target is retired (issue 21: its denominator moved 4.4x when the
+  reduced screw became the FRF default).
 
 * ``sweep_point_wall_s``: one design point of the ``hbm`` job of ``prsa sweep``
   (:mod:`comparisons.sweeps.hbm_job`: both modes at their default forces, Hill stability
@@ -33,7 +35,7 @@ from benchmarks.common import TINY_DESIGN, Size, benchmark_size, peak_rss_mb, si
 
 TARGET_BRANCH_S = 5.0
 TARGET_SWEEP_POINT_S = 3.0
-TARGET_RUN_S = 30.0
+TARGET_RUN_S = 10.0
 TARGET_RATIO = 10.0
 
 
