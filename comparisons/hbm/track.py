@@ -333,4 +333,13 @@ def plot_tracks(result: TrackResult, path: str | Path) -> Path:
         ax.grid(True, alpha=0.3)
         if c.points:
             ax.legend(fontsize=8)
+        else:  # an empty axis says why, not a blank frame with made-up limits
+            what = "fold" if t.kind == "folds" else "Neimark-Sacker point"
+            low, high = c.parameter_range
+            ax.set_xlim(low, high)
+            import textwrap
+
+            why = f"no {what} between {low:.4g} and {high:.4g} N" + (f": {c.message}" if c.message else "")
+            ax.text(0.5, 0.5, textwrap.fill(why, 48), transform=ax.transAxes, ha="center", va="center", fontsize=9)
+            ax.set_yticks([])
     return save_figure(fig, path)

@@ -176,9 +176,12 @@ def _heat_maps(spec: "SweepSpec", rows: Sequence[dict[str, Any]], columns: list[
     bad, flagged = infeasible.reshape(n0, n1), warned.reshape(n0, n1)  # point = i0 * n1 + i1
     fig, axes = plt.subplots(1, len(columns), figsize=(4.8 * len(columns), 4.2 + 0.2 * (infeasible.any() + warned.any())),
                              squeeze=False)
+    marked_unstable = False
     for ax, column in zip(axes[0], columns):
         values = _column(rows, column, spec.point_count).reshape(n0, n1)
         grid = np.where(bad, np.nan, values)  # infeasible designs set no colour
+        unstable = _unstable_contact_loss(rows, column, spec.point_count).reshape(n0, n1)
+        marked_unstable |= bool(np.any(unstable & np.isfinite(grid)))
         image = ax.pcolormesh(np.arange(n1 + 1) - 0.5, np.arange(n0 + 1) - 0.5, np.ma.masked_invalid(grid), cmap="viridis", shading="flat")
         fig.colorbar(image, ax=ax, shrink=0.9).set_label(quantity_label(column), fontsize=8)
         for i, j in zip(*np.nonzero(bad)):
@@ -196,9 +199,26 @@ def _heat_maps(spec: "SweepSpec", rows: Sequence[dict[str, Any]], columns: list[
                         ax.text(j, i, "infeasible", ha="center", va="center", fontsize=6.5, color="C3",
                                 bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
                     elif np.isfinite(grid[i, j]):
-                        ax.text(j, i, f"{grid[i, j]:.4g}" + ("*" if flagged[i, j] else ""), ha="center", va="center",
-                                fontsize=7, color="black" if grid[i, j] > middle else "white")
+                        ax.text(j, i, f"{grid[i, j]:.4g}" + ("*" if flagged[i, j] else "") + (" u" if unstable[i, j] else ""),
+                                ha="center", va="center", fontsize=7, color="black" if grid[i, j] > middle else "white")
         ax.set_title(quantity_label(column), fontsize=9)
     fig.suptitle(_title(spec), fontsize=10)
-    _add_notes(fig, _notes(infeasible, warned, reasons, others, hatched=True))
+    notes = _notes(infeasible, warned, reasons, others, hatched=True)
+    if marked_unstable:
+        notes.append("u: the contact opens first on an unstable peak at that force (Hill); the motion there is not "
+                     "the periodic one the force refers to (docs/sweeps.md, hbm)")
+    _add_notes(fig, notes)
     return fig
+
+
+def _unstable_contact_loss(rows: Sequence[dict[str, Any]], column: str, count: int) -> np.ndarray:
+    """Per point: the ``hbm`` job's contact-loss force of ``column`` was found on an unstable
+    peak (its ``..._contact_loss_stable`` column is false); all False for other columns."""
+    marks = np.zeros(count, dtype=bool)
+    if not column.endswith("_contact_loss_force_n"):
+        return marks
+    companion = column[: -len("_contact_loss_force_n")] + "_contact_loss_stable"
+    for row in rows:
+        if row.get("status") == "done" and row.get(companion) in (False, "False", "false"):
+            marks[row["point"]] = True
+    return marks

@@ -144,3 +144,18 @@ def test_a_sweep_of_the_hbm_job_writes_its_table_and_resumes(tmp_path):
     assert row["status"] == "done" and float(row["mode1_contact_loss_force_n"]) > 0.0
     again = run_sweep(spec, tmp_path / "s", engine="serial", resume=True, figures=False)
     assert again.to_dict()["reused"] == 1 and again.table.read_text() == first.table.read_text()
+
+
+def test_the_map_marks_contact_loss_found_on_an_unstable_peak():
+    """A contact-loss force found on an unstable peak is marked on the map ("u"); other
+    columns and stable or failed points are not."""
+    from comparisons.sweeps.plots import _unstable_contact_loss
+
+    rows = [
+        {"point": 0, "status": "done", "mode2_contact_loss_force_n": 140.2, "mode2_contact_loss_stable": False},
+        {"point": 1, "status": "done", "mode2_contact_loss_force_n": 269.8, "mode2_contact_loss_stable": True},
+        {"point": 2, "status": "failed", "mode2_contact_loss_stable": False},
+        {"point": 3, "status": "done", "mode2_contact_loss_force_n": 100.7, "mode2_contact_loss_stable": "False"},
+    ]
+    assert _unstable_contact_loss(rows, "mode2_contact_loss_force_n", 4).tolist() == [True, False, False, True]
+    assert not _unstable_contact_loss(rows, "mode2_peak_hz", 4).any()
