@@ -60,11 +60,12 @@ def test_harmonic_balance_against_the_time_domain_on_the_default_design():
 
 
 def test_swing_backbone_ends_naturally():
-    """Default design, swing mode: past contact loss the free periodic motions fold back in
-    amplitude, and the discretised path can close on itself into a loop.  Which comes first
-    depends on round-off (the machine's BLAS kernels): either way the backbone ends there as
-    a result (completed, ``ended`` saying why), never as a failure, and keeps no repeated
-    loop.  With the default turn_back_fraction a turned-back path keeps its modal amplitude
+    """Default design, swing mode: past contact loss the free periodic motions may fold back
+    in amplitude, and the discretised path can close on itself into a loop; on the
+    13-coordinate basis (the 5343 Hz pair kept whole) the path reaches 1.25 x the largest
+    forced response first.  Whichever comes first (round-off and the basis decide), the
+    backbone ends there as a result (completed, ``ended`` saying why), never as a failure,
+    and keeps no repeated loop.  With the default turn_back_fraction a turned-back path keeps its modal amplitude
     within 10 % of the largest before its last point; with None the path runs on beyond."""
     import numpy as np
 
@@ -76,7 +77,7 @@ def test_swing_backbone_ends_naturally():
     result = run_hbm(PRSADesign(), HBMSpec(modes=1, workers=2))
     (bb,) = result.backbones
     b = bb.backbone
-    assert b.completed and b.ended["reason"] in ("turned-back", "closed-on-itself"), b.message
+    assert b.completed and b.ended["reason"] in ("reached", "turned-back", "closed-on-itself"), b.message
     assert b.ended["point"] == b.omega_rad_s.size - 1
     assert bb.to_dict()["ended"] == b.ended
     top = max(result.branches, key=lambda br: br.amplitude_n)
@@ -84,7 +85,11 @@ def test_swing_backbone_ends_naturally():
     assert np.array_equal(solve_backbone(task).backbone.coefficients, b.coefficients)
     on = backbone(conservative(result.systems[1].system), task.mode_shape, task.response_amplitude_max_m,
                   harmonics=task.harmonics, turn_back_fraction=None)
-    if b.ended["reason"] == "turned-back":
+    if b.ended["reason"] == "reached":  # the 13-coordinate basis (the 5343 Hz pair whole): no fold before the reach
+        assert b.response_amplitude[-1] >= (1 - 1e-6) * task.response_amplitude_max_m
+        assert np.all(b.response_amplitude[:-1] < task.response_amplitude_max_m)
+        assert on.omega_rad_s.size >= b.omega_rad_s.size
+    elif b.ended["reason"] == "turned-back":
         running_max = np.maximum.accumulate(b.modal_amplitude)
         assert np.all(b.modal_amplitude[:-1] >= (1 - TURN_BACK_FRACTION) * running_max[:-1])
         assert b.modal_amplitude[-1] < (1 - TURN_BACK_FRACTION) * running_max[-1]
