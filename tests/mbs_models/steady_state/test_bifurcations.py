@@ -6,7 +6,10 @@ Neimark-Sacker points at the response amplitude sqrt(2) (first-order averaging: 
 trace of the slow flow's Jacobian, mu (1 - r^2 / 2), vanishes; Guckenheimer & Holmes
 1983, sec. 2.1) and the monodromy matrix of the variational equation integrated by
 ``solve_ivp`` (its multipliers' modulus crosses 1 where the HB locates the point, and its
-angle gives the second frequency); linear systems for the exponents.
+angle gives the second frequency); linear systems for the exponents; a Helmholtz-Duffing
+oscillator near its 1/2-subharmonic resonance (period doubling) and a symmetric two-mode
+system whose antisymmetric coordinate is driven parametrically (branch points), both
+against the root of det(I +- M) of a shooting monodromy matrix M from ``solve_ivp``.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.optimize
 from scipy.integrate import solve_ivp
 
 from mbs_models.steady_state import (
@@ -281,3 +285,193 @@ def test_contact_open_intervals_only_on_stable_states():
     # stable from the NS point: 13.25..14; segment 4: open until w = 0.5: 14..14.5; segment 5: open
     # from w = 0.5: 14.75..14.5; segment 6: 14.5..13.5; merged where they overlap
     assert got == (pytest.approx((10.5, 11.5)), pytest.approx((13.25, 14.75)))
+
+
+# -- monodromy by shooting (solve_ivp + fsolve), independent of the harmonic balance -----------------
+
+def _hb_state(coefficients: np.ndarray, harmonics: int, omega: float) -> np.ndarray:
+    """``(q(0), q'(0))`` of the HB solution, ``q = Q_0 + sum a_h cos(h Omega t) + b_h sin(h Omega t)``."""
+    qm = np.asarray(coefficients).reshape(2 * harmonics + 1, -1)
+    h = np.arange(1, harmonics + 1)
+    return np.concatenate([qm[0] + qm[1::2].sum(axis=0), omega * (h[:, None] * qm[2::2]).sum(axis=0)])
+
+
+def _shooting_monodromy(field, tangent, omega: float, guess: np.ndarray) -> np.ndarray:
+    """Monodromy matrix of the periodic orbit of ``y' = field(t, y)`` (period T = 2 pi / Omega):
+    the orbit by shooting (Newton on ``y(T) - y(0) = 0`` from ``guess``, with the monodromy
+    matrix of the variational equation ``Phi' = tangent(y) Phi``, both by solve_ivp)."""
+    period = 2.0 * math.pi / omega
+    n = guess.size
+
+    def rhs(t, y):
+        return np.concatenate([field(t, y[:n]), (tangent(y[:n]) @ y[n:].reshape(n, n)).ravel()])
+
+    y0 = np.array(guess, dtype=float)
+    for _ in range(10):
+        sol = solve_ivp(rhs, (0.0, period), np.concatenate([y0, np.eye(n).ravel()]), rtol=1e-11, atol=1e-12,
+                        method="DOP853")
+        gap, phi = sol.y[:n, -1] - y0, sol.y[n:, -1].reshape(n, n)
+        if np.max(np.abs(gap)) < 1e-10:
+            return phi
+        y0 = y0 - np.linalg.lstsq(phi - np.eye(n), gap, rcond=None)[0]
+    raise AssertionError(f"shooting did not converge at Omega = {omega} (|y(T) - y(0)| = {np.max(np.abs(gap)):.3g})")
+
+
+# -- Helmholtz-Duffing oscillator at the 1/2-subharmonic resonance: period doubling ------------------
+
+@dataclass(frozen=True, eq=False)
+class QuadraticCubicSpring:
+    """``F = alpha x^2 + beta x^3`` (the linear part sits in K): the Helmholtz-Duffing restoring force."""
+
+    alpha: float
+    beta: float
+
+    def evaluate(self, delta, rate):
+        x = np.asarray(delta, dtype=float)
+        return self.alpha * x**2 + self.beta * x**3, 2.0 * self.alpha * x + 3.0 * self.beta * x**2, np.zeros_like(x)
+
+
+HD_ZETA, HD_ALPHA, HD_BETA, HD_FORCE = 0.01, 1.0, 0.0, 0.3
+
+
+def _helmholtz_duffing() -> ContactSystem:
+    """``x'' + 2 zeta x' + x + alpha x^2 + beta x^3 = A cos(Omega t)``."""
+    return ContactSystem([[1.0]], [[2.0 * HD_ZETA]], [[1.0]], [[1.0]], [0.0], [0.0], [1.0], [1.0],
+                         QuadraticCubicSpring(HD_ALPHA, HD_BETA))
+
+
+def _helmholtz_duffing_monodromy(omega: float, guess: np.ndarray) -> np.ndarray:
+    def field(t, y):
+        x, v = y
+        return np.array([v, HD_FORCE * math.cos(omega * t) - 2 * HD_ZETA * v - x - HD_ALPHA * x**2 - HD_BETA * x**3])
+
+    def tangent(y):
+        return np.array([[0.0, 1.0], [-1.0 - 2 * HD_ALPHA * y[0] - 3 * HD_BETA * y[0] ** 2, -2 * HD_ZETA]])
+
+    return _shooting_monodromy(field, tangent, omega, guess)
+
+
+@pytest.fixture(scope="module")
+def helmholtz_duffing_branch():
+    return frequency_response(_helmholtz_duffing(), HD_FORCE, (1.7, 2.3), 5)
+
+
+def test_helmholtz_duffing_period_doubling_points(helmholtz_duffing_branch):
+    """Near Omega = 2 the period-T response parametrically excites the free oscillation at
+    Omega / 2 (the variational equation is a damped Mathieu equation, stiffness
+    ``1 + 2 alpha x(t)``): a real multiplier leaves the unit circle through -1 and comes
+    back.  Both points are period doublings (not folds: the path has no turning point);
+    at each, the monodromy matrix of the variational equation along the shooting orbit
+    (solve_ivp + fsolve, independent of Hill and of the HB solution) has a complex pair
+    inside the unit circle on the stable side and a real multiplier below -1 on the
+    unstable side, so ``det(I + M)`` (zero iff a multiplier is -1) changes sign within
+    0.5 % of the located frequency; its root (brentq) lies within 2e-5 of it (seen:
+    4e-7, the offset of the stability threshold 1e-6 Omega).  Every point's stability
+    flag agrees with the monodromy's."""
+    br = helmholtz_duffing_branch
+    assert br.completed and br.folds == ()
+    assert [b.type for b in br.bifurcations] == ["period-doubling", "period-doubling"]
+    assert [b.direction for b in br.bifurcations] == ["gains", "loses"]
+    harmonics = br.harmonics
+    system = _helmholtz_duffing()
+    for b in br.bifurcations:
+        assert b.located == "on the branch"
+        (mu,) = b.multipliers
+        assert abs(mu + 1.0) < 1e-4
+        unstable_side = 1.0 if b.direction == "gains" else -1.0  # along the path (Omega increasing)
+        near = br.coefficients[int(np.argmin(np.abs(br.omega_rad_s - b.omega_rad_s)))]
+
+        def monodromy(w):
+            sol = solve_periodic(system, w, HD_FORCE, harmonics, guess=near)
+            assert sol.converged
+            return _helmholtz_duffing_monodromy(w, _hb_state(sol.coefficients, harmonics, w))
+
+        w_stable, w_unstable = (b.omega_rad_s * (1.0 + 0.005 * f) for f in (-unstable_side, unstable_side))
+        mu = np.linalg.eigvals(monodromy(w_stable))
+        assert np.max(np.abs(mu)) < 1.0
+        mu = np.linalg.eigvals(monodromy(w_unstable))
+        assert np.max(np.abs(mu.imag)) < 1e-9 and np.min(mu.real) < -1.0 < np.max(mu.real)
+        crossing = scipy.optimize.brentq(lambda w: np.linalg.det(np.eye(2) + monodromy(w)), w_stable, w_unstable,
+                                         xtol=1e-12)
+        assert crossing == pytest.approx(b.omega_rad_s, rel=2e-5)
+    for w, q, stable in zip(br.omega_rad_s, br.coefficients, br.stable):
+        mu = np.linalg.eigvals(_helmholtz_duffing_monodromy(float(w), _hb_state(q, harmonics, float(w))))
+        assert bool(np.max(np.abs(mu)) < 1.0) == bool(stable)
+
+
+# -- symmetric two-mode system: branch points (a real multiplier +1 without a turning point) ----------
+
+BP_ZETA, BP_WX, BP_WY, BP_CUBIC, BP_FORCE = 0.01, 3.0, 1.0, 1.0, 1.8
+
+
+def _symmetric_two_mode() -> ContactSystem:
+    """Cubic springs on ``x + y`` and ``x - y`` (potential ``k3/4 (2 x^4 + 12 x^2 y^2 + 2 y^4)``),
+    forced in x: symmetric under ``y -> -y``, so ``y = 0`` is invariant and the y variational
+    equation ``y'' + 2 zeta w_y y' + (w_y^2 + 6 k3 x(t)^2) y = 0`` is a Mathieu equation
+    pumped at 2 Omega (principal resonance near ``Omega = w_y``, period T)."""
+    return ContactSystem(np.eye(2), np.diag([2 * BP_ZETA * BP_WX, 2 * BP_ZETA * BP_WY]), np.diag([BP_WX**2, BP_WY**2]),
+                         [[1.0, 1.0], [1.0, -1.0]], [0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [1.0, 0.0],
+                         CubicSpring([0.0, 0.0], [BP_CUBIC, BP_CUBIC]))
+
+
+def _symmetric_two_mode_monodromy(omega: float, guess: np.ndarray) -> np.ndarray:
+    damping = np.array([2 * BP_ZETA * BP_WX, 2 * BP_ZETA * BP_WY])
+    stiffness = np.array([BP_WX**2, BP_WY**2])
+
+    def field(t, y):
+        x, v = y[:2], y[2:]
+        force = BP_CUBIC * np.array([2 * x[0] ** 3 + 6 * x[0] * x[1] ** 2, 6 * x[0] ** 2 * x[1] + 2 * x[1] ** 3])
+        return np.concatenate([v, [BP_FORCE * math.cos(omega * t), 0.0] - damping * v - stiffness * x - force])
+
+    def tangent(y):
+        x0, x1 = y[0], y[1]
+        k_nl = BP_CUBIC * np.array([[6 * x0**2 + 6 * x1**2, 12 * x0 * x1], [12 * x0 * x1, 6 * x0**2 + 6 * x1**2]])
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [-np.diag(stiffness) - k_nl, -np.diag(damping)]])
+
+    return _shooting_monodromy(field, tangent, omega, guess)
+
+
+@pytest.fixture(scope="module")
+def symmetric_two_mode_branch():
+    return frequency_response(_symmetric_two_mode(), BP_FORCE, (0.85, 1.3), 5)
+
+
+def test_symmetric_two_mode_branch_points(symmetric_two_mode_branch):
+    """The symmetric (y = 0) response loses and regains stability through a real multiplier
+    +1 while the path has no turning point: two branch points, not folds, critical motion
+    the y coordinate.  Independently (shooting monodromy, as above): on the unstable side
+    a real multiplier above +1 whose eigenvector is the y motion, on the stable side all
+    inside the unit circle; the root of ``det(M - I)`` (brentq) within 2e-5 of each
+    located frequency; every point's stability flag agrees with the monodromy's."""
+    br = symmetric_two_mode_branch
+    harmonics = br.harmonics
+    assert br.completed and br.folds == ()
+    assert np.all(br.coefficients.reshape(br.omega_rad_s.size, 2 * harmonics + 1, 2)[:, :, 1] == 0.0)  # y = 0
+    assert [b.type for b in br.bifurcations] == ["branch-point", "branch-point"]
+    assert [b.direction for b in br.bifurcations] == ["gains", "loses"]
+    system = _symmetric_two_mode()
+    for b in br.bifurcations:
+        assert b.located == "on the branch"
+        (mu,) = b.multipliers
+        assert abs(mu - 1.0) < 1e-4
+        assert b.critical_motion == "coordinate 1 (100 %)"
+        unstable_side = 1.0 if b.direction == "gains" else -1.0
+        near = br.coefficients[int(np.argmin(np.abs(br.omega_rad_s - b.omega_rad_s)))]
+
+        def monodromy(w):
+            sol = solve_periodic(system, w, BP_FORCE, harmonics, guess=near)
+            assert sol.converged
+            return _symmetric_two_mode_monodromy(w, _hb_state(sol.coefficients, harmonics, w))
+
+        w_stable, w_unstable = (b.omega_rad_s * (1.0 + 0.005 * f) for f in (-unstable_side, unstable_side))
+        assert np.max(np.abs(np.linalg.eigvals(monodromy(w_stable)))) < 1.0
+        mu, vectors = np.linalg.eig(monodromy(w_unstable))
+        k = int(np.argmax(np.abs(mu)))
+        assert abs(mu[k].imag) < 1e-9 and mu[k].real > 1.0
+        assert np.sum(np.abs(vectors[[1, 3], k]) ** 2) > 0.999 * np.sum(np.abs(vectors[:, k]) ** 2)  # y, y'
+        crossing = scipy.optimize.brentq(lambda w: np.linalg.det(monodromy(w) - np.eye(4)), w_stable, w_unstable,
+                                         xtol=1e-12)
+        assert crossing == pytest.approx(b.omega_rad_s, rel=2e-5)
+    for w, q, stable in zip(br.omega_rad_s, br.coefficients, br.stable):
+        mu = np.linalg.eigvals(_symmetric_two_mode_monodromy(float(w), _hb_state(q, harmonics, float(w))))
+        assert bool(np.max(np.abs(mu)) < 1.0) == bool(stable)
