@@ -454,25 +454,24 @@ def _amplitudes(text: str) -> tuple[float, ...]:
     return values
 
 
-def _band(text: str) -> tuple[float, float]:
-    try:
-        low, high = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--band must be LOW:HIGH in Hz, got {text!r}") from None
-    if not (0.0 < low < high and math.isfinite(high)):
-        raise argparse.ArgumentTypeError(f"--band {text} is out of range; allowed 0 < LOW < HIGH Hz")
-    return low, high
+def _low_high(option: str, unit: str, note: str = "") -> Callable[[str], tuple[float, float]]:
+    """The parser of ``option LOW:HIGH`` in ``unit``: two numbers, finite, 0 < LOW < HIGH."""
+    def parse(text: str) -> tuple[float, float]:
+        try:
+            low, high = (float(x) for x in text.split(":"))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} must be LOW:HIGH in {unit}, got {text!r}") from None
+        if not (0.0 < low < high and math.isfinite(high)):
+            raise argparse.ArgumentTypeError(f"{option} {text} is out of range; allowed 0 < LOW < HIGH {unit}{note}")
+        return low, high
+
+    return parse
 
 
-def _range_n(text: str) -> tuple[float, float]:
-    """``prsa hbm --range LOW:HIGH``: a force or preload range [N], finite, 0 < LOW < HIGH."""
-    try:
-        low, high = (float(x) for x in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--range must be LOW:HIGH in N, got {text!r}") from None
-    if not (0.0 < low < high and math.isfinite(high)):
-        raise argparse.ArgumentTypeError(f"--range {text} is out of range; allowed 0 < LOW < HIGH N (finite)")
-    return low, high
+#: ``--band LOW:HIGH`` [Hz].
+_band = _low_high("--band", "Hz")
+#: ``prsa hbm --range LOW:HIGH``: a force or preload range [N].
+_range_n = _low_high("--range", "N", " (finite)")
 
 
 def _contacts(text: str) -> int | None:

@@ -46,7 +46,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Literal, Sequence
+from typing import Any, Callable, Iterator, Literal, Sequence
 
 import numpy as np
 
@@ -379,6 +379,29 @@ def _seed(result: HBMResult, branch: HBMBranch, index: int, seed: float, model_d
     return out
 
 
+def time_domain_model(design: PRSADesign, result: HBMResult) -> tuple[Any, Any]:
+    """``(frf_spec, linear model)`` of the time domain that checks ``result``: the run's own
+    model (a reading's compliance, ...); its plan stays the base run's, as the harmonic
+    balance planned it, and the time-domain model carries the changes."""
+    from mbs_models.linear import build_linear_model
+
+    frf_spec = result.spec.frf_spec()
+    if result.spec.model_changes:
+        frf_spec = replace(frf_spec, model_changes=result.spec.model_changes)
+    return frf_spec, build_linear_model(design, model_options(frf_spec))
+
+
+def selected_branches(result: HBMResult, amplitudes: Callable[[BandPlan], Sequence[float]] | None
+                      ) -> Iterator[tuple[BandPlan, HBMBranch]]:
+    """``(plan, branch)`` of every branch of ``result``, or of the amplitudes
+    ``amplitudes(plan)`` selects per mode."""
+    for plan in result.plans:
+        wanted = None if amplitudes is None else set(amplitudes(plan))
+        for branch in result.branches_of(plan.mode):
+            if wanted is None or branch.amplitude_n in wanted:
+                yield plan, branch
+
+
 def run_check(
     design: PRSADesign,
     result: HBMResult,
@@ -392,37 +415,26 @@ def run_check(
 
     ``amplitudes(plan)`` selects the branches to check (default: all).
     """
-    from mbs_models.linear import build_linear_model
-
     started = time.perf_counter()
-    frf_spec = result.spec.frf_spec()
-    if result.spec.model_changes:
-        # the checked run's own model (a reading's compliance, ...): its plan stays the base run's,
-        # as the harmonic balance planned it; the time-domain model carries the changes
-        frf_spec = replace(frf_spec, model_changes=result.spec.model_changes)
-    model = build_linear_model(design, model_options(frf_spec))
+    frf_spec, model = time_domain_model(design, result)
     text = design_to_toml(design)
     tasks: list[_Task] = []
     meta: list[tuple[HBMBranch, int, BandPlan]] = []
-    for plan in result.plans:
-        wanted = None if amplitudes is None else set(amplitudes(plan))
-        for branch in result.branches_of(plan.mode):
-            if wanted is not None and branch.amplitude_n not in wanted:
+    for plan, branch in selected_branches(result, amplitudes):
+        for index in check_points(branch, plan.damping_ratio, settings.few_points):
+            stable = bool(branch.branch.stable[index])
+            if not stable and not settings.include_unstable:
                 continue
-            for index in check_points(branch, plan.damping_ratio, settings.few_points):
-                stable = bool(branch.branch.stable[index])
-                if not stable and not settings.include_unstable:
-                    continue
-                disp, vel = _initial_state(result, branch, index, model.layout.total, model.free)
-                frequency = float(branch.frequency_hz[index])
-                if stable:
-                    periods = settings.settle_for(plan.damping_ratio) + 2 * settings.measure_periods
-                else:
-                    disp = disp + _seed(result, branch, index, settings.seed, model.layout.total, model.free)
-                    periods = settings.unstable_periods_for(float(branch.branch.max_floquet_real[index]), frequency)
-                tasks.append(_Task(text, frf_spec, plan, branch.amplitude_n, frequency, disp, vel, periods,
-                                   settings.measure_periods, settings.steps_per_period))
-                meta.append((branch, index, plan))
+            disp, vel = _initial_state(result, branch, index, model.layout.total, model.free)
+            frequency = float(branch.frequency_hz[index])
+            if stable:
+                periods = settings.settle_for(plan.damping_ratio) + 2 * settings.measure_periods
+            else:
+                disp = disp + _seed(result, branch, index, settings.seed, model.layout.total, model.free)
+                periods = settings.unstable_periods_for(float(branch.branch.max_floquet_real[index]), frequency)
+            tasks.append(_Task(text, frf_spec, plan, branch.amplitude_n, frequency, disp, vel, periods,
+                               settings.measure_periods, settings.steps_per_period))
+            meta.append((branch, index, plan))
     outputs = _map(tasks, workers, progress)
     points = []
     for (branch, index, plan), task, (amplitude, change, lost, completed, message, wall, growth) in zip(meta, tasks, outputs):

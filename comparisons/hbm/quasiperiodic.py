@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -53,7 +53,7 @@ import numpy as np
 from mbs_models.design_files import design_to_toml
 from mbs_models.parameters import PRSADesign
 
-from comparisons.frf.spec import BandPlan, FRFRunSpec, model_options
+from comparisons.frf.spec import BandPlan, FRFRunSpec
 from comparisons.hbm.solve import HBMBranch, HBMResult
 
 
@@ -539,36 +539,27 @@ def run_quasiperiodic(
 ) -> QuasiPeriodicResult:
     """The quasi-periodic response at ``settings.frequencies`` Neimark–Sacker-unstable points
     of every branch (``amplitudes(plan)`` selects the branches; default: all)."""
-    from mbs_models.linear import build_linear_model
-
-    from comparisons.hbm.check import _initial_state, _map_function, _seed
+    from comparisons.hbm.check import _initial_state, _map_function, _seed, selected_branches, time_domain_model
 
     started = time.perf_counter()
-    frf_spec = result.spec.frf_spec()
-    if result.spec.model_changes:
-        frf_spec = replace(frf_spec, model_changes=result.spec.model_changes)
-    model = build_linear_model(design, model_options(frf_spec))
+    frf_spec, model = time_domain_model(design, result)
     text = design_to_toml(design)
     runs: list[_Run] = []
     meta: list[tuple[HBMBranch, int, BandPlan]] = []
     intervals = []
-    for plan in result.plans:
-        wanted = None if amplitudes is None else set(amplitudes(plan))
-        for branch in result.branches_of(plan.mode):
-            if wanted is not None and branch.amplitude_n not in wanted:
-                continue
-            ns = neimark_sacker_points(branch)
-            if ns:
-                f = branch.frequency_hz[ns]
-                intervals.append((plan.mode, branch.amplitude_n, float(f.min()), float(f.max())))
-            for index in choose_points(branch, settings.frequencies):
-                disp, vel = _initial_state(result, branch, index, model.layout.total, model.free)
-                disp = disp + _seed(result, branch, index, settings.seed, model.layout.total, model.free)
-                frequency = float(branch.frequency_hz[index])
-                rate = float(branch.branch.max_floquet_real[index])
-                runs.append(_Run(text, frf_spec, plan, branch.amplitude_n, frequency, disp, vel,
-                                 settings.growth_periods(rate, frequency), settings))
-                meta.append((branch, index, plan))
+    for plan, branch in selected_branches(result, amplitudes):
+        ns = neimark_sacker_points(branch)
+        if ns:
+            f = branch.frequency_hz[ns]
+            intervals.append((plan.mode, branch.amplitude_n, float(f.min()), float(f.max())))
+        for index in choose_points(branch, settings.frequencies):
+            disp, vel = _initial_state(result, branch, index, model.layout.total, model.free)
+            disp = disp + _seed(result, branch, index, settings.seed, model.layout.total, model.free)
+            frequency = float(branch.frequency_hz[index])
+            rate = float(branch.branch.max_floquet_real[index])
+            runs.append(_Run(text, frf_spec, plan, branch.amplitude_n, frequency, disp, vel,
+                             settings.growth_periods(rate, frequency), settings))
+            meta.append((branch, index, plan))
     label = lambda r: f"quasi-periodic f{r.plan.mode} {r.amplitude_n:g} N at {r.frequency_hz:.2f} Hz"  # noqa: E731
     outputs = _map_function(run_point, runs, workers, progress, label)
     points = []

@@ -126,9 +126,9 @@ def neimark_sacker_interval(branch: Any, tolerance: float = 1e-6) -> tuple[float
     """Lowest and highest frequency [Hz] where the branch is unstable through a complex pair only.
 
     Per point, the margin ``max Re lambda - tolerance Omega`` over the Floquet exponents
-    whose multiplier ``exp(lambda T)`` is complex (``|Im lambda| / Omega`` more than 1e-4
-    away from 0 and from 1/2 modulo 1: not a multiplier through +1, a fold, nor through
-    -1, a period doubling); a point counts where that margin is >= 0 and every other
+    whose multiplier ``exp(lambda T)`` is complex
+    (:func:`mbs_models.steady_state.bifurcations.exponent_class`: not a multiplier
+    through +1, a fold, nor through -1, a period doubling); a point counts where that margin is >= 0 and every other
     exponent is stable (so the saddles of a middle branch do not).  Where the margin changes sign between two points, the end is
     the Neimark-Sacker point located on the branch in that segment
     (``branch.bifurcations``, type ``"neimark-sacker"``, when the branch has them), else
@@ -138,10 +138,11 @@ def neimark_sacker_interval(branch: Any, tolerance: float = 1e-6) -> tuple[float
     exponents = getattr(branch, "floquet_exponents", None)
     if exponents is None or not getattr(branch, "stability_computed", False) or branch.point_count == 0:
         return None
+    from mbs_models.steady_state.bifurcations import exponent_class
+
     omega = np.asarray(branch.omega_rad_s, dtype=float)
-    # multiplier angle |Im lambda| T / (2 pi) away from 0 and 1/2: complex, not +1 or -1
-    turn = np.mod(np.abs(exponents.imag) / omega[:, None], 1.0)
-    complex_part = np.minimum(np.minimum(turn, 1.0 - turn), np.abs(turn - 0.5)) > 1e-4
+    # the bifurcations' own classes (CLASS_TOLERANCE): complex, not a multiplier through +1 or -1
+    complex_part = np.array([exponent_class(row, float(w)) == "complex" for row, w in zip(exponents, omega)])
     margin = np.where(complex_part, exponents.real, -np.inf).max(axis=1) - tolerance * omega
     real_margin = np.where(complex_part, -np.inf, exponents.real).max(axis=1) - tolerance * omega
     unstable = (margin >= 0.0) & (real_margin < 0.0)
@@ -169,12 +170,12 @@ def _field(event: Any, name: str) -> Any:
 
 
 def _peak_stable(branch: Any, peak: Any) -> bool | None:
-    """Whether the peak lies on a stable part: a branch point of its segment is stable (a peak at
-    the end of a stable part, e.g. at a Neimark-Sacker point, counts); None if not computed."""
+    """Whether the peak is a stable state: ``Branch.peak`` is the largest *stable* response
+    where stability was computed, so it is stable whenever it exists; None if there is no
+    peak or stability was not computed."""
     if peak is None or not branch.stability_computed or branch.point_count == 0:
         return None
-    i = int(min(max(peak.segment, 0), branch.point_count - 1))
-    return bool(np.any(branch.stable[i : i + 2]))
+    return True
 
 
 def run(design: PRSADesign, preset: str | None, options: HBMJobOptions) -> dict[str, Any]:

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from .branch import Branch
 from .continuation import PathPoint, arclength_corrector, constrained_solve, refine_on_path, tangent_vector
 from .fourier import FourierBasis, first_harmonic_amplitude
-from .frequency_response import displacement_reference_m, force_reference_n
+from .frequency_response import _extended_function, _Scales, displacement_reference_m, force_reference_n
 from .newton import NewtonOptions
 from .residual import hb_residual
 from .stability import floquet_exponents
@@ -178,21 +178,9 @@ class _PeakProblem:
         self.slope_tolerance = PEAK_SLOPE_TOLERANCE
 
     def function(self, force_n: float) -> Any:
-        system, basis = self.system, self.basis
-
-        def fun(z: FloatArray, need_jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
-            ev = hb_residual(system, basis, z[:-1] * self.q_ref, float(z[-1]) * self.omega_ref, force_n,
-                             jacobian=need_jacobian)
-            r = ev.residual / self.f_ref
-            if not need_jacobian:
-                return r, None
-            assert ev.jacobian is not None and ev.d_omega is not None
-            jz = np.empty((r.size, r.size + 1))
-            jz[:, :-1] = ev.jacobian * (self.q_ref / self.f_ref)
-            jz[:, -1] = ev.d_omega * (self.omega_ref / self.f_ref)
-            return r, jz
-
-        return fun
+        """The scaled extended residual ``(Q, Omega)`` at ``force_n`` (the frequency response's own)."""
+        return _extended_function(self.system, self.basis, force_n, _Scales(self.q_ref, self.omega_ref, self.f_ref),
+                                  crossing_correction=True)
 
     def amplitude_gradient(self, z: FloatArray) -> FloatArray:
         """``d a / d z`` of the first-harmonic amplitude at the output row."""
