@@ -3,6 +3,9 @@
 * ``three_body_ms``: the three-body share of 75 threads x 11 rollers, solved per roller
   (not lumped) with the closed-form tooth springs in series (target <= 50 ms); the median
   of ``repeats`` solves after one warm-up;
+* ``three_body_fe_geometry_ms``: the same with the options that match the linear FE model
+  (nut held at its face, nut-side contacts on the line of action, rollers that rock: a
+  border of 11 rocking unknowns, eliminated by its Schur complement);
 * ``three_body_lumped_ms``, ``chain_ms``: the lumped solve and the whole chain
   (:func:`mbs_models.stiffness_chain.stiffness_chain`, teeth off), for scale;
 * ``preset_eigen_solve_s``: build plus eigen-solve of every preset's linear model (16 modes;
@@ -46,6 +49,8 @@ def measure(size: Any = "full") -> dict[str, Any]:
     design = size_design(size)
     toothed = replace(design, tooth_compliance="closed-form")
     three_body = _median_s(lambda: three_body_from_design(toothed, 5000.0, lumped=False), repeats)
+    fe_geometry = _median_s(lambda: three_body_from_design(
+        toothed, 5000.0, lumped=False, nut_held_at="face", nut_contacts="line-of-action", roller_rocking="free"), repeats)
     lumped = _median_s(lambda: three_body_from_design(design, 5000.0), repeats)
     chain = _median_s(lambda: stiffness_chain(design, 5000.0), repeats)
     eigen = {name: _median_s(lambda p=preset: solve_modes(build_linear_model(design, p.options), 16), repeats)
@@ -55,6 +60,7 @@ def measure(size: Any = "full") -> dict[str, Any]:
         "rollers": design.roller_count,
         "repeats": repeats,
         "three_body_ms": 1e3 * three_body,
+        "three_body_fe_geometry_ms": 1e3 * fe_geometry,
         "three_body_lumped_ms": 1e3 * lumped,
         "chain_ms": 1e3 * chain,
         "target_three_body_ms": TARGET_THREE_BODY_MS,

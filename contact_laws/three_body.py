@@ -62,6 +62,35 @@ displacements.  The equations are the gradient ``R(u) = dPi/du`` of the
 potential energy ``Pi = sum_bars k (du)^2 / 2 + sum_contacts int_0^delta Q - F u_s[0]``,
 which is convex for non-decreasing laws.
 
+Nut held at a face (``nut_face_distance_m = L > 0``)
+---------------------------------------------------
+The nut's node ``h`` is then free and joined to the held face (``u = 0``) by a nut segment
+``EA_n / L``, which carries the whole load: the thread loads are those of ``L = 0`` and the
+end-to-end compliance grows by exactly ``L / EA_n``.  For a uniform nut whose nut-side
+contacts sit a distance ``Delta`` along the nut from their threads (all alike, one pitch
+apart), this is the same bar with ``L`` the distance from the held end's contacts to the face.
+
+Rocking (``roller_rocking = "free"``)
+-------------------------------------
+Each roller also has its rigid rotation ``theta_i`` in its axial plane (about its tangential
+axis), held only by its threads.  With both contacts of a roller thread on one line of
+action through the roller axis (the project's contact kinematics, :mod:`mbs_models.contacts`)
+the rotation moves both along their common normal by ``theta (r_r sin b + a_j cos b)``,
+``a_j`` the thread's axial position from the roller centre: the same on the screw and the
+nut side, so the roller carries no couple.  The constant part is a translation the roller
+already has; what remains, in axial measure, is ``w_j theta`` with
+``w_j = (j - (m - 1) / 2) P / tan(b)``:
+
+* screw side: ``delta^s = sigma_f s (u_s[j] - u_r[i, j] - sigma_f w_j theta_i) + e_s - g^s``
+* nut side:   ``delta^n = sigma_f s (u_r[i, j] + sigma_f w_j theta_i - u_n[j]) + e_n - g^n``
+  (the rocking's radial part ``a_j cos(b) theta`` closes both flanks alike);
+* rocking equation: ``sum_j w_j s sum_f (Q^n_fij - Q^s_fij) = 0``; for a single flank
+  ``sum_j w_j (N_ij - S_ij) = 0``, the first moment of the roller's net thread loads about
+  its centre vanishes.
+
+The rocking unknowns are numbered last; the banded solve eliminates them by their Schur
+complement (a border of one column per roller).  ``"held"`` (default) has no rocking.
+
 Solution
 --------
 Newton's method on ``R(u) = 0`` with the sparse tangent stiffness ``K_t = dR/du``,
@@ -101,7 +130,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
@@ -112,7 +141,12 @@ import scipy.sparse.linalg
 from .laws import series_hertz_approach_m
 from .load_distribution import LOADINGS, ElasticLaw, HertzThreadLaw, Loading
 
+#: How a roller's rigid rotation in its axial plane is treated (module docstring, "Rocking").
+ROLLER_ROCKINGS = ("held", "free")
+RollerRocking = Literal["held", "free"]
+
 __all__ = [
+    "ROLLER_ROCKINGS",
     "SeriesSpringLaw",
     "ThreeBodyLoadDistribution",
     "three_body_load_distribution",
@@ -272,6 +306,13 @@ class ThreeBodyLoadDistribution:
         Newton iterations.
     residual_n : float
         Largest nodal force residual at the solution [N].
+    nut_face_distance_m : float
+        Length of nut between the held node and the face where it is held [m]; 0: held at
+        the node (``nut_displacement_m[held] = 0``).
+    roller_rocking_rad : ndarray, shape (n,), or None
+        Each roller's rigid rotation in its axial plane (``roller_rocking = "free"``) [rad],
+        positive when it moves the roller's contacts at the far end (high j) along the load;
+        None: rocking held.
     """
 
     axial_load_n: float
@@ -294,6 +335,8 @@ class ThreeBodyLoadDistribution:
     lumped: bool
     iterations: int
     residual_n: float
+    nut_face_distance_m: float = 0.0
+    roller_rocking_rad: np.ndarray | None = None
 
     @property
     def screw_side_thread_loads_n(self) -> np.ndarray:
@@ -319,8 +362,11 @@ class ThreeBodyLoadDistribution:
 
     @property
     def axial_displacement_m(self) -> float:
-        """``u_s[0] - u_n[held]``: the end-to-end axial deflection under F [m]."""
-        return float(self.screw_displacement_m[0] - self.nut_displacement_m[self.held_nut_node])
+        """``u_s[0]`` against the nut's held point (node ``held``, or its face at
+        :attr:`nut_face_distance_m` beyond it, where ``u = 0``): the end-to-end axial
+        deflection under F [m]."""
+        held = 0.0 if self.nut_face_distance_m > 0.0 else self.nut_displacement_m[self.held_nut_node]
+        return float(self.screw_displacement_m[0] - held)
 
 
 # --------------------------------------------------------------------------------------
@@ -370,17 +416,23 @@ class _Side:
     """All contacts of one side (screw or nut) in flattened (flank, roller, thread) order."""
 
     def __init__(self, law: ElasticLaw, k_l: np.ndarray, a: np.ndarray, b: np.ndarray, sign: np.ndarray,
-                 offset: np.ndarray, weight: float) -> None:
+                 offset: np.ndarray, weight: float, c: np.ndarray | None = None,
+                 c_coefficient: np.ndarray | None = None) -> None:
         self.base_law = law
         self.law = law if np.all(np.isinf(k_l)) else SeriesSpringLaw(law, k_l)
         self.a, self.b, self.sign, self.offset, self.weight = a, b, sign, offset, weight
+        # an optional third degree of freedom (a roller's rocking) with its coefficient:
+        # approach = sign (u[a] - u[b] + c_coefficient u[c]) + offset
+        self.c, self.c_coefficient = c, c_coefficient
         # the distinct contacts (sign, offset, series spring) for the rigid start, with counts
         distinct, self._count = np.unique(np.stack([sign, offset, k_l]), axis=1, return_counts=True)
         self._sign, self._offset, k_distinct = distinct
         self._law = law if np.all(np.isinf(k_distinct)) else SeriesSpringLaw(law, k_distinct)
 
     def approach(self, u_ext: np.ndarray) -> np.ndarray:
-        return self.sign * (u_ext[self.a] - u_ext[self.b]) + self.offset
+        if self.c is None:
+            return self.sign * (u_ext[self.a] - u_ext[self.b]) + self.offset
+        return self.sign * (u_ext[self.a] - u_ext[self.b] + self.c_coefficient * u_ext[self.c]) + self.offset
 
     def evaluate(self, u_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(approach, Q, dQ/d delta) with the unilateral clip."""
@@ -422,6 +474,8 @@ def three_body_load_distribution(
     lumped: bool | None = None,
     tolerance: float = 1e-12,
     max_iterations: int = 100,
+    nut_face_distance_m: float = 0.0,
+    roller_rocking: RollerRocking = "held",
 ) -> ThreeBodyLoadDistribution:
     """Thread loads of screw, rollers and nut as axial bars (module docstring).
 
@@ -466,6 +520,16 @@ def three_body_load_distribution(
         Newton stops when every nodal force residual is below
         ``tolerance * max(F, n m s Q0)``.
     max_iterations : int
+    nut_face_distance_m : float
+        >= 0 [m]: the nut is held at a face this far beyond its held node (the end thread
+        at ``h``), through a nut segment ``EA_n / L`` that carries the whole load; 0: held at
+        the node (the default).  With a uniform nut this is also where the nut-side contacts
+        sit along the nut bar: contacts shifted by ``Delta`` from their thread (on the line
+        of action) are the same bar with ``L`` changed by ``Delta``
+        (:func:`mbs_models.load_share.nut_face_distance_m`).
+    roller_rocking : {"held", "free"}
+        ``"free"``: each roller also has its rigid rotation theta in its axial plane (module
+        docstring, "Rocking"), held only by its threads; ``"held"`` (default): no rocking.
 
     Returns
     -------
@@ -484,9 +548,21 @@ def three_body_load_distribution(
     if not (math.isfinite(force) and (force > 0.0 or (opposed and force >= 0.0))):
         raise ValueError(f"axial_load_n = {axial_load_n!r} is out of range; allowed {'[0' if opposed else '(0'}, inf)")
     pitch = _positive("pitch_m", pitch_m, allow_inf=False)
+    if roller_rocking not in ROLLER_ROCKINGS:
+        raise ValueError(f"roller_rocking = {roller_rocking!r} is unknown; allowed {', '.join(ROLLER_ROCKINGS)}")
+    rocking = roller_rocking == "free"
+    face = float(nut_face_distance_m)
+    if not (math.isfinite(face) and face >= 0.0):
+        raise ValueError(f"nut_face_distance_m = {nut_face_distance_m!r} is out of range; allowed [0, inf)")
     ea_s = _positive("screw_axial_stiffness_n", screw_axial_stiffness_n)
     ea_n = _positive("nut_axial_stiffness_n", nut_axial_stiffness_n)
     ea_r = _positive("roller_axial_stiffness_n", roller_axial_stiffness_n, allow_zero=True)
+    face_held = face > 0.0 and not math.isinf(ea_n)  # a rigid nut is held wherever
+    if rocking and (ea_r == 0.0 or m < 2):
+        raise ValueError(
+            f"roller_rocking = 'free' needs a roller body (roller_axial_stiffness_n > 0, got {ea_r!r}) and "
+            f"thread_count >= 2 (got {m}): otherwise the rocking is not held; allowed roller_rocking = 'held'"
+        )
     preload = 0.0
     if opposed:
         preload = _positive("opposed_flank_preload_n", opposed_flank_preload_n, allow_inf=False)  # type: ignore[arg-type]
@@ -531,7 +607,7 @@ def three_body_load_distribution(
         if not rigid_r:
             roller_dof[:, j] = count + np.arange(rollers)
             count += rollers
-        if not rigid_n and j != held:
+        if not rigid_n and (j != held or face_held):
             nut_dof[j] = count
             count += 1
     if rigid_s:
@@ -540,6 +616,8 @@ def three_body_load_distribution(
     if rigid_r:
         roller_dof[:] = count + np.arange(rollers)[:, None]
         count += rollers
+    rock_dof = count + np.arange(rollers) if rocking else np.zeros(0, dtype=int)
+    count += rock_dof.size
     dofs = count
     nut_dof = np.where(nut_dof < 0, dofs, nut_dof)  # the fixed slot u_ext[dofs] = 0
 
@@ -550,6 +628,10 @@ def three_body_load_distribution(
             seg_a.append(idx[:-1])
             seg_b.append(idx[1:])
             seg_k.append(np.full(m - 1, w * ea / pitch))
+    if face_held:  # the nut from its held node to the held face, carrying the whole load
+        seg_a.append(nut_dof[held:held + 1])
+        seg_b.append(np.array([dofs]))
+        seg_k.append(np.array([ea_n / face]))
     bar_a = np.concatenate(seg_a) if seg_a else np.zeros(0, dtype=int)
     bar_b = np.concatenate(seg_b) if seg_b else np.zeros(0, dtype=int)
     bar_k = np.concatenate(seg_k) if seg_k else np.zeros(0)
@@ -561,29 +643,46 @@ def three_body_load_distribution(
     roller_b = np.broadcast_to(roller_dof[None, :, :], shape).ravel()
     nut_b = np.broadcast_to(nut_dof[None, None, :], shape).ravel()
     sign = np.broadcast_to(sigma, shape).ravel()
+    # a roller's rocking moves its contacts at thread j along the load by w_j theta (both
+    # sides alike): the screw side's approach loses it, the nut side's gains it
+    rock_c = rock_w = None
+    if rocking:
+        arm = (np.arange(m) - 0.5 * (m - 1)) * pitch / math.tan(contact_angle_rad)
+        rock_c = np.broadcast_to(rock_dof[None, :, None], shape).ravel()
+        # the radial part of the rocking closes both flanks alike: sigma_f w_j inside sigma_f s (...)
+        rock_w = np.broadcast_to(np.array([1.0, -1.0])[:flanks, None, None] * arm[None, None, :], shape).ravel()
     screw_side = _Side(
         screw_side_law, np.broadcast_to(kl_s, shape).ravel(), screw_a, roller_b, sign,
-        np.broadcast_to(e_s, shape).ravel() - gap_s.ravel(), weight,
+        np.broadcast_to(e_s, shape).ravel() - gap_s.ravel(), weight, rock_c, None if rock_w is None else -rock_w,
     )
     nut_side = _Side(
         nut_side_law, np.broadcast_to(kl_n, shape).ravel(), roller_b, nut_b, sign,
-        np.broadcast_to(e_n, shape).ravel() - gap_n.ravel(), weight,
+        np.broadcast_to(e_n, shape).ravel() - gap_n.ravel(), weight, rock_c, rock_w,
     )
     sides = (screw_side, nut_side)
 
-    # ---- sparse pattern of K_t: bars then contacts, 4 entries per spring ----------------
+    # ---- sparse pattern of K_t: bars then contacts -------------------------------------
+    # every spring acts on the generalised elongation e = sum_k coef_k u[idx_k] (bars and
+    # contacts: u[a] - u[b]; with rocking the contacts' third term c_coefficient u[c])
     spring_a = np.concatenate([bar_a, screw_side.a, nut_side.a])
     spring_b = np.concatenate([bar_b, screw_side.b, nut_side.b])
-    rows = np.concatenate([spring_a, spring_b, spring_a, spring_b])
-    cols = np.concatenate([spring_a, spring_b, spring_b, spring_a])
-    signs = np.concatenate([np.ones(2 * spring_a.size), -np.ones(2 * spring_a.size)])
+    spring_idx = [spring_a, spring_b]
+    spring_coef = [np.ones(spring_a.size), -np.ones(spring_a.size)]
+    if rocking:
+        spring_idx.append(np.concatenate([np.full(bar_a.size, dofs), screw_side.c, nut_side.c]))
+        spring_coef.append(np.concatenate([np.zeros(bar_a.size), screw_side.c_coefficient, nut_side.c_coefficient]))
+    width = len(spring_idx)
+    pairs = [(k, k) for k in range(width)] + [p for k in range(width) for l in range(k + 1, width) for p in ((k, l), (l, k))]
+    rows = np.concatenate([spring_idx[k] for k, _ in pairs])
+    cols = np.concatenate([spring_idx[l] for _, l in pairs])
+    signs = np.concatenate([spring_coef[k] * spring_coef[l] for k, l in pairs])
     valid = (rows < dofs) & (cols < dofs)
     linear = rows[valid] * dofs + cols[valid]
     keys, position = np.unique(linear, return_inverse=True)
     indptr = np.searchsorted(keys // dofs, np.arange(dofs + 1))
     indices = (keys % dofs).astype(np.int32)
     diag_position = np.searchsorted(keys, np.arange(dofs) * dofs + np.arange(dofs))
-    spring_of_entry = np.tile(np.arange(spring_a.size), 4)[valid]
+    spring_of_entry = np.tile(np.arange(spring_a.size), len(pairs))[valid]
     sign_of_entry = signs[valid]
     load_dof = int(screw_dof[0])
     scale = max(force, n * m * s * preload)
@@ -601,6 +700,8 @@ def three_body_load_distribution(
             f_all.append(side.weight * side.sign * q)
         f = np.concatenate(f_all)
         r = np.bincount(np.concatenate(a_all), f, dofs + 1) - np.bincount(np.concatenate(b_all), f, dofs + 1)
+        if rocking:
+            r += np.bincount(spring_idx[2], spring_coef[2] * f, dofs + 1)
         r = r[:dofs]
         r[load_dof] -= force
         return r, states
@@ -622,20 +723,36 @@ def three_body_load_distribution(
         # symmetric: the CSR arrays of K are the CSC arrays of K^T = K
         return scipy.sparse.csc_matrix((data, indices, indptr), shape=(dofs, dofs))
 
-    # banded storage (upper form of LAPACK's pbsv) when the numbering is banded (no rigid body)
+    # banded storage (upper form of LAPACK's pbsv) when the numbering is banded (no rigid body);
+    # the rocking degrees of freedom, numbered last, are a dense border, eliminated by their
+    # Schur complement: K = [[A, B], [B^T, C]], A banded
+    border = rock_dof.size
+    core = dofs - border
     key_row, key_col = keys // dofs, keys % dofs
-    bandwidth = int(np.max(key_col - key_row))
+    in_core = (key_row < core) & (key_col < core)
+    bandwidth = int(np.max((key_col - key_row)[in_core]))
     banded = bandwidth <= 4 * (rollers + 2)
-    upper = key_row <= key_col
-    band_index = np.ravel_multi_index((bandwidth + key_row[upper] - key_col[upper], key_col[upper]), (bandwidth + 1, dofs))
+    upper = in_core & (key_row <= key_col)
+    band_index = np.ravel_multi_index((bandwidth + key_row[upper] - key_col[upper], key_col[upper]), (bandwidth + 1, core))
+    to_border = key_col >= core  # the entries of K[:, core:]
+    border_row, border_col = key_row[to_border], key_col[to_border] - core
 
     def solve(data: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-        """K_t x = rhs: banded Cholesky, or sparse LU (rigid bodies, or K_t not positive definite)."""
+        """K_t x = rhs: banded Cholesky (with the rocking border's Schur complement), or sparse
+        LU (rigid bodies, or K_t not positive definite)."""
         if banded:
-            band = np.zeros((bandwidth + 1) * dofs)
+            band = np.zeros((bandwidth + 1) * core)
             band[band_index] = data[upper]
+            ab = band.reshape(bandwidth + 1, core)
             try:
-                return scipy.linalg.solveh_banded(band.reshape(bandwidth + 1, dofs), rhs, check_finite=False)
+                if border == 0:
+                    return scipy.linalg.solveh_banded(ab, rhs, check_finite=False)
+                k_border = np.zeros((dofs, border))
+                k_border[border_row, border_col] = data[to_border]
+                b, c = k_border[:core], k_border[core:]
+                y = scipy.linalg.solveh_banded(ab, np.column_stack([rhs[:core], b]), check_finite=False)
+                x_border = np.linalg.solve(c - b.T @ y[:, 1:], rhs[core:] - b.T @ y[:, 0])
+                return np.concatenate([y[:, 0] - y[:, 1:] @ x_border, x_border])
             except np.linalg.LinAlgError:
                 pass
         return scipy.sparse.linalg.spsolve(sparse(data), rhs)
@@ -652,7 +769,10 @@ def three_body_load_distribution(
     u = np.zeros(dofs)
     u[screw_dof] = x_s + x_n
     u[roller_dof.ravel()] = x_n
-    # (the nut stays at 0: a rigid translation of the nut is the held face's)
+    # (the nut stays at 0: a rigid translation of the nut is the held face's; with a face
+    # beyond the held node, everything moves by the stretch F L / EA_n of that segment)
+    if face_held:
+        u += force * face / ea_n
 
     r, states = residual(u)
     error = float(np.max(np.abs(r))) / scale
@@ -707,10 +827,13 @@ def three_body_load_distribution(
     # nut through stiff springs: a roller whose contacts are all open floats and is left out
     k_springs = spring_stiffness(states)
     stiff_springs = k_springs > 0.0
-    graph = scipy.sparse.coo_matrix(
-        (np.ones(int(stiff_springs.sum())), (spring_a[stiff_springs], spring_b[stiff_springs])),
-        shape=(dofs + 1, dofs + 1),
-    )
+    edge_a, edge_b = [spring_a[stiff_springs]], [spring_b[stiff_springs]]
+    if rocking:
+        coupled = stiff_springs & (spring_coef[2] != 0.0)
+        edge_a.append(spring_a[coupled])
+        edge_b.append(spring_idx[2][coupled])
+    edge_a, edge_b = np.concatenate(edge_a), np.concatenate(edge_b)
+    graph = scipy.sparse.coo_matrix((np.ones(edge_a.size), (edge_a, edge_b)), shape=(dofs + 1, dofs + 1))
     _, label = scipy.sparse.csgraph.connected_components(graph, directed=False)
     keep = np.flatnonzero(label[:dofs] == label[dofs])
     if label[load_dof] != label[dofs]:
@@ -776,4 +899,6 @@ def three_body_load_distribution(
         lumped=bool(lumped),
         iterations=iterations,
         residual_n=error * scale,
+        nut_face_distance_m=face if face_held else 0.0,
+        roller_rocking_rad=(np.repeat(u_ext[rock_dof], n) if lumped else u_ext[rock_dof]) if rocking else None,
     )

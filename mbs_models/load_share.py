@@ -140,17 +140,19 @@ def _laws(design: PRSADesign, stiffness_scale: float) -> tuple[HertzThreadLaw, H
     )
 
 
-def design_contact_gaps_m(design: PRSADesign, arrangement: str = "single-flank") -> tuple[np.ndarray, np.ndarray] | None:
+def design_contact_gaps_m(design: PRSADesign, arrangement: str = "single-flank",
+                          phasing: str = "off") -> tuple[np.ndarray, np.ndarray] | None:
     """The design's manufacturing errors as per-contact gaps (screw side, nut side), each of
     shape (flanks, n, m) [m] (:func:`mbs_models.manufacturing_errors.contact_gaps_m`); ``None``
-    for a design without errors."""
+    for a design without errors.  ``phasing = "helical"`` reads the lead errors where each
+    roller meets the screw and nut helix (``ModelOptions.phasing``; docs/tolerance.md)."""
     if design.errors.is_zero:
         return None
     return contact_gaps_m(
         design.errors, roller_count=design.roller_count, thread_count=design.threads_per_roller,
         pitch_m=design.thread_pitch_m, contact_angle_rad=design.contact_angle_rad,
         first_roller_angle_rad=design.first_roller_angle_rad, screw_starts=design.screw_starts,
-        nut_starts=design.nut_starts, flanks=2 if arrangement == "opposed-flanks" else 1,
+        nut_starts=design.nut_starts, flanks=2 if arrangement == "opposed-flanks" else 1, phasing=phasing,
     )
 
 
@@ -183,6 +185,11 @@ def three_body_from_design(
     tolerance: float = 1e-12,
     max_iterations: int = 100,
     opposed_flank_preload_n: float | None = None,
+    *,
+    nut_held_at: str = "end-thread",
+    nut_contacts: str = "at-threads",
+    roller_rocking: str = "held",
+    phasing: str = "off",
 ) -> ThreeBodyLoadDistribution:
     """:func:`contact_laws.three_body.three_body_load_distribution` of a design.
 
@@ -197,11 +204,27 @@ def three_body_from_design(
     each other with ``opposed_flank_preload_n`` (default ``design.thread_normal_preload_n``)
     each, ``axial_load_n`` the external load on top.  The gaps of the design's manufacturing
     errors (:func:`design_contact_gaps_m`) are added to ``screw_side_gap_m`` and
-    ``nut_side_gap_m``; with errors the rollers differ and are solved one by one.
+    ``nut_side_gap_m``; with errors the rollers differ and are solved one by one.  ``phasing``
+    (``"off"``, the default layout, or ``"helical"``) says where each roller meets the screw and
+    nut helix when the lead errors are read (:func:`mbs_models.manufacturing_errors.contact_gaps_m`).
+
+    The nut's and the rollers' geometry (named options; the defaults are the zone model of
+    docs/three_body.md, docs/stiffness_chain.md says what each changes):
+
+    * ``nut_held_at``: ``"end-thread"`` (the nut held at the end thread's node) or
+      ``"face"`` (held at the design's nut face, :func:`nut_face_distance_m`: the nut body
+      between the zone and that face becomes part of the solved model);
+    * ``nut_contacts``: ``"at-threads"`` (each nut-side contact at its thread's axial
+      position) or ``"line-of-action"`` (on the screw-side contact's line of action,
+      ``2 r_r tan(b)`` further along +z, as in the project's contact kinematics,
+      :mod:`mbs_models.contacts`; needs ``nut_held_at = "face"``);
+    * ``roller_rocking``: ``"held"`` or ``"free"`` (each roller's rigid rotation in its
+      axial plane, held only by its threads, as in the linear FE model, whose carrier does
+      not hold it: :func:`mbs_models.linear._carrier_springs`).
     """
     if arrangement not in PRELOAD_ARRANGEMENTS:
         raise ValueError(f"arrangement = {arrangement!r} is unknown; allowed {', '.join(PRELOAD_ARRANGEMENTS)}")
-    error_gaps = design_contact_gaps_m(design, arrangement)
+    error_gaps = design_contact_gaps_m(design, arrangement, phasing)
     if error_gaps is not None:
         screw_side_gap_m = _with_gaps(error_gaps[0], screw_side_gap_m)
         nut_side_gap_m = _with_gaps(error_gaps[1], nut_side_gap_m)
@@ -216,6 +239,8 @@ def three_body_from_design(
         k_ls, k_ln = (float(v) for v in tooth_series)  # type: ignore[union-attr]
     ea_r = roller_root_axial_stiffness_n(design) if roller_axial_stiffness_n is None else roller_axial_stiffness_n
     preload = design.thread_normal_preload_n if opposed_flank_preload_n is None else opposed_flank_preload_n
+    loading = design.loading if loading is None else loading
+    face = nut_face_distance_m(design, loading, nut_held_at, nut_contacts, arrangement)
     return three_body_load_distribution(
         load,
         design.threads_per_roller,
@@ -227,7 +252,7 @@ def three_body_from_design(
         screw_law,
         nut_law,
         design.contact_angle_rad,
-        loading=design.loading if loading is None else loading,  # type: ignore[arg-type]
+        loading=loading,  # type: ignore[arg-type]
         screw_side_series_stiffness_n_per_m=k_ls,
         nut_side_series_stiffness_n_per_m=k_ln,
         screw_side_gap_m=screw_side_gap_m,
@@ -236,12 +261,68 @@ def three_body_from_design(
         lumped=lumped,
         tolerance=tolerance,
         max_iterations=max_iterations,
+        nut_face_distance_m=face,
+        roller_rocking=roller_rocking,  # type: ignore[arg-type]
     )
+
+
+#: Where the three-body model holds the nut (:func:`three_body_from_design`).
+NUT_HELD_AT = ("end-thread", "face")
+#: Where the nut-side contacts sit along the nut (:func:`three_body_from_design`).
+NUT_CONTACTS = ("at-threads", "line-of-action")
+
+
+def nut_contact_offset_m(design: PRSADesign) -> float:
+    """Axial offset of a nut-side contact from its thread on the line of action,
+    ``2 r_r tan(b)`` towards +z [m] (Table 1: 7 mm; :mod:`mbs_models.contacts` puts the
+    nut point at ``p + (2 r_r / cos b) n``)."""
+    return 2.0 * design.roller_radius_m * math.tan(design.contact_angle_rad)
+
+
+def nut_face_distance_m(design: PRSADesign, loading: str | None = None, nut_held_at: str = "end-thread",
+                        nut_contacts: str = "at-threads", arrangement: str = "single-flank") -> float:
+    """Length of nut between the nut-side contact at the held end and the held face [m].
+
+    ``"end-thread"``: 0.  ``"face"``: the nut is centred on the zone (as the linear FE model's
+    nut bar, :func:`mbs_models.linear.nut_body`), so the face lies ``(L_n - (m - 1) P) / 2``
+    beyond the end thread (Table 1: 17.7 mm); with ``nut_contacts = "line-of-action"`` every
+    nut-side contact sits :func:`nut_contact_offset_m` further along +z, i.e. further from
+    the held face for same-side loading (24.7 mm) and nearer to it for opposite-side loading
+    (10.7 mm).  A uniform nut bar with its contacts one pitch apart is then the zone model
+    with this length of nut in series at the held end (exact).
+
+    Raises ValueError for an unknown option, ``line-of-action`` without ``face``, opposed
+    flanks with ``line-of-action`` (the twin flank's contacts shift the other way, which one
+    node per thread cannot hold), or a contact beyond the nut's end (as the FE model does).
+    """
+    if nut_held_at not in NUT_HELD_AT:
+        raise ValueError(f"nut_held_at = {nut_held_at!r} is unknown; allowed {', '.join(NUT_HELD_AT)}")
+    if nut_contacts not in NUT_CONTACTS:
+        raise ValueError(f"nut_contacts = {nut_contacts!r} is unknown; allowed {', '.join(NUT_CONTACTS)}")
+    if nut_held_at == "end-thread":
+        if nut_contacts != "at-threads":
+            raise ValueError("nut_contacts = 'line-of-action' needs nut_held_at = 'face' (a nut held at its end "
+                             "thread has no length beyond it to shift its contacts into); allowed nut_held_at = 'face'")
+        return 0.0
+    loading = design.loading if loading is None else loading
+    overhang = 0.5 * (design.nut_length_m - (design.threads_per_roller - 1) * design.thread_pitch_m)
+    if nut_contacts == "at-threads":
+        return overhang
+    if arrangement == "opposed-flanks":
+        raise ValueError("nut_contacts = 'line-of-action' with preload_arrangement = 'opposed-flanks': the opposed "
+                         "flank's nut-side contacts shift the other way; allowed nut_contacts = 'at-threads'")
+    shift = nut_contact_offset_m(design)
+    if overhang - shift < 0.0:  # the last thread's contact (at +z) must lie on the nut
+        raise ValueError(
+            f"nut_contacts = 'line-of-action': the nut-side contact of the last thread lies {(shift - overhang) * 1e3:.4g} mm "
+            f"beyond the nut's end (nut_length_m = {design.nut_length_m!r}); allowed nut_length_m >= "
+            f"{((design.threads_per_roller - 1) * design.thread_pitch_m + 2.0 * shift) * 1e3:.4g} mm")
+    return overhang + shift if loading == "same-side" else overhang - shift
 
 
 def thread_load_share(
     design: PRSADesign, axial_load_n: float | None = None, stiffness_scale: float = 1.0,
-    arrangement: str = "single-flank",
+    arrangement: str = "single-flank", phasing: str = "off",
 ) -> ThreadShare:
     """The share of ``axial_load_n`` (default: the preload) as ``design.load_share`` says.
 
@@ -260,9 +341,10 @@ def thread_load_share(
     if design.load_share == "three-body":
         if arrangement == "opposed-flanks":
             solved = three_body_from_design(design, 0.0, stiffness_scale=stiffness_scale, arrangement=arrangement,
+                                            phasing=phasing,
                                             opposed_flank_preload_n=design.thread_normal_load_n(load))
         else:
-            solved = three_body_from_design(design, load, stiffness_scale=stiffness_scale)
+            solved = three_body_from_design(design, load, stiffness_scale=stiffness_scale, phasing=phasing)
         # loaded flank, mean over the rollers (equal rollers: all the same)
         screw = solved.screw_side_normal_loads_n[0].mean(axis=0)
         nut = solved.nut_side_normal_loads_n[0].mean(axis=0)

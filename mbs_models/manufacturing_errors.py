@@ -82,7 +82,7 @@ from typing import Any
 
 import numpy as np
 
-from contact_laws.assembly import roller_angles_rad
+from contact_laws.assembly import PHASINGS, roller_angles_rad, thread_phase_shift_m
 
 from .parameter_ranges import ParameterError, _short, value_text
 
@@ -92,6 +92,7 @@ __all__ = [
     "axial_deviation_gaps",
     "contact_gaps_m",
     "errors_from_table",
+    "lead_error_fraction",
     "start_index",
 ]
 
@@ -333,6 +334,36 @@ def start_index(thread_count: int, roller_angles: np.ndarray, starts: int) -> np
     return (np.arange(thread_count)[None, :] - shift[:, None]) % starts
 
 
+def _table_at(table: tuple[float, ...], fraction: np.ndarray) -> np.ndarray:
+    """A measured per-thread deviation table read where each roller meets each thread,
+    (n, m): linear between the threads, its end values beyond them (a shifted roller's
+    first and last threads lie at most P/2 outside the table)."""
+    m = fraction.shape[1]
+    if len(table) == 0:
+        return np.zeros_like(fraction)
+    at = np.arange(m) / (m - 1) if m > 1 else np.zeros(m)
+    return np.interp(fraction, at, np.asarray(table, dtype=float))
+
+
+def lead_error_fraction(thread_count: int, roller_angles: np.ndarray, starts: int, pitch_m: float,
+                        phasing: str = "off") -> np.ndarray:
+    """Where roller i meets thread j along the engaged length, as a fraction of it, (n, m).
+
+    ``(j P + s_i) / ((m - 1) P)``: ``s_i = 0`` with ``phasing = "off"``, the helix phase
+    ``thread_phase_shift_m(theta_i, starts, P)`` with ``"helical"``; 0 for m = 1.  A linear
+    lead error E reads ``E`` times this fraction (zero at the first engaged thread of an
+    unshifted roller).
+    """
+    theta = np.asarray(roller_angles, dtype=float)
+    m = int(thread_count)
+    if m < 2:
+        return np.zeros((theta.size, m))
+    if phasing != "helical":
+        return np.broadcast_to(np.arange(m) / (m - 1), (theta.size, m)).copy()
+    shift = thread_phase_shift_m(theta, starts, pitch_m) / pitch_m
+    return (np.arange(m)[None, :] + shift[:, None]) / (m - 1)
+
+
 def contact_gaps_m(
     errors: ManufacturingErrors,
     *,
@@ -344,20 +375,36 @@ def contact_gaps_m(
     screw_starts: int = 1,
     nut_starts: int = 1,
     flanks: int = 1,
+    phasing: str = "off",
 ) -> tuple[np.ndarray, np.ndarray]:
     """The per-contact gaps of ``errors`` (screw side, nut side), each (flanks, n, m) [m].
 
     :meth:`ManufacturingErrors.check_fits` first; then the axial deviations of every flank
     (module docstring) through :func:`axial_deviation_gaps`.
+
+    ``phasing`` says where along the screw and nut roller i meets its thread j, as the
+    contact layout does (:func:`contact_laws.contact_layout`): ``"off"`` at ``z_j`` for every
+    roller; ``"helical"`` at ``z_j + s_i`` with the helix phase ``s_i`` of the screw
+    (``N_s`` starts) and of the nut (``N_n``) at the roller's azimuth
+    (:func:`contact_laws.assembly.thread_phase_shift_m`, within ``[-P/2, P/2)``).  A linear
+    lead error ``E`` is then read at the shifted height, ``E (j P + s_i) / ((m - 1) P)``
+    (:func:`lead_error_fraction`): a per-roller offset of up to ``E / (2 (m - 1))``.  Where
+    the screw's and the nut's offsets differ (``E_s != E_n``, or different starts) they do
+    not cancel through the roller's axial float, so a lead error moves load between the
+    rollers -- which with ``"off"`` it cannot (``docs/tolerance.md``).
     """
+    if phasing not in PHASINGS:
+        raise ValueError(f"phasing = {phasing!r} is unknown; allowed {', '.join(PHASINGS)}")
     n, m = int(roller_count), int(thread_count)
     errors.check_fits(n, m, screw_starts, nut_starts)
     frac = np.arange(m) / (m - 1) if m > 1 else np.zeros(m)
     theta = roller_angles_rad(n, first_roller_angle_rad)
+    frac_s = lead_error_fraction(m, theta, screw_starts, pitch_m, phasing)
+    frac_n = lead_error_fraction(m, theta, nut_starts, pitch_m, phasing)
     # screw and nut flanks: lead (linear), measured table, starts, and the roller's index error
     index = np.radians(_per_roller(errors.roller_index_error_deg, n))
-    screw = (errors.screw_lead_error_um * frac + _per_thread(errors.screw_lead_deviation_um, m))[None, :] * _UM
-    nut = (errors.nut_lead_error_um * frac + _per_thread(errors.nut_lead_deviation_um, m))[None, :] * _UM
+    screw = (errors.screw_lead_error_um * frac_s + _table_at(errors.screw_lead_deviation_um, frac_s)) * _UM
+    nut = (errors.nut_lead_error_um * frac_n + _table_at(errors.nut_lead_deviation_um, frac_n)) * _UM
     screw = screw + (screw_starts * pitch_m * index / (2.0 * math.pi))[:, None]
     nut = nut + (nut_starts * pitch_m * index / (2.0 * math.pi))[:, None]
     if errors.screw_start_offsets_um:

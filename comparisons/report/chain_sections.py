@@ -2,8 +2,12 @@
 closed-form teeth, the three-body load share beside the two-bar one, and the ``physical``
 preset's f1 / f2 against the study's experiment (docs/stiffness_chain.md).
 
-:func:`compute_chain` returns the typed :class:`ChainReport` (a few tens of milliseconds
-and one eigen-solution); :func:`chain_section` writes ``stiffness_chain.json`` and
+The section also sets the chain against the linear FE model's static axial response at both
+loadings, the default chain and the chain with the FE's physics
+(:data:`mbs_models.stiffness_chain.FE_GEOMETRY`; docs/stiffness_chain.md).
+
+:func:`compute_chain` returns the typed :class:`ChainReport` (about a second: one
+eigen-solution and two FE static solves); :func:`chain_section` writes ``stiffness_chain.json`` and
 ``stiffness_chain.png`` and returns the Markdown.
 """
 
@@ -18,12 +22,30 @@ from mbs_models.load_share import ThreadShare, thread_load_share
 from mbs_models.parameter_ranges import ParameterError
 from mbs_models.parameters import PRSADesign
 from mbs_models.presets import PHYSICAL_IDENTIFIED_UNAVAILABLE, STUDY_EXPERIMENT_HZ, get_preset, swing_and_axial_hz
-from mbs_models.stiffness_chain import stiffness_chain
+from mbs_models.stiffness_chain import FE_GEOMETRY, fe_static_axial_stiffness_n_per_m, stiffness_chain
 
 from comparisons.output.tables import markdown_table, number, percent, yes_no
 
 #: The preset without fitted scalars whose f1 / f2 the section sets against the experiment.
 PHYSICAL_PRESET = "physical"
+
+
+@dataclass(frozen=True)
+class FECheck:
+    """The chain's zone against the linear FE model's static axial response at one loading
+    (:func:`mbs_models.stiffness_chain.fe_static_axial_stiffness_n_per_m`) [N/m]: the default
+    chain, and the chain with the FE's physics (:data:`mbs_models.stiffness_chain.FE_GEOMETRY`)."""
+
+    loading: str
+    chain_default_n_per_m: float
+    chain_fe_geometry_n_per_m: float
+    linear_fe_n_per_m: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"loading": self.loading, "chain_default_zone_n_per_um": self.chain_default_n_per_m * 1e-6,
+                "chain_fe_geometry_zone_n_per_um": self.chain_fe_geometry_n_per_m * 1e-6,
+                "linear_fe_n_per_um": self.linear_fe_n_per_m * 1e-6,
+                "fe_geometry_vs_fe": self.chain_fe_geometry_n_per_m / self.linear_fe_n_per_m - 1.0}
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +76,8 @@ class ChainReport:
     physical_hz: tuple[float, float] | None
     two_bar_note: str | None = None
     physical_note: str | None = None
+    fe_check: tuple[FECheck, ...] = ()
+    fe_note: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """``stiffness_chain.json`` (stiffnesses in N/µm)."""
@@ -83,6 +107,10 @@ class ChainReport:
                 "note": self.physical_note,
             },
             "physical_identified": PHYSICAL_IDENTIFIED_UNAVAILABLE,
+            "against_linear_fe": {"fe_geometry_options": {k: (None if isinstance(v, float) and math.isinf(v) else v)
+                                                          for k, v in FE_GEOMETRY.items()},
+                                  "rigid_rollers": True,
+                                  "rows": [row.to_dict() for row in self.fe_check], "note": self.fe_note},
         }
 
 
@@ -102,7 +130,22 @@ def compute_chain(design: PRSADesign) -> ChainReport:
         physical = swing_and_axial_hz(design, get_preset(PHYSICAL_PRESET).options)
     except RuntimeError as exc:
         physical_note = str(exc)
-    return ChainReport(design, chain, closed, two, three, physical, two_note, physical_note)
+    fe_check, fe_note = _fe_check(design, load)
+    return ChainReport(design, chain, closed, two, three, physical, two_note, physical_note, fe_check, fe_note)
+
+
+def _fe_check(design: PRSADesign, load: float) -> tuple[tuple[FECheck, ...], str | None]:
+    """The chain against the linear FE model at both loadings (about 0.4 s per FE solve)."""
+    rows = []
+    try:
+        for loading in ("same-side", "opposite-side"):
+            loaded = replace(design, loading=loading)
+            rows.append(FECheck(loading, stiffness_chain(loaded, load).zone_n_per_m,
+                                stiffness_chain(loaded, load, **FE_GEOMETRY).zone_n_per_m,  # type: ignore[arg-type]
+                                fe_static_axial_stiffness_n_per_m(design, load, loading)))
+    except (ValueError, ParameterError) as exc:  # e.g. a nut too short for its contacts on the line of action
+        return tuple(rows), str(exc)
+    return tuple(rows), None
 
 
 def _n_per_um(k: float) -> str:
@@ -148,6 +191,25 @@ def plot_chain(report: ChainReport, path: Any) -> Any:
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def _fe_text(r: ChainReport) -> str:
+    """The chain's zone against the linear FE model (docs/stiffness_chain.md)."""
+    rows = [[row.loading, _n_per_um(row.chain_default_n_per_m), _n_per_um(row.chain_fe_geometry_n_per_m),
+             _n_per_um(row.linear_fe_n_per_m), percent(row.chain_fe_geometry_n_per_m / row.linear_fe_n_per_m - 1.0, 2)]
+            for row in r.fe_check]
+    text = (f"**Against the linear FE model** at {number(r.chain.axial_load_n)} N: the FE (roller form, elastic nut held "
+            "at its face, contacts linearised at the three-body share) has physics the default zone lacks: the nut body "
+            "to its held face, the nut-side contacts on the line of action 2 r_r tan β along the nut, the rollers' "
+            "rocking in their axial plane (its carrier does not hold it), and rigid rollers. The chain with those "
+            "options (`nut_held_at = \"face\"`, `nut_contacts = \"line-of-action\"`, `roller_rocking = \"free\"`, "
+            "rigid rollers; `mbs_models.stiffness_chain.FE_GEOMETRY`) against the FE's static axial response:\n\n")
+    if rows:
+        text += markdown_table(["loading", "chain zone, default [N/µm]", "chain zone, FE options [N/µm]",
+                                "linear FE [N/µm]", "FE options vs FE"], rows)
+    if r.fe_note:
+        text += ("\n\n" if rows else "") + f"The FE check could not be completed: {r.fe_note}."
+    return text
 
 
 def chain_section(data: Any, files: Any) -> str:
@@ -206,6 +268,7 @@ def chain_section(data: Any, files: Any) -> str:
         "(equal sides), in the three-body model each roller is an axial bar (in brackets: against the two-bar value).\n\n"
         + markdown_table(["share", "screw side max/mean", "nut side max/mean"], share_rows)
         + (f"\n\nThe two-bar share is not computed: {r.two_bar_note}." if r.two_bar_note else "")
+        + "\n\n" + _fe_text(r)
         + "\n\n" + physical
         + " `physical-identified` (one support parameter identified from one measured frequency, the other predicted) "
         f"is not offered: {reason}"

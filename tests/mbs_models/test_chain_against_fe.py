@@ -24,8 +24,9 @@ What separates the two models, and what the tests below do with it:
 * **the nut's discretisation**: 13 linear elements with interpolated contacts against a node
   per thread (about 0.01 %);
 * **the roller's rocking**: an FE roller is a rigid body whose tilt about its tangential
-  axis (a radial rocking in its axial plane) only the threads hold; a three-body roller has no
-  radial or tilt freedom.  No option holds it, so the tests lock it by a constraint;
+  axis (a radial rocking in its axial plane) only the threads hold; a three-body roller rocks
+  only with ``roller_rocking = "free"`` (default ``"held"``); the older tests lock the FE's
+  rocking by a constraint;
 * **the roller's axial elasticity**: FE rollers are rigid; the chain's rollers are bars of
   their root section.  ``roller_axial_stiffness_n = inf`` makes the three-body rollers rigid;
 * the housing spring (a series spring on the held face's single DOF, the chain's separate
@@ -42,6 +43,13 @@ The FE as built (face held) is 16.4 % (same side) and 9.9 % (opposite side) soft
 chain at 5 kN: the nut outside the zone with the 7 mm contact shift takes 16.0 % (same side)
 and 7.6 % (opposite side; the hand formula below holds within 0.05 %), the rollers' rocking
 0.8 % and 3.7 %, their elasticity -0.3 % and -1.2 %.
+
+The chain's options that put the FE's physics into the chain (``nut_held_at = "face"``,
+``nut_contacts = "line-of-action"``, ``roller_rocking = "free"``, with rigid rollers as the
+FE's) meet the issue's 0.5 %: against the FE as built, +0.04 % / +0.25 % (5 kN) and +0.07 % /
++0.37 % (20 kN), same / opposite side; at the chain's own tangents the rest (0.05-0.06 %) is
+the FE's 13-element nut, and with a nut whose bar has a node at every contact the two agree
+to 1e-12 (the last tests below).
 """
 
 from __future__ import annotations
@@ -57,6 +65,7 @@ from mbs_models.contacts import build_contacts
 from mbs_models.load_share import three_body_from_design
 from mbs_models.options import ModelOptions
 from mbs_models.parameters import PRSADesign
+from mbs_models.stiffness_chain import stiffness_chain
 
 
 def _design(loading: str, load_n: float) -> PRSADesign:
@@ -85,6 +94,7 @@ def _fe_axial_stiffness(
     engaged_nut: bool = False,
     tangents: tuple[np.ndarray, np.ndarray] | None = None,
     housing_n_per_m: float | None = None,
+    nut_bar_elements: int | None = None,
 ) -> tuple[float, np.ndarray, linear.LinearModel]:
     """dF/du of the linear FE model (roller form, elastic nut) for a unit axial force on the
     screw axis at the first engaged thread; returns (stiffness, full displacement, model).
@@ -103,7 +113,8 @@ def _fe_axial_stiffness(
       like them, so its bar ends (and is held) at the end thread as in the three-body model;
       ``engaged_nut_per_thread`` also gives that bar m - 1 elements, a node per thread
       (``NUT_BAR_ELEMENTS`` patched in ``mbs_models.linear``);
-    * ``tangents``: the per-contact tangents (screw side, nut side) in place of the share's.
+    * ``tangents``: the per-contact tangents (screw side, nut side) in place of the share's;
+    * ``nut_bar_elements``: the nut bar's element count (``NUT_BAR_ELEMENTS`` patched).
     """
     m = design.threads_per_roller
     if engaged_nut or engaged_nut_per_thread:
@@ -127,6 +138,8 @@ def _fe_axial_stiffness(
         patch.setattr(linear, "build_contacts", contacts)
         if engaged_nut_per_thread:
             patch.setattr(linear, "NUT_BAR_ELEMENTS", m - 1)
+        elif nut_bar_elements is not None:
+            patch.setattr(linear, "NUT_BAR_ELEMENTS", nut_bar_elements)
         model = linear.build_linear_model(design, options)
     # the variants took effect
     if tangents is not None:
@@ -237,3 +250,101 @@ def test_what_separates_the_fe_as_built_from_the_chain(loading):
                                         engaged_nut_per_thread=True)
     assert rocking < matched
     assert held < full_nut
+
+
+# -- the chain with the FE's geometry (nut held at its face, contacts on the line of action,
+# -- rollers that rock) ---------------------------------------------------------------------------
+FE_GEOMETRY = {"nut_held_at": "face", "nut_contacts": "line-of-action", "roller_rocking": "free"}
+
+
+@pytest.mark.parametrize(
+    ("loading", "rocking"),
+    [("same-side", "free"), ("opposite-side", "free"),
+     pytest.param("same-side", "held", marks=pytest.mark.slow),  # about 4 s each (a 324-element nut)
+     pytest.param("opposite-side", "held", marks=pytest.mark.slow)],
+)
+def test_fe_geometry_options_are_the_fe_physics_exactly(loading, rocking):
+    """The chain's options ``nut_held_at = "face"``, ``nut_contacts = "line-of-action"`` and
+    ``roller_rocking`` against the FE as built (full nut held at its face, nut-side contacts
+    7 mm along the line of action, rollers free to rock, or with the rocking locked), rigid
+    rollers in both, the FE at the chain's tangents.  A nut of 162 pitches (64.8 mm) with 324
+    bar elements puts every nut-side contact on an FE node, so the FE's nut bar is the chain's
+    exactly: equal to round-off (measured 1e-12)."""
+    load = 5000.0
+    design = _design(loading, load)
+    m, pitch = design.threads_per_roller, design.thread_pitch_m
+    design = replace(design, nut_length_m=(m - 1 + 88) * pitch)
+    chain = three_body_from_design(design, load, roller_axial_stiffness_n=math.inf,
+                                   **{**FE_GEOMETRY, "roller_rocking": rocking})
+    k_fe, _, _ = _fe_axial_stiffness(design, tangents=_hertz_tangents(design, chain), nut_bar_elements=324,
+                                     lock_rocking=rocking == "held")
+    assert chain.axial_stiffness_n_per_m == pytest.approx(k_fe, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("loading", "load_n"),
+    [("same-side", 5000.0), ("opposite-side", 5000.0), ("same-side", 20000.0), ("opposite-side", 20000.0)],
+)
+def test_chain_with_the_fe_options_equals_the_fe_as_built(loading, load_n):
+    """The issue's check: the chain's end-to-end stiffness with the options that match the FE as
+    built (nut to its held face, nut-side contacts on the line of action, rocking rollers,
+    rigid rollers) against the FE as built (its 13-element nut, its own tangents: those of the
+    design's default three-body share) within 0.5 % (measured +0.04 %, +0.25 % at 5 kN and
+    +0.07 %, +0.37 % at 20 kN, same / opposite side).  The default chain is 11-27 % stiffer."""
+    design = _design(loading, load_n)
+    k_fe, _, _ = _fe_axial_stiffness(design)
+    matched = stiffness_chain(design, load_n, **FE_GEOMETRY, roller_axial_stiffness_n=math.inf)
+    assert matched.zone_n_per_m == pytest.approx(k_fe, rel=5e-3)
+    assert not matched.link("nut_to_face").in_series  # inside the solved zone, not counted twice
+    default = stiffness_chain(design, load_n)
+    assert abs(default.zone_n_per_m / k_fe - 1.0) > 0.05
+    # what is left at the chain's own tangents is the FE's 13-element nut (interpolated
+    # contacts; 0.046-0.064 %, gone with the aligned nut above)
+    own, _, _ = _fe_axial_stiffness(design, tangents=_hertz_tangents(design, three_body_from_design(
+        design, load_n, roller_axial_stiffness_n=math.inf, **FE_GEOMETRY)))
+    assert matched.zone_n_per_m == pytest.approx(own, rel=1e-3)
+
+
+@pytest.mark.parametrize("rocking", ["free", "held"])
+def test_rocking_with_opposed_flanks_is_the_fe_physics(rocking):
+    """Opposed flanks under 3 kN on the preload (the flanks carry unequal loads, so the rocking
+    is excited): the three-body rollers' rocking against the FE's, rigid nut and rigid rollers
+    in both, the FE at the chain's tangents.  With opposed flanks the FE's carrier does not hold
+    the roller's translation along e_r, a freedom the three-body model has not (+1.1e-4 in
+    dF/du): it is locked here (a stiff spring), and the two agree to round-off (measured 5e-13)."""
+    from contact_laws.load_distribution import HertzThreadLaw
+    from contact_laws.three_body import three_body_load_distribution
+
+    design = replace(PRSADesign(), load_share="three-body")
+    meshing = design.thread_meshing()
+    laws = (HertzThreadLaw(meshing.screw_side.stiffness_coefficient_n_per_m1p5),
+            HertzThreadLaw(meshing.nut_side.stiffness_coefficient_n_per_m1p5))
+    chain = three_body_load_distribution(
+        3000.0, design.threads_per_roller, design.thread_pitch_m, design.screw_axial_stiffness_n, math.inf, math.inf,
+        design.roller_count, laws[0], laws[1], design.contact_angle_rad, "same-side",
+        opposed_flank_preload_n=design.thread_normal_preload_n, roller_rocking=rocking)
+    tangents = tuple(1.5 * law.coefficient_n_per_m1p5 * np.sqrt(np.maximum(approach, 0.0)).ravel()
+                     for law, approach in zip(laws, (chain.screw_side_approach_m, chain.nut_side_approach_m)))
+
+    def contacts(des: PRSADesign, opts: ModelOptions):  # (flank, roller, thread): the chain's order
+        return replace(build_contacts(des, opts), screw_tangent_n_per_m=tangents[0], nut_tangent_n_per_m=tangents[1])
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(linear, "build_contacts", contacts)
+        model = linear.build_linear_model(design, ModelOptions(form="roller", nut="rigid",
+                                                               preload_arrangement="opposed-flanks"))
+    layout, stiffness = model.layout, model.stiffness.copy()
+    lock = 1e18  # N/m and N m/rad: rigid against the contacts' ~1e9
+    for i, theta in enumerate(model.contacts.roller_angles_rad):
+        start = layout.roller_slice(i).start
+        directions = [(start, start + 1)] + ([(start + 3, start + 4)] if rocking == "held" else [])
+        for a, b in directions:  # translation along e_r; rotation about e_t (rocking held)
+            g = np.zeros(layout.total)
+            g[a], g[b] = (math.cos(theta), math.sin(theta)) if a == start else (-math.sin(theta), math.cos(theta))
+            stiffness += lock * np.outer(g, g)
+    free = np.setdiff1d(model.free, [layout.nut_slice.start + 2])  # the nut held axially
+    force = model.point_map(model.mesh.thread_z_m[0])[2][free]
+    k_fe = 1.0 / float(force @ np.linalg.solve(stiffness[np.ix_(free, free)], force))
+    assert chain.axial_stiffness_n_per_m == pytest.approx(k_fe, rel=1e-9)
+    if rocking == "free":
+        assert np.max(np.abs(chain.roller_rocking_rad)) > 0.0
