@@ -38,6 +38,17 @@ part of the beam's response outside the basis (modes above the kept ones that
 the contact and point loads do not excite statically); docs/exudyn.md and
 docs/performance.md give the measured errors.
 
+**Torsion** (``options.has_torsion``: ``torsion`` or a ``drive``): the screw's
+rotations about its axis (one per node, :func:`mbs_models.beam.torsion_element_matrices`,
+uncoupled from the five DOF above in the beam) are reduced on their own and appended:
+``eta = [eta_b, eta_t]``, ``phi = T_t eta_t`` (:attr:`ReducedScrew.torsion_basis`) with the
+lowest :data:`TORSION_MODES` free-interface torsion modes (the rigid rotation first) and
+static correction modes for the contact-zone torques (Legendre weights as above) and a
+unit torque at either end node (the motor coupling or the screw lock), so the static
+twist under any of those loads is exact.  The torsion block has no added mass (the added
+masses sit on the axis) and the Rayleigh damping ``a M_t + b K_t`` of the linear model.
+Without torsion nothing here changes (``torsion_basis`` is None).
+
 References: Craig & Bampton (1968), AIAA J. 6:1313; Craig & Kurdila (2006),
 *Fundamentals of Structural Dynamics*, 2nd ed., ch. 14 (residual flexibility,
 inertia relief).
@@ -50,6 +61,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import scipy.linalg
 from numpy.polynomial import legendre
 
 from .beam import DOF_PER_NODE, BeamSection, BeamTheory, interpolation_matrix
@@ -58,12 +70,15 @@ from .linear import LinearModel, _point_rows, build_linear_model
 from .mesh import ScrewMesh
 from .options import ModelOptions
 from .parameters import PRSADesign
-from .reduction import modal_reduction
+from .reduction import Reduction, modal_reduction
 
 #: Highest Legendre degree of the contact-zone load distributions that get static
 #: correction modes (docs/performance.md: degree 2 keeps the contact approaches of
 #: the reduced model within 1e-5 of the full beam's in the forced responses).
 ZONE_LOAD_DEGREE = 2
+#: Normal torsion modes kept in the reduced screw with torsion (the rigid rotation and
+#: the two lowest elastic ones; the static twists are exact through the correction modes).
+TORSION_MODES = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,11 +119,36 @@ class ReducedScrew:
     static_modes: int
     frequencies_hz: np.ndarray
     load_points_z_m: tuple[float, ...]
+    #: ``T_t`` (nodes, R): the screw's rotation about its axis at every node from ``eta``
+    #: (zero columns on the bending coordinates); None without torsion
+    torsion_basis: np.ndarray | None = None
 
     @property
     def size(self) -> int:
         """Number of reduced coordinates R."""
         return int(self.basis.shape[1])
+
+    @property
+    def torsion_size(self) -> int:
+        """Reduced coordinates of the torsion (the last ones of ``eta``; 0 without torsion)."""
+        if self.torsion_basis is None:
+            return 0
+        return int(np.count_nonzero(np.any(self.torsion_basis != 0.0, axis=0)))
+
+    def torsion_map(self, z_m: float) -> np.ndarray:
+        """(R,): the rotation about the axis [rad] of the cross-section at ``z_m`` from
+        ``eta`` (linear interpolation of the nodal rotations, the linear model's)."""
+        if self.torsion_basis is None:
+            raise ValueError("this reduced screw has no torsion (ModelOptions.torsion = False, drive = None)")
+        element, xi = self.mesh.locate(float(z_m))
+        e, x = int(element[0]), float(xi[0])
+        return (1.0 - x) * self.torsion_basis[e] + x * self.torsion_basis[e + 1]
+
+    def node_rotations_rad(self, eta: np.ndarray) -> np.ndarray:
+        """(nodes,): the rotation about the axis of every mesh node from ``eta``."""
+        if self.torsion_basis is None:
+            raise ValueError("this reduced screw has no torsion (ModelOptions.torsion = False, drive = None)")
+        return self.torsion_basis @ np.asarray(eta, dtype=float)
 
     def section_map(self, z_m: float) -> np.ndarray:
         """(5, R): ``[ux, uy, uz, rx, ry]`` of the cross-section at axial ``z_m`` from ``eta``."""
@@ -217,17 +257,57 @@ def reduce_screw(
     reduction = modal_reduction(mass[ix], stiffness[ix], modes, static_loads=static, damping=damping[ix])
     basis = np.zeros((model.layout.screw_dofs, reduction.size))
     basis[free] = reduction.basis
+    reduced_mass, reduced_stiffness, reduced_damping = reduction.mass, reduction.stiffness, reduction.damping
+    frequencies, torsion_basis = reduction.frequencies_hz, None
+    if model.layout.torsion_nodes:
+        torsion = _reduce_torsion(model, zone_degree)
+        r_b, r_t = reduction.size, torsion.size
+        basis = np.hstack([basis, np.zeros((basis.shape[0], r_t))])
+        torsion_basis = np.hstack([np.zeros((model.layout.torsion_nodes, r_b)), torsion.basis])
+        reduced_mass, reduced_stiffness, reduced_damping = (
+            scipy.linalg.block_diag(a, b) for a, b in (
+                (reduction.mass, torsion.mass), (reduction.stiffness, torsion.stiffness),
+                (reduction.damping, torsion.damping),
+            )
+        )
+        frequencies = np.concatenate([reduction.frequencies_hz, torsion.frequencies_hz])
     return ReducedScrew(
         mesh=model.mesh,
         section=model.section,
         beam_theory=options.beam_theory,
         basis=basis,
-        mass=reduction.mass,
-        stiffness=reduction.stiffness,
-        damping=reduction.damping,
+        mass=reduced_mass,
+        stiffness=reduced_stiffness,
+        damping=reduced_damping,
         dof_mass=mass,
         normal_modes=reduction.normal_modes,
         static_modes=reduction.static_modes,
-        frequencies_hz=reduction.frequencies_hz,
+        frequencies_hz=frequencies,
         load_points_z_m=points,
+        torsion_basis=torsion_basis,
     )
+
+
+def _reduce_torsion(model: LinearModel, zone_degree: int = ZONE_LOAD_DEGREE) -> Reduction:
+    """The torsion block of the screw (module docstring): :data:`TORSION_MODES` normal
+    modes plus the static twists of the contact-zone torques (Legendre weights on the
+    linear interpolation of the nodal rotations) and of a unit torque at either end."""
+    t = model.layout.torsion_slice
+    nodes = model.layout.torsion_nodes
+    mass, stiffness = model.beam_mass[t, t], model.beam_stiffness[t, t]
+    spec = model.options.damping
+    damping = spec.rayleigh_mass_per_s * mass + spec.rayleigh_stiffness_s * stiffness
+    loads = [np.eye(nodes)[:, [0, nodes - 1]]]
+    if not model.options.bare and model.contacts.count and zone_degree >= 0:
+        z = np.unique(model.contacts.z_m)
+        degree = min(zone_degree, z.size - 1)
+        span = float(z.max() - z.min())
+        s = (2.0 * z - z.max() - z.min()) / span if span > 0.0 else np.zeros(z.size)
+        element, xi = model.mesh.locate(z)
+        spread = np.zeros((z.size, nodes))  # row c: the interpolation weights of section z_c
+        np.add.at(spread, (np.arange(z.size), element), 1.0 - xi)
+        np.add.at(spread, (np.arange(z.size), element + 1), xi)
+        for p in range(max(degree, 0) + 1):
+            loads.append((legendre.legval(s, np.eye(p + 1)[p]) @ spread)[:, None])
+    modes = min(TORSION_MODES, nodes - 1)
+    return modal_reduction(mass, stiffness, modes, static_loads=np.hstack(loads), damping=damping)

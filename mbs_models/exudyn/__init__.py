@@ -4,7 +4,8 @@ Modules: ``system`` (imports, settings, rotations, checks), ``context`` (builder
 ``kinematics`` (contact-point kinematics), ``contacts`` (contact laws, connectors, the
 vectorized contacts), ``screw`` (beam elements, supports, damping, added masses),
 ``reduced_screw`` (the reduced screw: one ``ObjectGenericODE2`` on modal coordinates),
-``bodies`` (rollers, nut), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
+``bodies`` (rollers, nut), ``drive_train`` (motor, coupling, screw lock), ``driven``
+(:func:`driven_rotation`), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
 (:func:`build_hertz_oscillator`), ``preload`` (:func:`solve_preload`), ``linearize``
 (:func:`linearized_modes`), ``energy`` (:func:`mechanical_energy_j`), ``simulate``
 (:func:`simulate`), ``types`` (inputs and results).
@@ -18,8 +19,9 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
 * **Screw:** ``ObjectBeamGeometricallyExact`` elements on ``NodeRigidBodyRxyz`` nodes
   at the nodes of :func:`mbs_models.mesh.screw_mesh`; reference rotation
   ``[pi/2, 0, pi/2]`` (local beam axis x -> global z, away from the Tait-Bryan
-  singularity); torsion (node coordinate 4, the rotation about global z) locked
-  at every node by ``ObjectConnectorCoordinate`` constraints.  Section: ``EA``,
+  singularity); torsion (node coordinate 4, the rotation about global z, the middle
+  Tait-Bryan angle: small rotations only) locked at every node by
+  ``ObjectConnectorCoordinate`` constraints unless the model has torsion.  Section: ``EA``,
   ``kappa G A`` (Cowper), ``G I_p``, ``EI``; inertia ``rho A`` and ``rho (I_p, I, I)``;
   Rayleigh damping ``a M_beam + b K_beam`` as the constant damping matrix of an
   ``ObjectGenericODE2`` (the linearised element matrices; the section's
@@ -41,6 +43,20 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
   ``M_r, C_r, K_r`` on a ``NodeGenericODE2``; the contacts see it through the rows
   ``n . N(z) T`` of the vectorized gap map, the preload and the actuation act on eta
   as generalised forces (:mod:`mbs_models.exudyn.reduced_screw`, docs/exudyn.md).
+* **Torsion and drive** (``ModelOptions.torsion`` or ``drive``; the linear model's DOF):
+  the beam screw's node coordinate 4 (the rotation about global z) unlocked, the
+  reduced screw with torsion modes in its basis (:mod:`mbs_models.screw_reduction`);
+  the lead coupling in the gap map of the vectorized contacts (and of the linear law):
+  the rotation about its axis of each body (screw, roller spin = roller coordinate 5,
+  nut coordinate 5) changes an approach along n by ``-h n_z phi``
+  (:class:`~.kinematics._End`, the helicoid identity of :mod:`mbs_models.drive`); the
+  motor's rotor as a one-coordinate node with the coupling and screw lock in one
+  ``ObjectGenericODE2`` (:mod:`.drive_train`); a driven nut's mount free about the axis.
+  The connectors' exact kinematics cannot carry the lead (the normals have no
+  circumferential component): refused.  With torsion the preloaded state is put at
+  q = 0 (the whole approach as interference), because the free helical motion would
+  otherwise take the preload approach as a 0.05 rad twist.  A driven rotation at
+  constant speed on the reduced screw: :func:`driven_rotation` (:mod:`.driven`).
 * **Rollers:** ``ObjectRigidBody`` at ``ContactSet.roller_centres_m`` with
   ``design.roller_mass_kg`` and ``design.roller_inertia_kg_m2``.  The carrier and
   ring gear are the four springs of :func:`mbs_models.linear._carrier_springs`
@@ -152,6 +168,7 @@ Mech. 60:371 (generalized-alpha); Exudyn 1.13.6 documentation.
 from __future__ import annotations
 
 from .builder import build_exudyn_model
+from .driven import DrivenRotationResult, driven_rotation
 from .energy import mechanical_energy_j
 from .linearize import LinearizationMethod, linearized_modes
 from .oscillator import build_hertz_oscillator, integrator_frequency_error
@@ -180,6 +197,7 @@ __all__ = [
     "USER_FUNCTION_KINDS",
     "Actuation",
     "ContactLaw",
+    "DrivenRotationResult",
     "EnergyTerms",
     "ExudynModel",
     "ExudynModes",
@@ -191,6 +209,7 @@ __all__ = [
     "UserFunctionKind",
     "build_exudyn_model",
     "build_hertz_oscillator",
+    "driven_rotation",
     "integrator_frequency_error",
     "linearized_modes",
     "mechanical_energy_j",

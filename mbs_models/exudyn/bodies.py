@@ -69,5 +69,8 @@ def _add_nut(ctx: _Context, design: PRSADesign, options: ModelOptions) -> tuple[
     node, body = _rigid_body(ctx.mbs, centre, m_n, (j_t, j_t, j_a))
     kt, kr = options.nut_mount_stiffness_n_per_m, options.nut_mount_rotational_stiffness_n_m_per_rad
     ka = options.housing_axial_stiffness_n_per_m
-    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, ka, kr, kr, options.mount_spin_stiffness_n_m_per_rad]))
+    # a driven nut turns in its bearing: its mount holds every direction but the axis (the linear model's)
+    driven = options.drive is not None and options.drive.driven == "nut"
+    kz = 0.0 if driven else options.mount_spin_stiffness_n_m_per_rad
+    _ground_spring(ctx.mbs, ctx.ground, body, centre, np.diag([kt, kt, ka, kr, kr, kz]))
     return node, body

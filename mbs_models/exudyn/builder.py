@@ -8,6 +8,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..contacts import ContactSet, build_contacts, contact_law_set
+from ..drive import lead_parameter_m, thread_leads_m
 from ..supports import resolve_supports
 from ..mesh import ScrewMesh, screw_mesh
 from ..options import ModelOptions
@@ -22,6 +23,7 @@ from .contacts import (
     _Springs,
 )
 from .context import _Context, _new_system
+from .drive_train import _add_drive
 from .kinematics import _body_end, _End, _ground_end, _screw_end
 from .reduced_screw import _add_modal_actuation, _add_reduced_screw, _ModalActuation
 from .screw import _add_screw
@@ -44,11 +46,21 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
     _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function, options.compliance)
     if options.nut == "elastic" and not options.bare:
         raise ValueError("nut = 'elastic' is implemented in the linear model only; allowed here: ground, rigid")
-    if options.has_torsion and not options.bare:
+    if options.has_torsion and not options.bare and contact_law == "hertz" and user_function != "vectorized":
         raise ValueError(
-            "torsion and drive (the screw turning through the lead, a motor) are in the linear model only so far; "
-            "allowed in the Exudyn model: torsion = False, drive = None"
+            f"torsion and drive need user_function = 'vectorized' with the Hertz law, got {user_function!r} "
+            "(the connectors' exact marker kinematics miss the lead coupling: a flank normal has no "
+            "circumferential component in the model, the helicoid identity of mbs_models.drive supplies it)"
         )
+    if options.has_torsion and not options.bare and contact_law == "linear" and options.screw == "beam":
+        raise ValueError(
+            "torsion and drive with contact_law = 'linear' need screw = 'reduced': the linear law's dead preload "
+            "winds the beam screw through its free helical motion by ~0.05 rad, beyond the small rotations of the "
+            "beam's gap map (the Hertz law puts the preloaded state at q = 0 by interference)"
+        )
+    if (options.drive is not None and options.drive.driven == "nut" and options.nut == "ground"
+            and options.supports != "design" and not options.bare):
+        raise ValueError("drive.driven = 'nut' needs the nut as a body; allowed nut: rigid (or supports = 'design')")
     if options.spring_model != "flank" and not options.bare:
         raise ValueError(
             f"spring_model = {options.spring_model!r} is implemented in the linear model only; allowed here: flank"
@@ -86,6 +98,7 @@ def _add_thread_contacts(
     out = _ContactParts()
     k_s, c_s, k_n, c_n = _contact_coefficients(contacts, options, springs.law)
     nut_centre = np.array([0.0, 0.0, design.nut_centre_m])
+    _, h_roller, h_nut = ctx.leads if ctx.leads is not None else (0.0, 0.0, 0.0)
     roller_ends: list[_End] = []
     for c in range(contacts.count):
         p, n, f0 = contacts.screw_points_m[c], contacts.normals[c], float(contacts.preload_n[c])
@@ -95,12 +108,12 @@ def _add_thread_contacts(
         if rollers:
             r = int(contacts.roller_index[c])
             arc_centre = 0.5 * (p + contacts.nut_points_m[c])  # one roller point for both sides
-            roller = _body_end(ctx, rollers[r][0], rollers[r][1], contacts.roller_centres_m[r], arc_centre)
+            roller = _body_end(ctx, rollers[r][0], rollers[r][1], contacts.roller_centres_m[r], arc_centre, h_roller)
             roller_ends.append(roller)
             out.markers["roller_points"].append(roller.marker)
             out.screw_side.append(out.add(springs, screw, roller, n, k_s[c], c_s[c]))
         elif nut is not None:  # study form, nut body: the series spring from the flank to the nut
-            far = _body_end(ctx, nut[0], nut[1], nut_centre, contacts.nut_points_m[c])
+            far = _body_end(ctx, nut[0], nut[1], nut_centre, contacts.nut_points_m[c], h_nut)
             out.markers["nut_points"].append(far.marker)
             out.screw_side.append(out.add(springs, screw, far, n, k_s[c], c_s[c]))
             out.loads.append(out.load(springs, far, -f0 * n))
@@ -112,7 +125,7 @@ def _add_thread_contacts(
         if nut is None:
             far = _ground_end(ctx, q)
         else:
-            far = _body_end(ctx, nut[0], nut[1], nut_centre, q)
+            far = _body_end(ctx, nut[0], nut[1], nut_centre, q, h_nut)
             out.loads.append(out.load(springs, far, -f0 * n))  # preload between screw and nut
         out.markers["nut_points"].append(far.marker)
         out.nut_side.append(out.add(springs, roller, far, n, k_n[c], c_n[c]))
@@ -179,6 +192,9 @@ def build_exudyn_model(
     sc, ctx = _new_system(mesh)
     mbs = ctx.mbs
     state = _ModelState()
+    torsion = options.has_torsion and not options.bare
+    if torsion:
+        ctx.leads = tuple(lead_parameter_m(lead) for lead in thread_leads_m(design))  # type: ignore[assignment]
     if options.screw == "reduced":
         _add_reduced_screw(ctx, design, options, [z for z in (z_act, response_z_m) if z is not None])
     else:
@@ -198,6 +214,9 @@ def build_exudyn_model(
         if options.nut == "rigid":
             nut = _add_nut(ctx, design, options)
         parts = _add_thread_contacts(ctx, springs, design, options, contacts, rollers, nut)
+    drive_parts = None
+    if torsion and options.drive is not None:
+        drive_parts = _add_drive(ctx, options.drive, None if nut is None else nut[0])
     generic = springs.finish()
     keep: list[Any] = [] if springs.user_function is None else [springs.user_function]
 
@@ -284,6 +303,8 @@ def build_exudyn_model(
         _vectorized=springs.vectorized,
         _static_interference_m=static,
         reduced_screw=ctx.reduced,
+        motor_node=None if drive_parts is None else drive_parts.motor_node,
+        motor_constraint=None if drive_parts is None else drive_parts.motor_constraint,
     )
 
 

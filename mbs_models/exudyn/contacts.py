@@ -140,6 +140,10 @@ class _VectorizedContacts:
         #: a time-dependent generalised load evaluated in the same call (the reduced
         #: screw's actuation, :meth:`add_load`): (object coordinates, load object)
         self.load: tuple[np.ndarray, Any] | None = None
+        #: a time-dependent interference ``g0(t)`` set at every force and Jacobian call
+        #: (a driven rotation's travelling errors, :mod:`mbs_models.exudyn.travelling_errors`);
+        #: None: the constant :attr:`interference_m`
+        self.interference_function: Callable[[float], np.ndarray] | None = None
         #: the coordinates and forces of the last force-function call (:meth:`cached_forces_n`)
         self._last_q = np.full(self.size, np.nan)
         self._last_forces: np.ndarray | None = None
@@ -194,6 +198,8 @@ class _VectorizedContacts:
     def force_function(self, mbs: Any, t: float, item: int, q: Any, q_t: Any) -> np.ndarray:
         if not self.active:
             return self._zeros
+        if self.interference_function is not None:
+            self.interference_m = self.interference_function(float(t))
         q = np.asarray(q)
         force = self.forces_n(q, np.asarray(q_t) if self.damped else None)
         self._last_q[:] = q
@@ -222,6 +228,8 @@ class _VectorizedContacts:
 
     def jacobian_function(self, mbs: Any, t: float, item: int, q: Any, q_t: Any, f_ode2: float, f_ode2_t: float) -> Any:
         out = _exu().MatrixContainer()
+        if self.interference_function is not None:
+            self.interference_m = self.interference_function(float(t))
         matrix = self.jacobian_matrix(np.asarray(q), np.asarray(q_t), f_ode2, f_ode2_t)
         out.SetWithSparseMatrix(matrix, useDenseMatrix=False)
         return out
@@ -410,7 +418,12 @@ def _expected_static(
         series = f0 / contacts.series_tangent_n_per_m
     sides = [series] if options.form == "study" else [screw, nut]
     approach = np.concatenate(sides)
-    if contacts.opposed_flanks:
+    if contacts.opposed_flanks or options.has_torsion:
+        # with torsion the screw's rigid helical motion (turn and advance through the
+        # lead) is free: the rigid-body preload state would be a twist of ~0.05 rad
+        # (the approach over h_s), beyond the small rotations of the beam's gap map;
+        # the whole approach as interference puts the preloaded state at q = 0 with
+        # the same contact forces and tangent stiffness (docs/exudyn.md)
         return approach, approach.copy(), 0.0
     if law == "hertz":
         # exactly 0 for a uniform share (no round-off interference)

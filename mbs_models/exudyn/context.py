@@ -25,6 +25,9 @@ class _Context:
     #: the reduced screw (``ModelOptions.screw = "reduced"``): its reduction and its object
     reduced: ReducedScrew | None = None
     screw_object: int | None = None
+    #: with torsion (``ModelOptions.has_torsion``): ``h = lead / 2 pi`` of screw, roller
+    #: and nut [m/rad], the lead coupling of the contacts (:class:`~.kinematics._End`)
+    leads: tuple[float, float, float] | None = None
 
 
 def _new_system(mesh: ScrewMesh | None) -> tuple[Any, _Context]:

@@ -19,6 +19,10 @@ _SCREW_ROTATION_MAP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.
 
 
 _BODY_ROTATION_MAP = np.eye(3)
+#: The rotation about global z (small angles) on a node's 6 coordinates: a screw node's
+#: theta1 (phi_z = theta1 above), a rigid body's theta2.
+_AXIS_ROTATION_BEAM = np.eye(6)[4]
+_AXIS_ROTATION_BODY = np.eye(6)[5]
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +46,15 @@ class _End:
     rows : tuple of (node, ndarray (3, R))
         Further linear terms ``u(p) += P q_node`` on nodes with R generic
         coordinates (the reduced screw: ``P = N(z) T``, its point map).
+    spin : tuple of (node, ndarray)
+        With torsion (``ModelOptions.has_torsion``): the rotation of the point's body
+        about its own axis as coefficients on the node's coordinates (a beam node's
+        coordinate 4, a rigid body's coordinate 5, the reduced screw's ``T_t`` row).
+    lead_m : float
+        ``h = lead / 2 pi`` of the body's thread: through the helicoid identity
+        (:mod:`mbs_models.drive`) the rotation ``phi`` changes the approach along a
+        flank normal ``n`` as the axial displacement ``-h phi`` does, so
+        ``n . u(p)`` gains ``-h n_z phi`` (the linear model's lead coupling).
     """
 
     marker: int
@@ -50,14 +63,20 @@ class _End:
     linear: tuple[tuple[int, float, np.ndarray, np.ndarray], ...]
     body: int
     rows: tuple[tuple[int, np.ndarray], ...] = ()
+    spin: tuple[tuple[int, np.ndarray], ...] = ()
+    lead_m: float = 0.0
 
     def coefficients(self, direction: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """``(node, coefficients)`` of ``direction . u(p)`` on the node coordinates
-        (6 per rigid-body or beam node, R per generic node)."""
+        (6 per rigid-body or beam node, R per generic node), with the lead coupling
+        ``-h n_z phi`` of the body's rotation about its axis when it has one."""
+        lead = -self.lead_m * float(direction[2])
         return [
             (int(node), weight * np.concatenate([direction, rot_map.T @ np.cross(arm, direction)]))
             for node, weight, arm, rot_map in self.linear
-        ] + [(int(node), np.asarray(direction, dtype=float) @ rows) for node, rows in self.rows]
+        ] + [(int(node), np.asarray(direction, dtype=float) @ rows) for node, rows in self.rows] + [
+            (int(node), lead * np.asarray(row, dtype=float)) for node, row in self.spin if lead != 0.0
+        ]
 
 
 def _screw_local(offset_global: np.ndarray, x_local: float) -> list[float]:
@@ -104,7 +123,11 @@ def _screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> tuple[_E
         eii.MarkerBodyPosition(bodyNumber=ctx.elements[e], localPosition=_screw_local(offset_global, x_local))
     )
     reference = np.array([offset_global[0], offset_global[1], z_m])
-    return _End(marker, point, reference, linear, ctx.elements[e]), node is not None
+    spin: tuple[tuple[int, np.ndarray], ...] = ()
+    if ctx.leads is not None:  # the rotation about global z is coordinate 4 (theta1) of a screw node
+        spin = tuple((int(n), w * _AXIS_ROTATION_BEAM) for n, w, _, _ in linear)
+    lead = 0.0 if ctx.leads is None else ctx.leads[0]
+    return _End(marker, point, reference, linear, ctx.elements[e], spin=spin, lead_m=lead), node is not None
 
 
 def _reduced_screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> _End:
@@ -121,16 +144,26 @@ def _reduced_screw_end(ctx: _Context, z_m: float, offset_global: np.ndarray) -> 
     rows = reduced.point_map(z_m, offset_global)
     reference = np.array([offset_global[0], offset_global[1], z_m])
     point = ctx.parts.point(-1, np.zeros(3))
-    return _End(-1, point, reference, (), ctx.screw_object, ((ctx.screw_nodes[0], rows),))
+    spin: tuple[tuple[int, np.ndarray], ...] = ()
+    if ctx.leads is not None:
+        spin = ((ctx.screw_nodes[0], reduced.torsion_map(z_m)),)
+    lead = 0.0 if ctx.leads is None else ctx.leads[0]
+    return _End(-1, point, reference, (), ctx.screw_object, ((ctx.screw_nodes[0], rows),), spin=spin, lead_m=lead)
 
 
-def _body_end(ctx: _Context, node: int, body: int, centre_m: np.ndarray, point_m: np.ndarray) -> _End:
-    """Material point of a rigid body with zero reference rotation."""
+def _body_end(
+    ctx: _Context, node: int, body: int, centre_m: np.ndarray, point_m: np.ndarray, lead_m: float = 0.0
+) -> _End:
+    """Material point of a rigid body with zero reference rotation; with torsion
+    (``ctx.leads``) its spin (coordinate 5, the rotation about its axis, parallel to
+    z) couples through the body's ``lead_m`` (:class:`_End`)."""
     eii = _eii()
     arm = np.asarray(point_m, dtype=float) - np.asarray(centre_m, dtype=float)
     marker = ctx.mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=body, localPosition=[float(x) for x in arm]))
     point = ctx.parts.point(ctx.parts.body(node, True, (0.0, 0.0, 0.0)), arm)
-    return _End(marker, point, np.asarray(point_m, dtype=float), ((node, 1.0, arm, _BODY_ROTATION_MAP),), body)
+    spin = ((int(node), _AXIS_ROTATION_BODY),) if ctx.leads is not None else ()
+    return _End(marker, point, np.asarray(point_m, dtype=float), ((node, 1.0, arm, _BODY_ROTATION_MAP),), body,
+                spin=spin, lead_m=lead_m if ctx.leads is not None else 0.0)
 
 
 def _ground_end(ctx: _Context, point_m: np.ndarray) -> _End:

@@ -68,7 +68,12 @@ def linearized_modes(
     shapes[free] = vectors[:, keep]
     m_full = np.zeros((shapes.shape[0], shapes.shape[0]))
     m_full[np.ix_(free, free)] = m
-    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full, limit_hz, bool(rigid[keep[i]])) for i in range(keep.size)]
+    k_full = None
+    if model.options is not None and model.options.has_torsion and not model.options.bare:
+        k_full = np.zeros_like(m_full)
+        k_full[np.ix_(free, free)] = k
+    labels = [_label(model, shapes[:, i], float(freqs[i]), m_full, limit_hz, bool(rigid[keep[i]]), k_full)
+              for i in range(keep.size)]
     return ExudynModes(freqs, labels, shapes, int(np.count_nonzero(rigid)))
 
 
@@ -84,12 +89,18 @@ def _rigid_body_count(model: ExudynModel) -> int | None:
 
 
 def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray, rigid_limit_hz: float,
-           rigid: bool | None = None) -> str:
+           rigid: bool | None = None, stiffness: np.ndarray | None = None) -> str:
     """Mode label (:func:`mbs_models.labels.mode_label`, the linear model's labeller)
-    from the kinetic-energy split on Exudyn's coordinates and the screw's deflection."""
+    from the kinetic-energy split on Exudyn's coordinates and the screw's deflection;
+    with torsion (``stiffness`` given) first the linear model's ``torsional`` /
+    ``axial-torsional`` rule (:func:`mbs_models.linear.torsion_label`)."""
     if model.mesh is None:  # the Hertz oscillator: one mode
         return "unstable" if freq <= -rigid_limit_hz else ("rigid-body" if freq < rigid_limit_hz else "oscillator")
     energy = shape * (mass @ shape)
+    if stiffness is not None and not (rigid if rigid is not None else abs(freq) < rigid_limit_hz):
+        special = _torsion_label(model, shape, energy, stiffness)
+        if special is not None:
+            return special
     mbs = model.mbs
     groups = {
         "roller": float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes)),
@@ -111,3 +122,56 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray,
     groups["axial"] = float(np.sum(screw_energy[:, 2]))
     return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz,
                       rigid)
+
+
+def _torsion_label(model: ExudynModel, shape: np.ndarray, energy: np.ndarray, stiffness: np.ndarray) -> str | None:
+    """The linear model's torsion rule on Exudyn's coordinates: kinetic-energy shares of
+    the screw's torsion, the motor, the screw's axial motion, the nut, the lateral motion
+    and the rollers, and the strain share of the screw's torsion and the drive springs."""
+    from ..linear import torsion_label
+
+    mbs = model.mbs
+    reduced = model.reduced_screw
+    total = float(np.sum(energy))
+    if total <= 0.0:
+        return None
+    motor = None if model.motor_node is None else int(mbs.GetNodeODE2Index(model.motor_node))
+    if reduced is not None:
+        index = model.screw_modal_index()
+        r_b = reduced.size - reduced.torsion_size
+        eta = shape[index]
+        twist_kinetic = float(np.sum(energy[index[r_b:]]))
+        twist_strain = float(eta[r_b:] @ reduced.stiffness[r_b:, r_b:] @ eta[r_b:])
+        phi = reduced.node_rotations_rad(eta)
+        u = reduced.node_displacements(eta).ravel()
+        split = (u * (reduced.dof_mass @ u)).reshape(-1, 5)
+        axial, lateral = float(np.sum(split[:, 2])), float(np.sum(split[:, [0, 1]]))
+        rotation = float(np.sum(split[:, 3:]))
+    else:
+        starts = np.array([mbs.GetNodeODE2Index(n) for n in model.screw_nodes], dtype=int)
+        twist_kinetic = float(np.sum(energy[starts + 4]))
+        phi = shape[starts + 4]
+        section = model.design.screw_material.shear_modulus_pa * np.pi * model.design.screw_radius_m**4 / 2.0
+        twist_strain = float(np.sum(section / model.mesh.element_lengths_m * np.diff(phi) ** 2))
+        axial = float(np.sum(energy[starts + 2]))
+        lateral = float(np.sum(energy[starts]) + np.sum(energy[starts + 1]))
+        rotation = float(np.sum(energy[starts + 3]) + np.sum(energy[starts + 5]))
+    drive = model.options.drive if model.options is not None else None
+    nut = 0.0 if model.nut_node is None else float(np.sum(energy[mbs.GetNodeODE2Index(model.nut_node) + np.arange(6)]))
+    if drive is not None and motor is not None:
+        end = 0 if drive.end == "left" else model.mesh.node_count - 1
+        driven = phi[end] if drive.driven == "screw" else shape[mbs.GetNodeODE2Index(model.nut_node) + 5]
+        twist_strain += drive.coupling_stiffness_n_m_per_rad * (shape[motor] - driven) ** 2
+        if drive.driven == "nut":
+            twist_strain += drive.screw_lock_stiffness_n_m_per_rad * phi[end] ** 2
+    strain = float(shape @ stiffness @ shape)
+    shares = {
+        "torsion": twist_kinetic / total,
+        "motor": (0.0 if motor is None else float(energy[motor])) / total,
+        "axial": axial / total,
+        "nut": nut / total,
+        "lateral": lateral / total,
+        "rotation": rotation / total,
+        "rollers": float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes)) / total,
+    }
+    return torsion_label(shares, twist_strain / strain if strain > 0.0 else 1.0)

@@ -176,7 +176,8 @@ def _add_screw_mass_and_damping(mbs: Any, nodes: Sequence[int], mass: Any, dampi
     )
 
 def _add_screw(ctx: _Context, design: PRSADesign, options: ModelOptions) -> None:
-    """Beam nodes and elements, torsion locks, end supports, screw damping, added masses."""
+    """Beam nodes and elements, torsion locks (unless ``ctx.leads``: torsion is a DOF), end
+    supports, screw damping, added masses."""
     eii = _eii()
     mbs, mesh = ctx.mbs, ctx.mesh
     assert mesh is not None
@@ -196,8 +197,9 @@ def _add_screw(ctx: _Context, design: PRSADesign, options: ModelOptions) -> None
         )
         for e, length in enumerate(mesh.element_lengths_m)
     ]
-    for node in ctx.screw_nodes:
-        _lock(mbs, ctx.parts, ctx.ground_coordinate, node, 4)
+    if ctx.leads is None:  # torsion locked (the linear model without torsion); else coordinate 4 is the twist
+        for node in ctx.screw_nodes:
+            _lock(mbs, ctx.parts, ctx.ground_coordinate, node, 4)
     _add_support(mbs, ctx.parts, ctx.ground_coordinate, ctx.screw_nodes[0], options.left_end)
     _add_support(mbs, ctx.parts, ctx.ground_coordinate, ctx.screw_nodes[-1], options.right_end)
     spec = options.damping

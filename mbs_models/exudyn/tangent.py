@@ -40,9 +40,14 @@ def _difference_steps(model: ExudynModel, free: np.ndarray) -> np.ndarray:
         start = mbs.GetNodeODE2Index(node)
         rotating[start + 3 : start + 6] = True
     steps[rotating[free]] = translation / lever
+    if model.motor_node is not None:  # the rotor angle: a rotation
+        rotating[mbs.GetNodeODE2Index(model.motor_node)] = True
+        steps[rotating[free]] = translation / lever
     if model.reduced_screw is not None:
         by_node = np.abs(model.reduced_screw.basis).reshape(-1, 5, model.reduced_screw.size)
         reach = np.maximum(by_node[:, :3].max(axis=(0, 1)), lever * by_node[:, 3:].max(axis=(0, 1)))
+        if model.reduced_screw.torsion_basis is not None:  # the twist moves a flank point by r phi
+            reach = np.maximum(reach, lever * np.abs(model.reduced_screw.torsion_basis).max(axis=0))
         per_coordinate = np.full(model.ode2_size, np.nan)
         per_coordinate[model.screw_modal_index()] = translation / reach
         modal = ~np.isnan(per_coordinate[free])

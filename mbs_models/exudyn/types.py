@@ -151,6 +151,8 @@ class ExudynModel:
         User-function objects referenced by the system.
     reduced_screw : ReducedScrew or None
         The reduction of the screw (``ModelOptions.screw = "reduced"``).
+    motor_node : Exudyn index or None
+        The motor's rotor angle with ``ModelOptions.drive`` (docs/exudyn.md).
     """
 
     system_container: Any
@@ -190,6 +192,10 @@ class ExudynModel:
     #: preload; see :func:`mbs_models.exudyn.contacts._expected_static`)
     _static_interference_m: np.ndarray | None = None
     reduced_screw: ReducedScrew | None = None
+    #: the motor's rotor angle (``ModelOptions.drive``): a ``NodeGenericODE2`` with one coordinate
+    motor_node: int | None = None
+    #: an inactive coordinate constraint on the rotor angle (a driven rotation activates it)
+    motor_constraint: int | None = None
 
     @property
     def is_preloaded(self) -> bool:
@@ -265,6 +271,17 @@ class ExudynModel:
             for k in range(6):
                 ex.append(s + k)
                 lin.append(base + 6 * j + k)
+                sign.append(1.0)
+        if self.options is not None and self.options.has_torsion and not self.options.bare:
+            # the linear model's torsion block (one rotation about z per node: coordinate 4), then the motor
+            base += 6 * len(bodies)
+            for i, node in enumerate(self.screw_nodes):
+                ex.append(mbs.GetNodeODE2Index(node) + 4)
+                lin.append(base + i)
+                sign.append(1.0)
+            if self.motor_node is not None:
+                ex.append(mbs.GetNodeODE2Index(self.motor_node))
+                lin.append(base + len(self.screw_nodes))
                 sign.append(1.0)
         return np.array(ex), np.array(lin), np.array(sign)
 

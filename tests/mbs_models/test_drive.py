@@ -205,7 +205,7 @@ def test_torsion_label_rules():
 
 def test_model_size_counts_the_torsion_dofs_and_exudyn_refuses_them():
     """The size check before building counts what the builder makes, and the Exudyn model
-    refuses the torsion it does not have (instead of silently dropping it)."""
+    refuses the torsion where it does not have it (the connectors; instead of silently dropping it)."""
     from dataclasses import replace as _replace
 
     from mbs_models.drive import DriveTrain
@@ -219,5 +219,5 @@ def test_model_size_counts_the_torsion_dofs_and_exudyn_refuses_them():
     for options in (physical_options(), _replace(physical_options(), torsion=True),
                     _replace(physical_options(), drive=DriveTrain())):
         assert linear_model_dof(design, options) == build_linear_model(design, options).layout.total
-    with pytest.raises(ValueError, match="linear model only"):
-        build_exudyn_model(design, _replace(physical_options(), torsion=True))
+    with pytest.raises(ValueError, match="torsion and drive need user_function = 'vectorized'"):
+        build_exudyn_model(design, _replace(physical_options(), torsion=True))  # the connectors lack the lead
