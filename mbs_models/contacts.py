@@ -243,7 +243,7 @@ def model_thread_share(design: PRSADesign, options: ModelOptions) -> ThreadShare
     design = modelled_design(design, options)
     factor = _user_stiffness_factor(design, options)
     return thread_load_share(design, stiffness_scale=options.stiffness_scale * factor,
-                             arrangement=options.preload_arrangement)
+                             arrangement=options.preload_arrangement, phasing=options.phasing)
 
 
 def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
@@ -352,10 +352,23 @@ THREE_BODY_NONLINEAR_REFUSAL = (
 )
 
 
-def nonlinear_model_refusal(design: PRSADesign) -> str | None:
+def nonlinear_model_refusal(design: PRSADesign, harmonic_balance: bool = False) -> str | None:
     """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
-    command makes before any work, the same rule as :func:`contact_law_set`."""
-    return THREE_BODY_NONLINEAR_REFUSAL if design.load_share == "three-body" else None
+    command makes before any work, the same rule as :func:`contact_law_set`.
+
+    ``harmonic_balance``: the harmonic balance takes a three-body design *with manufacturing
+    errors* through the static equilibrium of its own rigid-roller model on the two-bar share
+    (:mod:`mbs_models.error_equilibrium`); without errors that would be the two-bar share
+    itself, so a three-body design without errors is refused there too (not silently run on
+    another share).  The Exudyn model takes neither."""
+    if design.load_share != "three-body":
+        return None
+    if not harmonic_balance:
+        return THREE_BODY_NONLINEAR_REFUSAL
+    if not design.errors.is_zero:
+        return None
+    return (THREE_BODY_NONLINEAR_REFUSAL + "; prsa hbm takes a three-body design with manufacturing errors ([errors]) "
+            "through the static equilibrium of its rigid-roller model on the two-bar share (docs/harmonic_balance.md)")
 
 
 def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:

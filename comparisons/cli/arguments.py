@@ -317,7 +317,7 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
 
 
 def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None,
-                 nonlinear: bool = False) -> None:
+                 nonlinear: bool | str = False) -> None:
     """Model sizes (:func:`mbs_models.validation.check_design_size`: the same limit in
     every command) before building; a lumped contact set that cannot hold the assembly
     (:func:`mbs_models.contact_set_check.contact_set_refusal`, with the smallest count
@@ -337,7 +337,8 @@ def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | No
         raise UsageError(f"{_design_source(args)}{exc}") from None
     if held is not None:
         raise UsageError(held)
-    refusal = nonlinear_model_refusal(design) if nonlinear else None
+    # nonlinear = "harmonic-balance": the HB takes three-body designs and errors (mbs_models.error_equilibrium)
+    refusal = nonlinear_model_refusal(design, harmonic_balance=nonlinear == "harmonic-balance") if nonlinear else None
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
 

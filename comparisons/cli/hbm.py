@@ -77,7 +77,7 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
         options = replace(model_options(spec.frf_spec()), **changes)
     except ValueError as exc:
         raise UsageError(f"{_physics_options_text(args)}: {exc}") from None
-    _check_model(design, options, args, nonlinear=True)
+    _check_model(design, options, args, nonlinear="harmonic-balance" if args.track is None else True)
     out = Path(args.out) if args.out else None
     if out is not None:
         from comparisons.runtime.checkpoints import lock_owner
@@ -274,8 +274,8 @@ def _register_hbm(sub: Any) -> None:
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
                    help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
     p.add_argument("--track", choices=("folds", "neimark-sacker"), default=None,
-                   help="follow the folds (continuation of the fold point) or the Neimark-Sacker points (repeated "
-                        "branches) in a second parameter, with the cusp or onset; writes track.json and track.png "
+                   help="follow the folds (continuation of the fold point) or the Neimark-Sacker points (continuation "
+                        "of the NS point) in a second parameter, with the cusp or onset; writes track.json and track.png "
                         "with --out (docs/harmonic_balance.md)")
     p.add_argument("--over", choices=("amplitude", "preload"), default=None,
                    help="--track parameter: the force amplitude [N] (default) or the total axial preload [N] at the "
@@ -284,7 +284,8 @@ def _register_hbm(sub: Any) -> None:
                    help="--track parameter range [N] (default: amplitude 0.2-1 x the mode's top default force; "
                         "preload 0.5-1.5 x the design's)")
     p.add_argument("--points", type=_count("--points", 2, 50), default=None, metavar="N",
-                   help="--track neimark-sacker: branches over the range, 2-50 (default 5), plus the onset's bisection")
+                   help="--track neimark-sacker: branches inside the range searched for a start when neither end "
+                        "has a Neimark-Sacker point, 2-50 (default 5)")
     _add_allow_long(p)
     # the physics options of modes/study/crosscheck and the contact damping: the model the
     # HB solves (the bands and default forces stay the preset's, as in the report's readings)

@@ -3,7 +3,8 @@ contact loss (docs/tolerance.md).
 
     prsa tolerance --classes [--json]
     prsa tolerance --class C --samples N [--seed S] [--job stiffness|modes|hbm] [--preset P]
-                   [--axial-load N] [--out DIR] [--scheduler ADDRESS] [--workers N] [--resume]
+                   [--contacts per-thread|lumped:N] [--axial-load N] [--out DIR] [--scheduler ADDRESS]
+                   [--workers N] [--resume]
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from comparisons.cli.arguments import (
     _run_messages_on_stderr,
     UsageError,
     _add_common,
+    _contacts,
     _count,
     _design,
     _checkpoint_rejections,
@@ -87,8 +89,12 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         raise UsageError(f"prsa tolerance: {' and '.join(missing)} required (or --classes to list the classes)")
     _geometry_notes(design, args)
     try:
+        contacts = args.contacts if getattr(args, "contacts_given", False) else None
+        if getattr(args, "contacts_given", False) and args.job != "hbm":
+            raise ToleranceSpecError("--contacts", "--contacts applies to --job hbm only", "--job hbm")
         spec = make_tolerance_spec(args.tolerance_class, args.samples, args.seed, args.job, args.preset,
-                                   args.axial_load, design, args.params or "default")
+                                   args.axial_load, design, args.params or "default", hbm_contacts=contacts,
+                                   phasing=args.phasing)
         _ = spec.sample_list  # every sample's design is built (and checked) before anything runs
     except ToleranceSpecError as exc:
         raise UsageError(str(exc)) from None
@@ -111,6 +117,7 @@ def _cmd_tolerance(args: argparse.Namespace) -> None:
         again = [f"--class {spec.tolerance_class.name}", f"--samples {spec.samples}", f"--seed {spec.seed}",
                  f"--job {spec.job}"]
         again += [f"--preset {args.preset}"] if args.preset else []
+        again += [f"--contacts lumped:{spec.hbm_contacts}"] if spec.hbm_contacts is not None else []
         again += [f"--axial-load {args.axial_load:g}"] if args.axial_load is not None else []
         again += [f"--params {args.params}"] if args.params else []
         # the one line of the interrupt (exit 130), with the hint (not a second line from the boundary)
@@ -139,10 +146,18 @@ def _register_tolerance(sub: Any) -> None:
                    help="seed of the sampling (default 0); kept in the output, the same seed gives the same samples")
     p.add_argument("--job", choices=("stiffness", "modes", "hbm"), default="stiffness",
                    help="stiffness: the three-body share and stiffness (default); modes: also f1, f2 and their "
-                        "linear contact-loss forces on the linear model; hbm: the harmonic-balance onset (not yet: "
-                        "needs the bifurcations issue)")
+                        "linear contact-loss forces on the linear model; hbm: the share and, by harmonic balance of "
+                        "the nonlinear model with the errors, each mode's peak and contact-loss force at resonance "
+                        "(about 7 s per sample and core)")
     p.add_argument("--preset", default=None, metavar="NAME",
-                   help=f"modelling preset of --job modes (default {DEFAULT_MODES_PRESET}: physical Hertz threads)")
+                   help=f"modelling preset of --job modes and --job hbm (default {DEFAULT_MODES_PRESET}: physical Hertz threads)")
+    p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
+                   help="contact fidelity of --job hbm (default per-thread: lumping averages the gaps of its threads, "
+                        "and lumped:15 cancels the 5-start screw's start offsets)")
+    p.add_argument("--phasing", choices=("off", "helical"), default="off",
+                   help="where each roller meets the screw's and nut's lead errors: off (default) every roller at the "
+                        "same thread positions; helical shifted with the roller azimuth along the multi-start helix, so "
+                        "that lead errors also move load between rollers (--job stiffness and modes; docs/tolerance.md)")
     p.add_argument("--axial-load", type=_axial_load("--axial-load"), default=None, metavar="N",
                    help="axial load every sample carries [N] (default: the design's preload)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, tcp://HOST:PORT (default: a LocalCluster)")

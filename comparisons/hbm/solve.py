@@ -41,7 +41,7 @@ from typing import Any, Callable
 import numpy as np
 
 from mbs_models.checks import check_integer
-from mbs_models.contact_system import ReducedContactSystem, contact_system, reduce_contact_system, tangent_matrices
+from mbs_models.contact_system import ReducedContactSystem, reduce_contact_system, tangent_matrices
 from mbs_models.linear import LinearModel, build_linear_model
 from mbs_models.parameters import PRSADesign
 from mbs_models.presets import DEFAULT_PRESET, get_preset
@@ -49,6 +49,7 @@ from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, f
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
 from comparisons.hbm.describe import bifurcation_dict, bifurcation_text, contact_text, event_dict
+from comparisons.hbm.static_state import harmonic_balance_system, nonlinear_nominal_design, static_state_text
 from comparisons.runtime.workers import spawn_pool, terminate
 from comparisons.output.tables import fixed, number
 
@@ -261,6 +262,7 @@ class HBMResult:
     contacts: int
     wall_s: float
     systems: dict[int, ReducedContactSystem] = field(default_factory=dict, repr=False)
+    static_state: dict[str, Any] | None = None  # comparisons.hbm.static_state (None: the share's own state)
 
     @property
     def linear_hz(self) -> list[float]:
@@ -311,7 +313,7 @@ class HBMResult:
                        "force_direction": list(p.force_direction), "contact_loss_force_n": p.contact_loss_force_n}
                       for p in self.plans],
             "wall_s": self.wall_s,
-        }
+        } | ({} if self.static_state is None else {"static_state": self.static_state})
 
     @property
     def normal_modes_kept(self) -> dict[int, int]:
@@ -331,6 +333,7 @@ class HBMResult:
             f"PRSA harmonic balance: preset {self.spec.preset}, H = {self.spec.harmonics}, reduction "
             f"{self.reduction_text()}, {self.contacts} contacts, {self.wall_s:.1f} s",
         ]
+        lines += [] if self.static_state is None else ["  static state: " + static_state_text(self.static_state)]
         if self.spec.model_changes:
             lines.append("  model changes (the bands and default forces are the preset's): " + ", ".join(
                 f"{k} = {_change_text(v)}" for k, v in self.spec.model_changes))
@@ -504,16 +507,13 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
     tasks = sum(len(plan.amplitudes_n) + (1 if spec.backbones else 0) for plan in plans)
     pool = spawn_pool(min(spec.workers, tasks)) if spec.workers > 1 and tasks > 1 else None
     try:
-        options = model_options(frf_spec)
-        if spec.model_changes:
-            options = replace(options, **dict(spec.model_changes))
-        model = build_linear_model(design, options)
+        options = replace(model_options(frf_spec), **dict(spec.model_changes))
+        model = build_linear_model(nonlinear_nominal_design(design, options.preload_arrangement), options)
         systems: dict[int, ReducedContactSystem] = {}
         branch_tasks: list[BranchTask] = []
-        coordinates = contacts = 0
+        coordinates, contacts, static_state = 0, 0, None
         for plan in plans:
-            b, c = sensor_rows(model, plan, frf_spec.force_z_m)
-            full = contact_system(model, b, c)
+            full, static_state = harmonic_balance_system(design, model, *sensor_rows(model, plan, frf_spec.force_z_m))
             reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count), model=model)
             systems[plan.mode] = reduced
             coordinates, contacts = reduced.system.coordinate_count, full.contact_count
@@ -536,7 +536,7 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
             logger.warning("f%d at %g N stopped at %.2f Hz: %s", br.mode, br.amplitude_n,
                            (br.branch.stop_omega_rad_s or 0.0) / (2 * math.pi), br.branch.message)
     return HBMResult(spec, tuple(plans), facts, tuple(branches), tuple(backbones), coordinates, contacts,
-                     time.perf_counter() - started, systems)
+                     time.perf_counter() - started, systems, static_state)
 
 
 def _solve_here(plans: list[BandPlan], systems: dict[int, ReducedContactSystem], branch_tasks: list[BranchTask],

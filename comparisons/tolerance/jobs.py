@@ -23,6 +23,7 @@ table's ``error`` column, never a traceback in the output (:func:`run_sample`).
 
 from __future__ import annotations
 
+import functools
 import os
 import socket
 import time
@@ -55,13 +56,29 @@ STIFFNESS_COLUMNS = (
 #: Result columns the modes job adds.
 MODES_COLUMNS = ("f1_hz", "f2_hz", "f1_label", "mode1_contact_loss_n", "mode1_contact_loss_1pct_n",
                  "mode2_contact_loss_n", "mode2_contact_loss_1pct_n")
+#: Result columns the hbm job adds to the share's (per analysed mode m: f1, the lowest
+#: elastic mode, and f2, the axial mode, as ``prsa hbm``): the linear frequency of the
+#: harmonic balance's own tangent system, the force of the branch (``prsa hbm``'s highest
+#: default amplitude), the peak's frequency and first-harmonic amplitude at the sensor, the
+#: contact-loss force at resonance and its frequency; then the static state with the errors.
+HBM_MODE_COLUMNS = ("label", "linear_hz", "force_n", "peak_hz", "peak_um", "contact_loss_force_n", "contact_loss_hz")
+HBM_STATIC_COLUMNS = ("hb_open_contacts", "hb_min_contact_force_n", "hb_max_contact_force_n")
+#: Text columns (no percentiles).
+TEXT_COLUMNS = ("f1_label", "mode1_label", "mode2_label")
+#: The analysed modes of the hbm job: 1 the swing (f1), 2 the axial mode (f2), as ``prsa hbm``.
+HBM_MODES = (1, 2)
+#: The contact fidelity of the hbm job: one contact per thread.  ``prsa hbm``'s lumped:15 (5
+#: threads per spring) averages the gaps of 5 threads, and with the 5-start screw every spring
+#: then spans all starts, so the start offsets (the per-revolution part) cancel
+#: (docs/harmonic_balance.md, "Manufacturing errors").
+HBM_LUMPED_CONTACTS: int | None = None
 #: The second contact-loss figure: the force amplitude at which the contacts that opened
 #: carried this share of the preload [%] (with errors, a barely closed contact opens at
 #: almost no force, and the first opening says little).
 LOSS_SHARE_PCT = 1.0
 #: Most samples per engine task: a stiffness sample takes 5–30 ms, a modes sample about
 #: 0.3 s, against 15–20 ms of engine work per task (comparisons.sweeps.jobs.points_per_task).
-MAX_SAMPLES_PER_TASK = {"stiffness": 64, "modes": 8}
+MAX_SAMPLES_PER_TASK = {"stiffness": 64, "modes": 8, "hbm": 1}
 #: Batches give each worker at least this many tasks (load balance).
 TASKS_PER_WORKER = 6
 
@@ -70,7 +87,14 @@ class SampleFailure(RuntimeError):
     """A sample cannot be computed, with the reason (a one-line message)."""
 
 
-def result_columns(job: str) -> tuple[str, ...]:
+def hbm_columns(modes: tuple[int, ...] = HBM_MODES) -> tuple[str, ...]:
+    """The hbm job's own columns: ``mode{m}_<quantity>`` (:data:`HBM_MODE_COLUMNS`), then the static state."""
+    return tuple(f"mode{m}_{name}" for m in modes for name in HBM_MODE_COLUMNS) + HBM_STATIC_COLUMNS
+
+
+def result_columns(job: str, hbm_modes: tuple[int, ...] = HBM_MODES) -> tuple[str, ...]:
+    if job == "hbm":
+        return STIFFNESS_COLUMNS + hbm_columns(hbm_modes)
     return STIFFNESS_COLUMNS + (MODES_COLUMNS if job == "modes" else ())
 
 
@@ -105,31 +129,39 @@ def share_metrics(design: PRSADesign, solved: ThreeBodyLoadDistribution) -> dict
     }
 
 
-def stiffness_row(design: PRSADesign) -> dict[str, Any]:
-    """The stiffness job of one design (its ``errors`` as gaps, at ``axial_preload_n``)."""
+def stiffness_row(design: PRSADesign, phasing: str = "off") -> dict[str, Any]:
+    """The stiffness job of one design (its ``errors`` as gaps, at ``axial_preload_n``; the lead
+    errors read with ``phasing``, :func:`mbs_models.manufacturing_errors.lead_error_fraction`)."""
     from mbs_models.load_share import three_body_from_design
 
-    return share_metrics(design, three_body_from_design(design, design.axial_preload_n))
+    return share_metrics(design, three_body_from_design(design, design.axial_preload_n, phasing=phasing))
 
 
-def model_share(design: PRSADesign, preset: str) -> tuple[Any, ThreeBodyLoadDistribution]:
-    """(model options, the three-body share the preset's model holds) of a design."""
+def model_share(design: PRSADesign, preset: str, phasing: str = "off") -> tuple[Any, ThreeBodyLoadDistribution]:
+    """(model options, the three-body share the preset's model holds) of a design; ``phasing``
+    replaces the preset's contact layout (``ModelOptions.phasing``: the contacts' axial positions
+    and where the lead errors are read)."""
+    from dataclasses import replace
+
     from mbs_models.contacts import model_thread_share
     from mbs_models.presets import get_preset
 
     options = get_preset(preset).options_for(None)
+    if phasing != options.phasing:
+        options = replace(options, phasing=phasing)
     share = model_thread_share(design, options)
     if share.three_body is None:  # pragma: no cover - the study's designs are three-body
         raise SampleFailure("the model's share is not three-body")
     return options, share.three_body
 
 
-def modes_row(design: PRSADesign, preset: str) -> dict[str, Any]:
-    """The modes job of one design: the share metrics and f1, f2 and their contact-loss forces."""
+def modes_row(design: PRSADesign, preset: str, phasing: str = "off") -> dict[str, Any]:
+    """The modes job of one design: the share metrics and f1, f2 and their contact-loss forces
+    (``phasing``: as :func:`model_share`)."""
     from mbs_models.contact_loss import contact_approach_maps, contact_opening_forces_n
     from mbs_models.linear import build_linear_model, solve_modes
 
-    options, solved = model_share(design, preset)
+    options, solved = model_share(design, preset, phasing)
     row = share_metrics(design, solved)
     roller = solved.screw_side_roller_loads_n.sum(axis=1)
     floating = np.flatnonzero(roller <= 1e-9 * solved.axial_load_n / roller.size)
@@ -163,6 +195,95 @@ def modes_row(design: PRSADesign, preset: str) -> dict[str, Any]:
     return row
 
 
+def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
+            lumped_contacts: int | None = HBM_LUMPED_CONTACTS) -> dict[str, Any]:
+    """The hbm job of one design: the share metrics of the preset's model (three-body, as
+    ``modes``) and, per analysed mode, the harmonic balance of the nonlinear model with the
+    errors (:func:`comparisons.hbm.solve.harmonic_balance_system`: its own static equilibrium,
+    re-centred): one branch at ``prsa hbm``'s highest default force of the mode, its peak, and
+    the contact-loss force at resonance (:func:`mbs_models.steady_state.resonance.contact_loss_at_resonance`),
+    as the sweep's hbm job computes them (:mod:`comparisons.sweeps.hbm_job`).  ``modes``: the
+    analysed modes (1 the swing, 2 the axial mode); ``lumped_contacts``: the contact fidelity
+    (None: one contact per thread, :data:`HBM_LUMPED_CONTACTS`).  Raises :class:`SampleFailure` with the
+    reason when the equilibrium or a branch fails."""
+    import math
+
+    from comparisons.hbm.solve import BranchTask, sensor_rows, solve_branch
+    from comparisons.hbm.static_state import harmonic_balance_system
+    from mbs_models.contact_system import reduce_contact_system, tangent_matrices
+    from mbs_models.error_equilibrium import ErrorEquilibriumFailure, nonlinear_nominal_design
+    from mbs_models.steady_state.resonance import contact_loss_at_resonance
+
+    _, solved = model_share(design, preset)
+    row = share_metrics(design, solved)
+    spec, plans, model, nominal_systems = _hbm_nominal(nonlinear_nominal_design(design), preset, tuple(modes),
+                                                       lumped_contacts)
+    frf_spec = spec.frf_spec()
+    static = None
+    for plan in plans:
+        m = plan.mode
+        b, c = sensor_rows(model, plan, frf_spec.force_z_m)
+        try:
+            full, static = harmonic_balance_system(design, model, b, c, nominal_systems[m])
+        except ErrorEquilibriumFailure as exc:
+            raise SampleFailure(str(exc)) from None
+        reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count)).system
+        k_t, _ = tangent_matrices(reduced)
+        import scipy.linalg
+
+        omega2 = scipy.linalg.eigh(k_t, reduced.mass_matrix, eigvals_only=True)
+        linear_hz = np.sqrt(np.maximum(omega2, 0.0)) / (2.0 * math.pi)
+        force = float(plan.amplitudes_n[-1])
+        band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
+        title = f"f{m} ({plan.label}) at {force:.4g} N"
+        branch = solve_branch(BranchTask(m, plan.label, force, reduced, band, spec.harmonics, None)).branch
+        if branch.point_count == 0:
+            raise SampleFailure(f"{title}: no periodic solution ({branch.message})")
+        if not branch.completed:
+            stop = (branch.stop_omega_rad_s or 0.0) / (2.0 * math.pi)
+            raise SampleFailure(f"{title}: the branch stopped at {stop:.2f} Hz of the band {plan.low_hz:.1f}-"
+                                f"{plan.high_hz:.1f} Hz ({branch.message})")
+        peak = branch.peak
+        loss = contact_loss_at_resonance(reduced, branch)
+        values = {
+            "label": plan.label,
+            "linear_hz": float(linear_hz[np.argmin(np.abs(linear_hz - plan.linear_hz))]),
+            "force_n": force,
+            "peak_hz": None if peak is None else peak.frequency_hz,
+            "peak_um": None if peak is None else 1e6 * peak.response_amplitude,
+            "contact_loss_force_n": loss.force_n,
+            "contact_loss_hz": loss.frequency_hz,
+        }
+        row.update({f"mode{m}_{k}": v for k, v in values.items()})
+    if static is not None:
+        row.update(hb_open_contacts=static["open_contacts"], hb_min_contact_force_n=static["min_contact_force_n"],
+                   hb_max_contact_force_n=static["max_contact_force_n"])
+    else:  # pragma: no cover - the study's designs are three-body
+        row.update(hb_open_contacts=0, hb_min_contact_force_n=None, hb_max_contact_force_n=None)
+    return row
+
+
+@functools.lru_cache(maxsize=4)
+def _hbm_nominal(nominal: PRSADesign, preset: str, modes: tuple[int, ...],
+                 lumped_contacts: int | None) -> tuple[Any, list[Any], Any, dict[int, Any]]:
+    """(the HBM spec, the plans of the analysed modes, the linear model, per mode the full
+    contact system) of the nominal nonlinear design: the same for every sample of a study
+    (only the gaps differ), so built once per process (a pure function, memoised)."""
+    from comparisons.frf.spec import model_options, plan_run
+    from comparisons.hbm.solve import HBMSpec, sensor_rows
+    from mbs_models.contact_system import contact_system
+    from mbs_models.linear import build_linear_model
+
+    spec = HBMSpec(preset=preset, modes=max(modes), backbones=False, lumped_contacts=lumped_contacts)
+    frf_spec = spec.frf_spec()
+    options = model_options(frf_spec)
+    # the bands and forces of the nominal nonlinear design: every sample is driven alike
+    plans = [plan for plan in plan_run(nominal, frf_spec)[0] if plan.mode in modes]
+    model = build_linear_model(nominal, options)
+    systems = {plan.mode: contact_system(model, *sensor_rows(model, plan, frf_spec.force_z_m)) for plan in plans}
+    return spec, plans, model, systems
+
+
 def opening_forces(forces: np.ndarray, preload: np.ndarray) -> tuple[float | None, float | None]:
     """(the force at which the first loaded contact opens, the force at which the opened
     contacts carried :data:`LOSS_SHARE_PCT` % of the preload) from per-contact opening forces."""
@@ -185,6 +306,9 @@ class SampleTask:
     job: str
     preset: str | None
     design: PRSADesign
+    hbm_modes: tuple[int, ...] = HBM_MODES
+    hbm_contacts: int | None = HBM_LUMPED_CONTACTS
+    phasing: str = "off"
 
 
 @dataclass(frozen=True)
@@ -203,9 +327,11 @@ class SampleBatch:
 def compute(task: SampleTask) -> dict[str, Any]:
     """The result row of one sample (raises on failure)."""
     if task.job == "stiffness":
-        return stiffness_row(task.design)
+        return stiffness_row(task.design, task.phasing)
     if task.job == "modes":
-        return modes_row(task.design, task.preset or "physical")
+        return modes_row(task.design, task.preset or "physical", task.phasing)
+    if task.job == "hbm":
+        return hbm_row(task.design, task.preset or "physical", task.hbm_modes, task.hbm_contacts)
     raise ValueError(f"unknown tolerance job {task.job!r}")
 
 

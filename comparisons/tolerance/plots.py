@@ -43,11 +43,20 @@ _LABELS = {
     "mode1_contact_loss_1pct_n": "mode 1: contacts with 1 % of the preload open at [N]",
     "mode2_contact_loss_n": "mode 2: first contact opens at [N]",
     "mode2_contact_loss_1pct_n": "mode 2: contacts with 1 % of the preload open at [N]",
+    "mode1_peak_hz": "HB mode 1: peak frequency [Hz]",
+    "mode1_peak_um": "HB mode 1: peak amplitude [µm]",
+    "mode1_contact_loss_force_n": "HB mode 1: contact-loss force at resonance [N]",
+    "mode2_peak_hz": "HB mode 2: peak frequency [Hz]",
+    "mode2_peak_um": "HB mode 2: peak amplitude [µm]",
+    "mode2_contact_loss_force_n": "HB mode 2: contact-loss force at resonance [N]",
+    "hb_min_contact_force_n": "HB static state: smallest contact force [N]",
 }
 #: The panels of the histogram figure, in order (those the job has).
 _PANELS = ("axial_stiffness_n_per_um", "screw_thread_max_to_mean", "nut_thread_max_to_mean", "roller_max_to_mean",
            "max_pressure_mpa", "open_contacts", "f1_hz", "f2_hz", "mode1_contact_loss_n", "mode1_contact_loss_1pct_n",
-           "mode2_contact_loss_n", "mode2_contact_loss_1pct_n")
+           "mode2_contact_loss_n", "mode2_contact_loss_1pct_n", "mode1_peak_hz", "mode1_peak_um",
+           "mode1_contact_loss_force_n", "mode2_peak_hz", "mode2_peak_um", "mode2_contact_loss_force_n",
+           "hb_min_contact_force_n")
 
 
 def plot_histograms(spec: ToleranceSpec, outcomes: Mapping[int, Mapping[str, Any]], nominal: Mapping[str, Any] | None,

@@ -147,7 +147,8 @@ class ToleranceResult:
         c = s.tolerance_class
         lines = [
             f"PRSA tolerance study: class {c.name} (ISO 3408-3 grade {c.iso_grade}), {s.samples} samples, seed {s.seed}, "
-            f"job {s.job}" + (f", preset {s.preset}" if s.preset else "") + f", axial load {s.axial_load_n:g} N",
+            f"job {s.job}" + (f", preset {s.preset}" if s.preset else "") + f", axial load {s.axial_load_n:g} N"
+            + (f", {s.phasing} phasing" if s.phasing != "off" else ""),
             f"  {self.done} done, {self.failed} failed ({self.reused} reused, {self.computed} computed) "
             f"{self.engine_description or self.engine}, {self.wall_s:.1f} s",
         ]
@@ -215,7 +216,9 @@ def table_rows(spec: ToleranceSpec, outcomes: Mapping[int, Mapping[str, Any]]) -
 
 
 def numeric_columns(spec: ToleranceSpec) -> tuple[str, ...]:
-    return tuple(c for c in spec.result_columns() if c != "f1_label")
+    from comparisons.tolerance.jobs import TEXT_COLUMNS
+
+    return tuple(c for c in spec.result_columns() if c not in TEXT_COLUMNS)
 
 
 def percentiles(spec: ToleranceSpec, outcomes: Mapping[int, Mapping[str, Any]]) -> dict[str, dict[str, float | int | None]]:
@@ -249,7 +252,8 @@ def nominal_row(spec: ToleranceSpec) -> dict[str, Any] | None:
     """The job's results of the base design without sampled errors (None if it fails)."""
     from comparisons.sweeps.jobs import json_safe
 
-    task = SampleTask(-1, "nominal", spec.job, spec.preset, spec.base)
+    task = SampleTask(-1, "nominal", spec.job, spec.preset, spec.base, spec.hbm_modes, spec.hbm_contacts,
+                      spec.phasing)
     try:
         return json_safe(compute(task))
     except Exception as exc:  # the nominal value is a reference only
@@ -312,7 +316,9 @@ def run_tolerance(
         computed = 0
         size = 1
         if todo:
-            tasks = [SampleTask(s.index, s.key, spec.job, spec.preset, s.design) for s in todo]
+            tasks = [SampleTask(s.index, s.key, spec.job, spec.preset, s.design, spec.hbm_modes, spec.hbm_contacts,
+                                spec.phasing)
+                     for s in todo]
             bar = None
             if progress:
                 from tqdm import tqdm

@@ -2,7 +2,9 @@
 
 A study names a tolerance class (:mod:`mbs_models.tolerance_classes`), a number of samples, a
 seed, a job (``stiffness``: the three-body load share and stiffness; ``modes``: that and the
-linear model's f1, f2 and contact-loss forces), for ``modes`` a modelling preset, the axial
+linear model's f1, f2 and contact-loss forces; ``hbm``: the share and the harmonic balance of
+the nonlinear model with the errors, its peaks and contact-loss forces at resonance), for
+``modes`` and ``hbm`` a modelling preset, the axial
 load, and the base design (its own ``[errors]`` are kept, the sampled errors added).  Every
 sample is built here, before anything runs: its errors (seeded, :func:`sample_errors`), its
 design (``load_share = "three-body"``: only that share holds per-contact gaps) and its key,
@@ -18,6 +20,8 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+from contact_laws.assembly import PHASINGS
+
 from comparisons.sweeps.store import MANIFEST_FORMAT, canonical_json, sha256_text
 from mbs_models.design_files import design_to_toml
 from mbs_models.manufacturing_errors import ManufacturingErrors
@@ -32,8 +36,7 @@ from mbs_models.tolerance_classes import (
     sampled_fields,
 )
 
-#: The jobs of a tolerance study.  ``hbm`` is refused until the harmonic balance holds
-#: per-contact gaps (:data:`HBM_REFUSAL`).
+#: The jobs of a tolerance study.
 JOBS = ("stiffness", "modes", "hbm")
 #: Most samples of one study.
 MAX_SAMPLES = 100_000
@@ -42,11 +45,10 @@ MAX_SEED = 2**63 - 1
 #: The preset of the ``modes`` job unless given: physical Hertz threads (an error of a few
 #: micrometres against the real approach of about 1.7 µm), physical masses and supports.
 DEFAULT_MODES_PRESET = "physical"
-HBM_REFUSAL = (
-    "--job hbm needs the harmonic balance with per-contact gaps, which the bifurcations issue builds: the "
-    "nonlinear models (Exudyn, harmonic balance) refuse the three-body share that manufacturing errors need "
-    "(mbs_models.contacts.contact_law_set); allowed now: --job stiffness or --job modes"
-)
+#: The default ``--samples`` of ``--job hbm`` is not different (``--samples`` is required); a
+#: sample of ``hbm`` takes about 6-7 s on one core of the 2-core machine (two modes: a branch and
+#: the contact-loss search each), so 10 samples on 2 workers take about 40 s.
+HBM_SECONDS_PER_SAMPLE = 7.0
 
 
 class ToleranceSpecError(ParameterError):
@@ -103,6 +105,17 @@ class ToleranceSpec:
         The base design, ``load_share = "three-body"``, ``axial_preload_n = axial_load_n``.
     base_source : str
         Where the base design came from (a path or ``"default"``).
+    hbm_modes : tuple of int
+        The modes the ``hbm`` job analyses: 1 the swing (f1), 2 the axial mode (f2).
+    hbm_contacts : int or None
+        The contact fidelity of the ``hbm`` job: None one contact per thread (default), N the
+        threads of each roller lumped into N springs (``--contacts lumped:N``).
+    phasing : {"off", "helical"}
+        Where each roller meets the screw's and the nut's lead errors (``--phasing``;
+        :func:`mbs_models.manufacturing_errors.lead_error_fraction`): ``"off"`` every roller at
+        the same thread positions (default, the three-body model's own layout), ``"helical"``
+        shifted with the roller azimuth along the multi-start helix, so that a lead error
+        also moves load between the rollers (docs/tolerance.md, "Helical phasing").
     """
 
     tolerance_class: ToleranceClass
@@ -113,6 +126,9 @@ class ToleranceSpec:
     axial_load_n: float
     base: PRSADesign
     base_source: str = "default"
+    hbm_modes: tuple[int, ...] = (1, 2)
+    hbm_contacts: int | None = None
+    phasing: str = "off"
 
     @cached_property
     def sample_list(self) -> tuple[ToleranceSample, ...]:
@@ -131,7 +147,13 @@ class ToleranceSpec:
 
     def options_dict(self) -> dict[str, Any]:
         """What every sample's result depends on besides its design (part of its key)."""
-        return {"job": self.job, "preset": self.preset}
+        out: dict[str, Any] = {"job": self.job, "preset": self.preset}
+        if self.job == "hbm":
+            out["hbm_modes"] = list(self.hbm_modes)
+            out["hbm_contacts"] = self.hbm_contacts
+        if self.phasing != "off":  # "off" keeps the keys of the studies made before the option
+            out["phasing"] = self.phasing
+        return out
 
     def input_columns(self) -> tuple[str, ...]:
         return tuple(error_columns(ManufacturingErrors(), self.base))
@@ -139,7 +161,7 @@ class ToleranceSpec:
     def result_columns(self) -> tuple[str, ...]:
         from comparisons.tolerance.jobs import result_columns
 
-        return result_columns(self.job)
+        return result_columns(self.job, self.hbm_modes)
 
     def columns(self) -> tuple[str, ...]:
         """Columns of ``samples.csv``: sample, the sampled errors, the results, status, error."""
@@ -156,7 +178,9 @@ class ToleranceSpec:
             "seed": self.seed,
             "job": self.job,
             "preset": self.preset,
+            **({"hbm_modes": list(self.hbm_modes), "hbm_contacts": self.hbm_contacts} if self.job == "hbm" else {}),
             "axial_load_n": self.axial_load_n,
+            "phasing": self.phasing,
             "sampled_errors": list(sampled_fields()),
             "design_errors": self.base.errors.nonzero_dict(),
             "base_source": self.base_source,
@@ -167,6 +191,8 @@ class ToleranceSpec:
     def fingerprint(self) -> str:
         spec = self.to_dict()
         spec.pop("base_source")  # where the base came from does not change a result
+        if spec["phasing"] == "off":  # the fingerprint of the studies made before the option
+            spec.pop("phasing")
         return sha256_text(canonical_json(spec))
 
     def manifest(self) -> dict[str, Any]:
@@ -194,6 +220,9 @@ def make_tolerance_spec(
     axial_load_n: Any = None,
     base: PRSADesign | None = None,
     base_source: str = "default",
+    hbm_modes: Any = (1, 2),
+    hbm_contacts: Any = None,
+    phasing: Any = "off",
 ) -> ToleranceSpec:
     """Validate a study and build its spec (every sample is built lazily, once).
 
@@ -202,7 +231,7 @@ def make_tolerance_spec(
     ToleranceSpecError
         Naming the option: an unknown class (``--class``), a sample count outside
         [1, MAX_SAMPLES] (``--samples``), a negative seed (``--seed``), an unknown job or
-        ``hbm`` (``--job``), a preset for ``stiffness`` or an unknown one (``--preset``), a
+(``--job``), a preset for ``stiffness`` or an unknown one (``--preset``), a
         load that is not positive (``--axial-load``).
     """
     try:
@@ -216,17 +245,34 @@ def make_tolerance_spec(
         raise ToleranceSpecError("--seed", f"--seed = {seed!r} is out of range; allowed integers [0, 2^63 - 1]",
                                  "[0, 2^63 - 1]")
     if job not in JOBS:
-        raise ToleranceSpecError("--job", f"--job {job!r} is not a tolerance job; allowed: stiffness, modes", "stiffness, modes")
-    if job == "hbm":
-        raise ToleranceSpecError("--job", HBM_REFUSAL, "stiffness, modes")
+        raise ToleranceSpecError("--job", f"--job {job!r} is not a tolerance job; allowed: stiffness, modes, hbm",
+                                 "stiffness, modes, hbm")
     if job == "stiffness" and preset is not None:
-        raise ToleranceSpecError("--preset", "--preset applies to --job modes only (the stiffness job is the three-body "
-                                 "share of the design itself)", "--job modes")
-    if job == "modes":
+        raise ToleranceSpecError("--preset", "--preset applies to --job modes and --job hbm only (the stiffness job is "
+                                 "the three-body share of the design itself)", "--job modes, --job hbm")
+    if job in ("modes", "hbm"):
         preset = DEFAULT_MODES_PRESET if preset is None else preset
         if preset not in PRESETS:
             raise ToleranceSpecError("--preset", f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}", ", ".join(PRESETS))
+    modes = tuple(hbm_modes) if isinstance(hbm_modes, (tuple, list)) else ()
+    if not modes or not set(modes) <= {1, 2} or len(set(modes)) != len(modes):
+        raise ToleranceSpecError("hbm_modes", f"hbm_modes = {hbm_modes!r} is not allowed; allowed: (1,), (2,) or (1, 2) "
+                                 "(1 the swing, 2 the axial mode)", "(1,), (2,), (1, 2)")
     base = PRSADesign() if base is None else base
+    if hbm_contacts is not None:
+        m = base.threads_per_roller
+        if job != "hbm":
+            raise ToleranceSpecError("--contacts", "--contacts applies to --job hbm only", "--job hbm")
+        if isinstance(hbm_contacts, bool) or not isinstance(hbm_contacts, int) or not 1 <= hbm_contacts <= m:
+            raise ToleranceSpecError("--contacts", f"--contacts lumped:{hbm_contacts} is out of range; allowed lumped:1 .. "
+                                     f"lumped:{m} or per-thread", f"lumped:1 .. lumped:{m}, per-thread")
+    if phasing not in PHASINGS:
+        raise ToleranceSpecError("--phasing", f"--phasing {phasing!r} is not allowed; allowed: {', '.join(PHASINGS)}",
+                                 ", ".join(PHASINGS))
+    if phasing != "off" and job == "hbm":
+        raise ToleranceSpecError("--phasing", "--phasing helical applies to --job stiffness and --job modes only: the "
+                                 "harmonic balance's static equilibrium with errors reads them at the study mesh's "
+                                 "thread positions (docs/tolerance.md, \"Helical phasing\")", "off (with --job hbm)")
     load = base.axial_preload_n if axial_load_n is None else axial_load_n
     if isinstance(load, bool) or not isinstance(load, (int, float)) or not (math.isfinite(load) and load > 0.0):
         raise ToleranceSpecError("--axial-load", f"--axial-load = {load!r} is out of range; allowed (0, inf) N", "(0, inf) N")
@@ -234,4 +280,5 @@ def make_tolerance_spec(
         design = replace(base, load_share="three-body", axial_preload_n=float(load))
     except ParameterError as exc:
         raise ToleranceSpecError("--axial-load", f"--axial-load: {exc}", exc.allowed) from None
-    return ToleranceSpec(tclass, samples, seed, job, preset, float(load), design, base_source)
+    return ToleranceSpec(tclass, samples, seed, job, preset, float(load), design, base_source, tuple(sorted(modes)),
+                         hbm_contacts, phasing)

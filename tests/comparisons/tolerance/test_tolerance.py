@@ -12,11 +12,7 @@ import pytest
 from comparisons.cli.main import main
 from comparisons.tolerance.run import run_tolerance
 from comparisons.tolerance.sources import compare_error_sources, comparison_text
-from comparisons.tolerance.spec import (
-    HBM_REFUSAL,
-    ToleranceSpecError,
-    make_tolerance_spec,
-)
+from comparisons.tolerance.spec import ToleranceSpecError, make_tolerance_spec
 from mbs_models.design_files import design_to_toml
 from mbs_models.manufacturing_errors import ManufacturingErrors
 from mbs_models.parameters import PRSADesign
@@ -146,9 +142,8 @@ def test_cli_lists_the_classes(capsys):
     (["--class", "G5", "--samples", "-3"], "--samples = -3 is out of range; allowed [1, 100000]"),
     (["--class", "G5", "--samples", "0"], "--samples = 0 is out of range"),
     (["--class", "G5", "--samples", "2", "--seed", "-1"], "--seed = -1 is out of range"),
-    (["--class", "G5", "--samples", "2", "--job", "hbm"], "bifurcations issue"),
     (["--samples", "2"], "--class required"),
-    (["--class", "G5", "--samples", "2", "--preset", "physical"], "--preset applies to --job modes only"),
+    (["--class", "G5", "--samples", "2", "--preset", "physical"], "--preset applies to --job modes and --job hbm only"),
     (["--class", "G5", "--samples", "2", "--job", "modes", "--preset", "nope"], "unknown preset 'nope'"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
@@ -157,12 +152,6 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, words):
     assert words in err and "Traceback" not in err
     assert len([line for line in err.splitlines() if line.startswith(("prsa: error", "prsa tolerance"))]) == 1
     assert not (tmp_path / "x" / "samples.csv").exists()
-
-
-def test_hbm_refusal_says_what_is_missing():
-    with pytest.raises(ToleranceSpecError) as info:
-        make_tolerance_spec("G5", 2, 0, "hbm")
-    assert str(info.value) == HBM_REFUSAL and info.value.key == "--job"
 
 
 def test_cli_runs_a_study_and_every_sample_failing_is_exit_3(capsys, tmp_path):
@@ -245,3 +234,35 @@ def test_a_held_lock_refuses_before_the_directory_is_read(tmp_path, monkeypatch)
         holder.kill()
         holder.wait()
     assert opened == []
+
+
+# -- helical phasing ------------------------------------------------------------------------
+def test_helical_phasing_is_kept_in_the_study_and_off_keeps_the_old_keys(tmp_path):
+    off = make_tolerance_spec("G3", 4, 5)
+    helical = make_tolerance_spec("G3", 4, 5, phasing="helical")
+    assert off.to_dict()["phasing"] == "off" and helical.to_dict()["phasing"] == "helical"
+    # "off" leaves the sample keys and the fingerprint as they were before the option existed
+    assert "phasing" not in off.options_dict()
+    assert [s.key for s in off.sample_list] != [s.key for s in helical.sample_list]
+    assert off.fingerprint != helical.fingerprint
+    # the same errors, read at other heights: a lead error moves load between the rollers
+    design = replace(PRSADesign(), load_share="three-body",
+                     errors=ManufacturingErrors(screw_lead_error_um=-8.0))
+    from comparisons.tolerance.jobs import stiffness_row
+
+    assert stiffness_row(design)["roller_max_to_mean"] == pytest.approx(1.0, abs=1e-12)
+    assert stiffness_row(design, "helical")["roller_max_to_mean"] > 1.01
+    result = run_tolerance(helical, tmp_path / "h", engine="serial", figures=False)
+    assert result.done == 4 and result.to_dict()["phasing"] == "helical"
+    assert "helical phasing" in result.to_text()
+
+
+def test_helical_phasing_is_refused_for_the_hbm_job_and_unknown_values(capsys, tmp_path):
+    with pytest.raises(ToleranceSpecError, match="--phasing"):
+        make_tolerance_spec("G3", 2, 0, "hbm", phasing="helical")
+    with pytest.raises(ToleranceSpecError, match="--phasing"):
+        make_tolerance_spec("G3", 2, 0, phasing="spiral")
+    code, out, err = run(capsys, "tolerance", "--class", "G3", "--samples", "2", "--job", "hbm", "--phasing", "helical",
+                         "--out", tmp_path / "x")
+    assert code == 2 and "--phasing" in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()
