@@ -10,10 +10,13 @@
   reduced screw became the FRF default).
 
 * ``sweep_point_wall_s``: one design point of the ``hbm`` job of ``prsa sweep``
-  (:mod:`comparisons.sweeps.hbm_job`: both modes at their default forces, Hill stability
-  at every branch point, the contact-loss force at resonance), through the engines' task
+  (:mod:`comparisons.sweeps.hbm_job`: both modes at their default forces, Floquet
+  stability at every branch point by the job's default ``stability_method =
+  "monodromy"``, the contact-loss force at resonance), through the engines' task
   :func:`comparisons.sweeps.jobs.run_point` in this process, one BLAS thread -- target
-  <= 3 s (:func:`measure_sweep_point`; also ``sweep_point_cpu_s``, the process time).
+  <= 3 s (:func:`measure_sweep_point`; also ``sweep_point_cpu_s``, the process time, and
+  ``sweep_point_hill_wall_s``, the same point with ``stability_method = "hill"``, Hill's
+  method at every point as ``prsa hbm``).
 
 ``--quick``: one mode (f2, the axial mode) only.  ``tiny``: :data:`benchmarks.common.TINY_DESIGN`,
 f1 only at its highest default amplitude (a branch with folds) and its backbone, H = 3,
@@ -78,12 +81,16 @@ def measure_sweep_point(size: Size | bool = "full") -> dict[str, Any]:
         cpu = time.process_time()
         outcome = run_point(PointTask(0, "point", "hbm", None, options, design))
         cpu = time.process_time() - cpu
-    if outcome["status"] != "done":
-        raise RuntimeError(f"the hbm sweep point failed: {outcome['error']}")
+        hill = run_point(PointTask(0, "point", "hbm", None, replace(options, stability_method="hill"), design))
+    for result in (outcome, hill):
+        if result["status"] != "done":
+            raise RuntimeError(f"the hbm sweep point failed: {result['error']}")
     row = outcome["result"]
     return {
         "sweep_point_wall_s": outcome["wall_s"],
         "sweep_point_cpu_s": cpu,
+        "sweep_point_stability_method": options.stability_method,
+        "sweep_point_hill_wall_s": hill["wall_s"],
         "target_sweep_point_wall_s": TARGET_SWEEP_POINT_S,
         "sweep_point_modes": options.modes,
         "sweep_point_contact_loss_force_n": [row.get(f"mode{m}_contact_loss_force_n") for m in range(1, options.modes + 1)],

@@ -18,8 +18,11 @@ Per analysed mode (the modes, bands, force point and sensor of ``prsa hbm``,
 
 ``folds``: the fold curve by continuation of the fold point
 (:func:`mbs_models.steady_state.tracking.fold_curve`), the cusp where it turns in p.
-``neimark-sacker``: the Neimark-Sacker points on ``--points`` branches over the range
-and the onset by bisection (:func:`mbs_models.steady_state.tracking.neimark_sacker_points`).
+``neimark-sacker``: the Neimark-Sacker curve by continuation of the Neimark-Sacker point
+(:func:`mbs_models.steady_state.ns_tracking.neimark_sacker_curve`) from the points located on the
+branch at an end of the range (else on ``--points`` branches inside it), the onset where it
+turns in p or ends at a codimension-2 point.  The repeated-branch method
+(:func:`mbs_models.steady_state.tracking.neimark_sacker_points`) stays as the check.
 See docs/harmonic_balance.md, "Bifurcations in two parameters".
 """
 
@@ -37,14 +40,9 @@ from mbs_models.contact_system import contact_system, preload_approach_m, reduce
 from mbs_models.linear import build_linear_model
 from mbs_models.parameters import PRSADesign
 from mbs_models.steady_state import ContactSystem
+from mbs_models.steady_state.ns_tracking import neimark_sacker_curve
 from mbs_models.steady_state.system import linear_modes
-from mbs_models.steady_state.tracking import (
-    BifurcationCurve,
-    ParameterFamily,
-    amplitude_family,
-    fold_curve,
-    neimark_sacker_points,
-)
+from mbs_models.steady_state.tracking import BifurcationCurve, ParameterFamily, amplitude_family, fold_curve
 
 from comparisons.frf.spec import AMPLITUDE_CEILING_FACTOR, BandPlan, model_options, plan_run
 from comparisons.hbm.solve import HBMSpec, sensor_rows
@@ -58,10 +56,9 @@ TRACK_OVER = ("amplitude", "preload")
 AMPLITUDE_RANGE_FRACTIONS = (0.2, 1.0)
 #: Default preload range: these fractions of the design's preload.
 PRELOAD_RANGE_FRACTIONS = (0.5, 1.5)
-#: Default number of branches of a Neimark-Sacker track (``--points``).
+#: Default number of branches inside the range searched for a start of a Neimark-Sacker track
+#: when neither end of the range has a Neimark-Sacker point (``--points``).
 DEFAULT_NS_POINTS = 5
-#: Onset tolerance of a Neimark-Sacker track (relative, in p).
-NS_ONSET_TOLERANCE = 0.02
 
 
 @dataclass(frozen=True)
@@ -117,6 +114,15 @@ def preload_family(system: ContactSystem, design_preload_n: float, force_amplitu
     return ParameterFamily("preload", "N", at, lambda p: force_amplitude_n, True)
 
 
+def _point_dict(p: Any) -> dict[str, Any]:
+    """A curve point in JSON: parameter [N], frequency [Hz], response [µm] (and a Neimark-Sacker
+    point's second frequency [Hz])."""
+    out = {"parameter": p.parameter, "frequency_hz": p.frequency_hz, "response_amplitude_um": 1e6 * p.response_amplitude}
+    if p.secondary_frequency_hz is not None:
+        out["secondary_frequency_hz"] = p.secondary_frequency_hz
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class ModeTrack:
     """The curve of one analysed mode."""
@@ -141,8 +147,8 @@ class ModeTrack:
             "parameter_unit": "N",
             "range": list(c.parameter_range),
             "force_amplitude_n": self.force_amplitude_n,
-            "points": [{"parameter": p.parameter, "frequency_hz": p.frequency_hz,
-                        "response_amplitude_um": 1e6 * p.response_amplitude} for p in c.points],
+            "points": [_point_dict(p) for p in c.points],
+            "pieces": list(c.pieces),
             "cusp": cusp,
             "completed": c.completed,
             "message": c.message,
@@ -259,9 +265,8 @@ def run_track(design: PRSADesign, spec: HBMSpec, track: TrackSpec,
             if track.kind == "folds":
                 curve = fold_curve(family, band, (low, high), spec.harmonics, spec.time_samples)
             else:
-                grid = np.linspace(low, high, track.points)
-                curve = neimark_sacker_points(family, band, grid, spec.harmonics, spec.time_samples,
-                                              onset_tolerance=NS_ONSET_TOLERANCE)
+                curve = neimark_sacker_curve(family, band, (low, high), spec.harmonics, spec.time_samples,
+                                             search_points=track.points)
             tracks.append(ModeTrack(plan.mode, plan.label, track.kind, track.over, force, curve,
                                     time.perf_counter() - t0))
     return TrackResult(spec, track, tuple(plans), tuple(tracks), coordinates, contacts, time.perf_counter() - started)
@@ -317,12 +322,10 @@ def plot_tracks(result: TrackResult, path: str | Path) -> Path:
         for size in (c.pieces or (len(c.points),)):
             piece = c.points[start : start + size]
             start += size
-            if t.kind == "folds":
-                ax.plot([p.parameter for p in piece], [p.frequency_hz for p in piece], "-", color="C0",
-                        label="folds" if start == size else None)
-        if t.kind != "folds":
-            ax.plot([p.parameter for p in c.points], [p.frequency_hz for p in c.points], "D", color="C3",
-                    label="Neimark-Sacker points")
+            folds = t.kind == "folds"
+            ax.plot([p.parameter for p in piece], [p.frequency_hz for p in piece], "-" if folds else ".-",
+                    color="C0" if folds else "C3", markersize=3,
+                    label=("folds" if folds else "Neimark-Sacker points") if start == size else None)
         if c.cusp is not None:
             ax.plot([c.cusp.parameter], [c.cusp.frequency_hz], "o", color="k",
                     label=f"{'cusp' if t.kind == 'folds' else 'onset'} {c.cusp.parameter:.4g} N, {c.cusp.frequency_hz:.2f} Hz")

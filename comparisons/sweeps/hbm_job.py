@@ -5,9 +5,12 @@ Per design point and analysed mode (f1, the swing, and f2, the axial mode, as
 (its highest default amplitude, 1.0 x the linear contact-loss estimate; or
 ``force_fraction`` x that estimate):
 
-* one frequency-response branch over the mode's band (:func:`comparisons.hbm.solve.solve_branch`:
-  H harmonics, the reduction to ``reduction`` modes + 2 static corrections, Hill
-  stability at every point);
+* one frequency-response branch over the mode's band (as :func:`comparisons.hbm.solve.solve_branch`:
+  H harmonics, the reduction to ``reduction`` modes + 2 static corrections, Floquet
+  stability at every point by ``stability_method``: ``"monodromy"`` (default here, the
+  monodromy matrix of :mod:`mbs_models.steady_state.monodromy`, about 5x cheaper than
+  Hill's method per point) or ``"hill"`` (as ``prsa hbm``); docs/harmonic_balance.md,
+  "Stability by the monodromy matrix", compares the two on the default branches);
 * its peak (``Branch.peak``: the largest *stable* response where stability is
   computed; ``unstable_peak``, the largest unstable one, when the branch has it),
   whether the peak is stable, the folds (count, lowest and highest frequency: the
@@ -54,6 +57,7 @@ class HBMJobOptions:
     reduction: int = 10
     contact_loss: bool = True
     force_tolerance: float = DEFAULT_FORCE_TOLERANCE
+    stability_method: str = "monodromy"
 
 
 def _error(key: str, message: str, allowed: str) -> ParameterError:
@@ -101,6 +105,14 @@ def parse_options(raw: Mapping[str, Any] | None, preset: str | None) -> HBMJobOp
             raise _error("contact_loss", f"hbm.contact_loss = {raw['contact_loss']!r} is not allowed; allowed: true, false",
                          "true, false")
         changes["contact_loss"] = raw["contact_loss"]
+    if "stability_method" in raw:
+        from mbs_models.steady_state.stability import STABILITY_METHODS
+
+        if raw["stability_method"] not in STABILITY_METHODS:
+            allowed = ", ".join(f'"{m}"' for m in STABILITY_METHODS)
+            raise _error("stability_method", f"hbm.stability_method = {raw['stability_method']!r} is not allowed; "
+                         f"allowed: {allowed}", allowed)
+        changes["stability_method"] = raw["stability_method"]
     return replace(options, **changes)
 
 
@@ -178,10 +190,28 @@ def _peak_stable(branch: Any, peak: Any) -> bool | None:
     return True
 
 
+def _solve_branch(task: Any, stability_method: str) -> Any:
+    """:func:`comparisons.hbm.solve.solve_branch` of ``task`` with the job's Floquet method
+    (one BLAS thread; the result has the branch as ``.branch``)."""
+    import time
+
+    import threadpoolctl
+
+    from comparisons.hbm.solve import HBMBranch
+    from mbs_models.steady_state import frequency_response
+
+    started = time.perf_counter()
+    with threadpoolctl.threadpool_limits(1):
+        branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
+                                    time_samples=task.time_samples, coordinate_labels=task.coordinate_labels,
+                                    stability_method=stability_method)
+    return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - started)
+
+
 def run(design: PRSADesign, preset: str | None, options: HBMJobOptions) -> dict[str, Any]:
     """One design point (module docstring): ``{column: value, "warnings": [...]}``."""
     from comparisons.frf.spec import model_options, plan_run
-    from comparisons.hbm.solve import BranchTask, HBMSpec, sensor_rows, solve_branch
+    from comparisons.hbm.solve import BranchTask, HBMSpec, sensor_rows
     from mbs_models.contact_system import contact_system, reduce_contact_system
     from mbs_models.linear import build_linear_model
     from mbs_models.steady_state.resonance import contact_loss_at_resonance
@@ -201,7 +231,8 @@ def run(design: PRSADesign, preset: str | None, options: HBMJobOptions) -> dict[
         full = contact_system(model, b, c)
         reduced = reduce_contact_system(full, min(options.reduction, full.coordinate_count)).system
         band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
-        solved = solve_branch(BranchTask(m, plan.label, float(force), reduced, band, options.harmonics, None))
+        solved = _solve_branch(BranchTask(m, plan.label, float(force), reduced, band, options.harmonics, None),
+                               options.stability_method)
         branch = solved.branch
         title = f"f{m} ({plan.label}) at {force:.4g} N"
         if branch.point_count == 0:

@@ -14,7 +14,8 @@ aft                 contact forces on time samples -> Fourier coefficients, anal
 residual            HB residual R(Q, Omega, A) with dR/dQ, dR/dOmega
 newton              damped Newton with a backtracking line search
 continuation        pseudo-arclength continuation, step control, corners, turning points
-stability           Hill's method, Floquet exponents (each exponent once)
+stability           Hill's method, Floquet exponents (each exponent once); floquet_stability picks the method
+monodromy           Floquet exponents from the monodromy matrix (Magnus steps, saltation at contact closures)
 bifurcations        folds, branch points, period doublings, Neimark-Sacker points located on a branch
 branch              Branch result type, located events (folds, stability changes, stable and unstable
                     peaks, contact-loss onset, contact-open intervals on stable states)

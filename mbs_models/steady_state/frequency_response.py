@@ -48,11 +48,29 @@ from .continuation import (
     refine_turning_point,
 )
 from .fourier import FourierBasis, first_harmonic_amplitude
+from .monodromy import (
+    DEFAULT_SAMPLES_PER_STEP,
+    DEFAULT_STEPS,
+    MAX_SAMPLES_PER_STEP,
+    MAX_STEPS,
+)
 from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
 from .residual import HBEvaluation, hb_residual
-from .stability import Sorting, critical_eigenvector, floquet_exponents
-from .system import ContactSystem, Linearisation, linear_modes, linear_response, linearise
-from .validation import check_band, check_number
+from .stability import (
+    Sorting,
+    StabilityMethod,
+    check_stability_method,
+    critical_eigenvector,
+    floquet_stability,
+)
+from .system import (
+    ContactSystem,
+    Linearisation,
+    linear_modes,
+    linear_response,
+    linearise,
+)
+from .validation import check_band, check_integer, check_number
 
 FloatArray = NDArray[np.float64]
 Direction = Literal["up", "down"]
@@ -247,7 +265,9 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
                        options: ContinuationOptions = ContinuationOptions(), stability: bool = True,
                        sorting: Sorting = "imaginary", stability_tolerance: float = 1e-6,
                        crossing_correction: bool = True, displacement_scale: float | None = None,
-                       coordinate_labels: tuple[str, ...] | None = None) -> Branch:
+                       coordinate_labels: tuple[str, ...] | None = None,
+                       stability_method: StabilityMethod = "hill", monodromy_steps: int = DEFAULT_STEPS,
+                       monodromy_samples_per_step: int = DEFAULT_SAMPLES_PER_STEP) -> Branch:
     """Frequency-response branch over ``band_rad_s`` by pseudo-arclength continuation in Omega.
 
     Parameters
@@ -267,9 +287,9 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
     options : ContinuationOptions
         Steps (scaled arclength), point limit, corrector tolerances.
     stability : bool
-        Hill stability at every point (:mod:`.stability`).
+        Floquet stability at every point (:mod:`.stability`).
     sorting, stability_tolerance
-        Floquet-exponent selection and threshold (:func:`.stability.floquet_exponents`).
+        Floquet-exponent selection (Hill only) and threshold (:func:`.stability.floquet_exponents`).
     crossing_correction : bool
         Exact quadrature of force jumps between samples (:mod:`.aft`).
     displacement_scale : float, optional
@@ -277,6 +297,14 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
     coordinate_labels : tuple of str, optional
         A name for every coordinate (e.g. the reduced basis' mode labels), used for the
         bifurcations' critical motion (:mod:`.bifurcations`).
+    stability_method : {"hill", "monodromy"}
+        How the Floquet exponents of every point and of the bifurcation location are
+        computed (:func:`.stability.floquet_stability`): Hill's method or the monodromy
+        matrix of the linearised periodic system (:mod:`.monodromy`, about 8x cheaper
+        on the default PRSA basis).  The critical eigenvector is Hill's for both.
+    monodromy_steps, monodromy_samples_per_step : int
+        Magnus steps per period in [4, 4096] and quadrature samples per step in [1, 64]
+        of ``"monodromy"`` (:func:`.monodromy.monodromy_matrix`).
 
     Returns
     -------
@@ -291,6 +319,10 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
     if sorting not in ("imaginary", "symmetry"):
         raise ValueError(f"sorting = {sorting!r} is not allowed; allowed 'imaginary' or 'symmetry'")
     check_number("stability_tolerance", stability_tolerance, 0.0, 1.0, low_open=False)
+    check_stability_method(stability_method)
+    monodromy_resolution = (check_integer("monodromy_steps", monodromy_steps, 4, MAX_STEPS),
+                            check_integer("monodromy_samples_per_step", monodromy_samples_per_step, 1,
+                                          MAX_SAMPLES_PER_STEP))
     basis = FourierBasis.build(harmonics, time_samples)
     r = system.coordinate_count
     if coordinate_labels is not None and len(coordinate_labels) != r:
@@ -319,12 +351,13 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
         return _empty_branch(path.message, omega_start, amplitude, (low, high), basis, direction, r, stability)
     return _branch_from_path(system, basis, path.points, path.completed, path.message, fun, scales, amplitude,
                              (low, high), direction, options, stability, sorting, stability_tolerance,
-                             crossing_correction, coordinate_labels)
+                             crossing_correction, coordinate_labels, stability_method, monodromy_resolution)
 
 
 def _probe(system: ContactSystem, basis: FourierBasis, fun: ExtendedFunction, scales: _Scales, amplitude: float,
            options: ContinuationOptions, sorting: Sorting, stability_tolerance: float,
-           crossing_correction: bool) -> BranchProbe:
+           crossing_correction: bool, stability_method: StabilityMethod = "hill",
+           monodromy_resolution: tuple[int, int] = (DEFAULT_STEPS, DEFAULT_SAMPLES_PER_STEP)) -> BranchProbe:
     """Evaluations on the path for :func:`.bifurcations.locate_bifurcations`."""
     r = system.coordinate_count
 
@@ -338,7 +371,9 @@ def _probe(system: ContactSystem, basis: FourierBasis, fun: ExtendedFunction, sc
         if key not in last:
             q, w = unscaled(z)
             ev = hb_residual(system, basis, q, w, amplitude, jacobian=True, crossing_correction=crossing_correction)
-            lam = floquet_exponents(system, basis, ev, w, sorting=sorting, tolerance=stability_tolerance).exponents
+            lam = floquet_stability(system, basis, ev, q, w, method=stability_method, sorting=sorting,
+                                    tolerance=stability_tolerance, monodromy_steps=monodromy_resolution[0],
+                                    monodromy_samples_per_step=monodromy_resolution[1]).exponents
             last.clear()
             last[key] = (ev, w, lam)
         return last[key]
@@ -361,7 +396,9 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
                       message: str, fun: ExtendedFunction, scales: _Scales, amplitude: float,
                       band: tuple[float, float], direction: str, options: ContinuationOptions, stability: bool,
                       sorting: Sorting, stability_tolerance: float, crossing_correction: bool,
-                      coordinate_labels: tuple[str, ...] | None = None) -> Branch:
+                      coordinate_labels: tuple[str, ...] | None = None,
+                      stability_method: StabilityMethod = "hill",
+                      monodromy_resolution: tuple[int, int] = (DEFAULT_STEPS, DEFAULT_SAMPLES_PER_STEP)) -> Branch:
     r = system.coordinate_count
     n = len(points)
     omega = np.array([p.z[-1] * scales.omega for p in points])
@@ -376,7 +413,8 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
     exponents = np.zeros((n, 2 * r), dtype=complex) if stability else None
     for i in range(n):
         ev: HBEvaluation = hb_residual(system, basis, coefficients[i], float(omega[i]), amplitude,
-                                       jacobian=stability, crossing_correction=crossing_correction)
+                                       jacobian=stability and stability_method == "hill",
+                                       crossing_correction=crossing_correction)
         q = coefficients[i].reshape(basis.size, r)
         response[i] = first_harmonic_amplitude(q, system.output_row)
         mean[i] = float(system.output_row @ q[0])
@@ -385,8 +423,10 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
         min_approach[i] = float(delta.min())
         resolution[i] = closed_samples_min(delta)
         if stability:
-            floquet = floquet_exponents(system, basis, ev, float(omega[i]), sorting=sorting,
-                                        tolerance=stability_tolerance)
+            floquet = floquet_stability(system, basis, ev, coefficients[i], float(omega[i]),
+                                        method=stability_method, sorting=sorting, tolerance=stability_tolerance,
+                                        monodromy_steps=monodromy_resolution[0],
+                                        monodromy_samples_per_step=monodromy_resolution[1])
             assert exponents is not None
             exponents[i] = floquet.exponents
             max_real[i] = floquet.max_real
@@ -422,7 +462,7 @@ def _branch_from_path(system: ContactSystem, basis: FourierBasis, points: tuple[
     if stability:
         assert exponents is not None
         probe = _probe(system, basis, fun, scales, amplitude, options, sorting, stability_tolerance,
-                       crossing_correction)
+                       crossing_correction, stability_method, monodromy_resolution)
         bifurcations = locate_bifurcations(points, exponents, omega, response, stability_tolerance,
                                            list(zip(folds, fold_points)), probe, coordinate_labels,
                                            refine=options.refine_folds)

@@ -43,6 +43,11 @@ The solution is asymptotically stable iff all selected exponents have ``Re lambd
 tolerance``; the default tolerance ``1e-6 Omega`` keeps marginal (undamped, Re = 0)
 exponents and round-off from flagging instability.  Floquet multipliers are
 ``exp(lambda 2 pi / Omega)``.
+
+**Two methods** (:func:`floquet_stability`, ``method``): ``"hill"`` (this module) and
+``"monodromy"`` (:mod:`.monodromy`: the monodromy matrix of the linearised periodic
+system, 2R multipliers from a 2R eigenproblem, about 8x cheaper on the default PRSA
+basis; the comparison on the default branches is in docs/harmonic_balance.md).
 """
 
 from __future__ import annotations
@@ -55,6 +60,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from .fourier import FourierBasis
+from .monodromy import DEFAULT_SAMPLES_PER_STEP, DEFAULT_STEPS, monodromy_exponents
 from .residual import HBEvaluation
 from .system import ContactSystem
 from .validation import check_number
@@ -62,6 +68,16 @@ from .validation import check_number
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 Sorting = Literal["imaginary", "symmetry"]
+StabilityMethod = Literal["hill", "monodromy"]
+#: The allowed values of ``stability_method`` (:func:`floquet_stability`).
+STABILITY_METHODS: tuple[str, ...] = ("hill", "monodromy")
+
+
+def check_stability_method(method: str) -> str:
+    """``method`` if it is one of :data:`STABILITY_METHODS` (else a one-line ValueError)."""
+    if method not in STABILITY_METHODS:
+        raise ValueError(f"stability_method = {method!r} is not allowed; allowed 'hill' or 'monodromy'")
+    return method
 
 
 @dataclass(frozen=True, eq=False)
@@ -236,3 +252,30 @@ def floquet_exponents(system: ContactSystem, basis: FourierBasis, evaluation: HB
     selected = selected[np.argsort(-selected.real, kind="stable")]
     max_real = float(np.max(selected.real))
     return FloquetResult(selected, max_real, bool(max_real < tolerance * omega_rad_s), float(omega_rad_s))
+
+
+def floquet_stability(system: ContactSystem, basis: FourierBasis, evaluation: HBEvaluation | None,
+                      coefficients: FloatArray, omega_rad_s: float, *, method: StabilityMethod = "hill",
+                      sorting: Sorting = "imaginary", tolerance: float = 1e-6, include_damping: bool = True,
+                      monodromy_steps: int = DEFAULT_STEPS,
+                      monodromy_samples_per_step: int = DEFAULT_SAMPLES_PER_STEP) -> FloquetResult:
+    """Floquet exponents of the HB solution ``coefficients`` [m] at Omega [rad/s] by ``method``.
+
+    ``"hill"``: :func:`floquet_exponents` on ``evaluation`` (``hb_residual(...,
+    jacobian=True)`` at the solution; ``sorting`` applies).  ``"monodromy"``:
+    :func:`.monodromy.monodromy_exponents` with ``monodromy_steps`` Magnus steps of
+    ``monodromy_samples_per_step`` quadrature samples (the folded exponents, as Hill's
+    ``"imaginary"`` selection returns them; ``evaluation`` is not used).  Stable iff
+    ``max Re lambda < tolerance Omega`` for both.
+    """
+    check_stability_method(method)
+    if method == "hill":
+        if evaluation is None:
+            raise ValueError("evaluation is needed by stability_method = 'hill'")
+        return floquet_exponents(system, basis, evaluation, omega_rad_s, sorting=sorting, tolerance=tolerance,
+                                 include_damping=include_damping)
+    check_number("tolerance", tolerance, 0.0, 1.0, low_open=False)
+    exponents = monodromy_exponents(system, coefficients, omega_rad_s, basis.harmonics, monodromy_steps,
+                                    samples_per_step=monodromy_samples_per_step, include_damping=include_damping)
+    max_real = float(np.max(exponents.real))
+    return FloquetResult(exponents, max_real, bool(max_real < tolerance * omega_rad_s), float(omega_rad_s))

@@ -93,11 +93,13 @@ def amplitude_family(system: ContactSystem) -> ParameterFamily:
 
 @dataclass(frozen=True)
 class CurvePoint:
-    """A point of a bifurcation curve: parameter p, Omega [rad/s], response amplitude (first harmonic of c_out . q)."""
+    """A point of a bifurcation curve: parameter p, Omega [rad/s], response amplitude (first harmonic of
+    c_out . q); for a Neimark-Sacker point also the second frequency ``|Im lambda_c| / (2 pi)`` [Hz]."""
 
     parameter: float
     omega_rad_s: float
     response_amplitude: float
+    secondary_frequency_hz: float | None = None
 
     @property
     def frequency_hz(self) -> float:
@@ -445,11 +447,15 @@ def _locate_cusp(fold_system: _FoldSystem, points: list[PathPoint], newton: Newt
 
 
 def neimark_sacker_frequencies(branch: Branch) -> list[tuple[float, float]]:
-    """(Omega [rad/s], response amplitude) of the branch's stability changes through a complex
+    """(Omega [rad/s], response amplitude) of the branch's Neimark-Sacker points: those located on
+    the branch (:attr:`.branch.Branch.bifurcations`), else its stability changes through a complex
     pair of Floquet multipliers (the leading exponent at the unstable end has ``|Im| > 1e-8 Omega``)."""
     out: list[tuple[float, float]] = []
     if not branch.stability_computed or branch.floquet_exponents is None:
         return out
+    located = [(b.omega_rad_s, b.response_amplitude) for b in branch.bifurcations if b.type == "neimark-sacker"]
+    if located:  # located on the branch by regula falsi on Re lambda (:mod:`.bifurcations`)
+        return located
     margin = branch.max_floquet_real
     for event in branch.stability_changes:
         i = event.segment

@@ -34,6 +34,7 @@ def test_registered_with_columns_per_mode():
     ({"force_fraction": -1.0}, "hbm.force_fraction"),
     ({"force_tolerance": 0.9}, "hbm.force_tolerance"),
     ({"contact_loss": "yes"}, "hbm.contact_loss"),
+    ({"stability_method": "shooting"}, "hbm.stability_method"),
     ({"band_hz": [1, 2]}, "hbm.band_hz"),
 ])
 def test_bad_options_name_the_key(table, key):
@@ -68,13 +69,11 @@ def test_neimark_sacker_interval_from_the_complex_pair_only():
 
 
 def test_a_branch_without_solution_fails_the_point_with_its_reason(monkeypatch):
-    import comparisons.hbm.solve as solve
-
-    def no_solution(task):
+    def no_solution(task, stability_method):
         empty = SimpleNamespace(point_count=0, completed=False, message="no start solution: planted")
         return SimpleNamespace(branch=empty)
 
-    monkeypatch.setattr(solve, "solve_branch", no_solution)
+    monkeypatch.setattr(hbm_job, "_solve_branch", no_solution)
     options = hbm_job.HBMJobOptions(modes=1, harmonics=3, reduction=4)
     outcome = run_point(PointTask(0, "k", "hbm", None, options, TINY))
     assert outcome["status"] == "failed"
