@@ -228,7 +228,10 @@ def local_cluster(workers: int) -> Any:
         threads_per_worker=1,
         processes=True,
         dashboard_address=":0",  # a free port: never clashes with another cluster
-        silence_logs=logging.ERROR,
+        # CRITICAL, not ERROR: at shutdown on a loaded machine a worker's heartbeat can meet the
+        # closed scheduler and log its traceback at ERROR; task errors come back through the
+        # futures (failed_outcome) and dead workers as KilledWorker, so nothing is lost.
+        silence_logs=logging.CRITICAL,
         env=dict(THREAD_ENV),
         preload=["comparisons.sweeps.worker"],
     )
