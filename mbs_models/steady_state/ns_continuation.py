@@ -413,7 +413,9 @@ class _Tracer:
         edge = _pair_edge(b, self.ev.omega(b.u))
         where = self.codimension_two(a, b)
         text = f"the critical pair of multipliers becomes {edge} after {self._where(b)}"
-        if where is not None:
+        if where is not None and not 0.0 <= where[1] <= 1.0:  # a far extrapolation along one secant says nothing
+            text += "; its extrapolation to the codimension-2 point falls outside the range (not located)"
+        elif where is not None:
             text += (f"; extrapolated codimension-2 point {self.ev.family.name} = {self.ev.parameter(where[1]):.6g} "
                      f"{self.ev.family.unit}, {self.ev.omega(where[0]) / (2 * math.pi):.6g} Hz")
         return text

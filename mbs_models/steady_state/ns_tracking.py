@@ -230,8 +230,17 @@ class _Piece:
 
 
 def _reached(piece: list[_Trial], v: float, u: float) -> bool:
-    """A followed piece already has a point at (u, v) (the end solved at that parameter)."""
-    return any(abs(t.v - v) <= 1e-9 and abs(t.u - u) <= 2e-3 for t in piece)
+    """A followed piece already passed through (u, v): a point there (the end solved at that
+    parameter), or a step across the parameter v whose linear interpolation in u is there
+    (a curve that turned in p and came back through a second start at the same p)."""
+    if any(abs(t.v - v) <= 1e-9 and abs(t.u - u) <= 2e-3 for t in piece):
+        return True
+    for a, b in zip(piece, piece[1:]):
+        if (a.v - v) * (b.v - v) < 0.0:
+            at = a.u + (v - a.v) / (b.v - a.v) * (b.u - a.u)
+            if abs(at - u) <= 2e-3:
+                return True
+    return False
 
 
 def _onset(pieces: list[list[CurvePoint]], turning: list[CurvePoint], ends: list[CurvePoint]) -> CurvePoint | None:

@@ -162,3 +162,18 @@ def test_bad_input_is_refused():
         neimark_sacker_curve(amplitude_family(van_der_pol()), (2.0, 1.0), RANGE)
     with pytest.raises(ValueError, match="initial_step"):
         NSTrackOptions(initial_step=10.0)
+
+
+def test_a_start_that_an_earlier_piece_crossed_is_recognised() -> None:
+    """A curve that turns in p comes back through a second start at the same p between two of
+    its points: the second start is reached (so it is not followed again as a duplicate piece);
+    a start away from the curve, or at another p, is not."""
+    from types import SimpleNamespace
+
+    from mbs_models.steady_state.ns_tracking import _reached
+
+    piece = [SimpleNamespace(u=u, v=v) for u, v in [(0.50, 0.5), (0.52, 0.2), (0.55, 0.1), (0.58, 0.2), (0.60, 0.6)]]
+    assert _reached(piece, 0.5, 0.50)  # a point of the piece
+    assert _reached(piece, 0.5, 0.5945)  # between (0.58, 0.2) and (0.60, 0.6): u = 0.595 at v = 0.5
+    assert not _reached(piece, 0.5, 0.575)
+    assert not _reached(piece, 0.05, 0.55)  # below the piece's lowest p
