@@ -24,7 +24,7 @@ from mbs_models.parameters import PRSADesign
 from mbs_models.presets import PHYSICAL_IDENTIFIED_UNAVAILABLE, STUDY_EXPERIMENT_HZ, get_preset, swing_and_axial_hz
 from mbs_models.stiffness_chain import FE_GEOMETRY, fe_static_axial_stiffness_n_per_m, stiffness_chain
 
-from comparisons.output.tables import markdown_table, number, percent, yes_no
+from comparisons.output.tables import fixed, markdown_table, number, percent, yes_no
 
 #: The preset without fitted scalars whose f1 / f2 the section sets against the experiment.
 PHYSICAL_PRESET = "physical"
@@ -195,8 +195,8 @@ def plot_chain(report: ChainReport, path: Any) -> Any:
 
 def _fe_text(r: ChainReport) -> str:
     """The chain's zone against the linear FE model (docs/stiffness_chain.md)."""
-    rows = [[row.loading, _n_per_um(row.chain_default_n_per_m), _n_per_um(row.chain_fe_geometry_n_per_m),
-             _n_per_um(row.linear_fe_n_per_m), percent(row.chain_fe_geometry_n_per_m / row.linear_fe_n_per_m - 1.0, 2)]
+    rows = [[row.loading, fixed(1e-6 * row.chain_default_n_per_m, 1), fixed(1e-6 * row.chain_fe_geometry_n_per_m, 1),
+             fixed(1e-6 * row.linear_fe_n_per_m, 1), percent(row.chain_fe_geometry_n_per_m / row.linear_fe_n_per_m - 1.0, 2)]
             for row in r.fe_check]
     text = (f"**Against the linear FE model** at {number(r.chain.axial_load_n)} N: the FE (roller form, elastic nut held "
             "at its face, contacts linearised at the three-body share) has physics the default zone lacks: the nut body "
