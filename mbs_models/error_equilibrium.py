@@ -104,10 +104,12 @@ def contact_row_gaps_m(design: PRSADesign, model: LinearModel) -> np.ndarray:
     nominal model whose contact set gives each row's flank, roller and thread group.  Roller
     form: the screw-side rows, then the nut-side rows; study form: one series row per
     contact, the sum of its two gaps.  A lumped spring takes the mean gap of its threads.
+    The lead errors are read where the model's contacts are (``model.options.phasing``:
+    with ``"helical"`` shifted along the helix with the roller azimuth, as its contact points).
     """
     contacts = model.contacts
     count = contacts.count
-    gaps = design_contact_gaps_m(design, model.options.preload_arrangement)
+    gaps = design_contact_gaps_m(design, model.options.preload_arrangement, model.options.phasing)
     study = model.options.form == "study"
     if gaps is None:
         return np.zeros(count if study else 2 * count)

@@ -148,7 +148,7 @@ def _register_tolerance(sub: Any) -> None:
                    help="stiffness: the three-body share and stiffness (default); modes: also f1, f2 and their "
                         "linear contact-loss forces on the linear model; hbm: the share and, by harmonic balance of "
                         "the nonlinear model with the errors, each mode's peak and contact-loss force at resonance "
-                        "(about 7 s per sample and core)")
+                        "(20-50 s per sample and core with the default per-thread contacts and both modes)")
     p.add_argument("--preset", default=None, metavar="NAME",
                    help=f"modelling preset of --job modes and --job hbm (default {DEFAULT_MODES_PRESET}: physical Hertz threads)")
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
@@ -157,7 +157,7 @@ def _register_tolerance(sub: Any) -> None:
     p.add_argument("--phasing", choices=("off", "helical"), default="off",
                    help="where each roller meets the screw's and nut's lead errors: off (default) every roller at the "
                         "same thread positions; helical shifted with the roller azimuth along the multi-start helix, so "
-                        "that lead errors also move load between rollers (--job stiffness and modes; docs/tolerance.md)")
+                        "that lead errors also move load between rollers (docs/tolerance.md)")
     p.add_argument("--axial-load", type=_axial_load("--axial-load"), default=None, metavar="N",
                    help="axial load every sample carries [N] (default: the design's preload)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, tcp://HOST:PORT (default: a LocalCluster)")

@@ -196,7 +196,7 @@ def modes_row(design: PRSADesign, preset: str, phasing: str = "off") -> dict[str
 
 
 def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
-            lumped_contacts: int | None = HBM_LUMPED_CONTACTS) -> dict[str, Any]:
+            lumped_contacts: int | None = HBM_LUMPED_CONTACTS, phasing: str = "off") -> dict[str, Any]:
     """The hbm job of one design: the share metrics of the preset's model (three-body, as
     ``modes``) and, per analysed mode, the harmonic balance of the nonlinear model with the
     errors (:func:`comparisons.hbm.solve.harmonic_balance_system`: its own static equilibrium,
@@ -204,8 +204,9 @@ def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
     the contact-loss force at resonance (:func:`mbs_models.steady_state.resonance.contact_loss_at_resonance`),
     as the sweep's hbm job computes them (:mod:`comparisons.sweeps.hbm_job`).  ``modes``: the
     analysed modes (1 the swing, 2 the axial mode); ``lumped_contacts``: the contact fidelity
-    (None: one contact per thread, :data:`HBM_LUMPED_CONTACTS`).  Raises :class:`SampleFailure` with the
-    reason when the equilibrium or a branch fails."""
+    (None: one contact per thread, :data:`HBM_LUMPED_CONTACTS`); ``phasing``: the model's contact
+    layout and where the lead errors are read (:func:`model_share`; ``prsa hbm --phasing``).
+    Raises :class:`SampleFailure` with the reason when the equilibrium or a branch fails."""
     import math
 
     from comparisons.hbm.solve import BranchTask, sensor_rows, solve_branch
@@ -214,10 +215,10 @@ def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
     from mbs_models.error_equilibrium import ErrorEquilibriumFailure, nonlinear_nominal_design
     from mbs_models.steady_state.resonance import contact_loss_at_resonance
 
-    _, solved = model_share(design, preset)
+    _, solved = model_share(design, preset, phasing)
     row = share_metrics(design, solved)
     spec, plans, model, nominal_systems = _hbm_nominal(nonlinear_nominal_design(design), preset, tuple(modes),
-                                                       lumped_contacts)
+                                                       lumped_contacts, phasing)
     frf_spec = spec.frf_spec()
     static = None
     for plan in plans:
@@ -265,7 +266,7 @@ def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
 
 @functools.lru_cache(maxsize=4)
 def _hbm_nominal(nominal: PRSADesign, preset: str, modes: tuple[int, ...],
-                 lumped_contacts: int | None) -> tuple[Any, list[Any], Any, dict[int, Any]]:
+                 lumped_contacts: int | None, phasing: str = "off") -> tuple[Any, list[Any], Any, dict[int, Any]]:
     """(the HBM spec, the plans of the analysed modes, the linear model, per mode the full
     contact system) of the nominal nonlinear design: the same for every sample of a study
     (only the gaps differ), so built once per process (a pure function, memoised)."""
@@ -274,9 +275,13 @@ def _hbm_nominal(nominal: PRSADesign, preset: str, modes: tuple[int, ...],
     from mbs_models.contact_system import contact_system
     from mbs_models.linear import build_linear_model
 
-    spec = HBMSpec(preset=preset, modes=max(modes), backbones=False, lumped_contacts=lumped_contacts)
+    from dataclasses import replace
+
+    changes = () if phasing == "off" else (("phasing", phasing),)  # as prsa hbm --phasing: the preset's bands
+    spec = HBMSpec(preset=preset, modes=max(modes), backbones=False, lumped_contacts=lumped_contacts,
+                   model_changes=changes)
     frf_spec = spec.frf_spec()
-    options = model_options(frf_spec)
+    options = replace(model_options(frf_spec), **dict(changes))
     # the bands and forces of the nominal nonlinear design: every sample is driven alike
     plans = [plan for plan in plan_run(nominal, frf_spec)[0] if plan.mode in modes]
     model = build_linear_model(nominal, options)
@@ -331,7 +336,7 @@ def compute(task: SampleTask) -> dict[str, Any]:
     if task.job == "modes":
         return modes_row(task.design, task.preset or "physical", task.phasing)
     if task.job == "hbm":
-        return hbm_row(task.design, task.preset or "physical", task.hbm_modes, task.hbm_contacts)
+        return hbm_row(task.design, task.preset or "physical", task.hbm_modes, task.hbm_contacts, task.phasing)
     raise ValueError(f"unknown tolerance job {task.job!r}")
 
 

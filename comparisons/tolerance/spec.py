@@ -269,10 +269,6 @@ def make_tolerance_spec(
     if phasing not in PHASINGS:
         raise ToleranceSpecError("--phasing", f"--phasing {phasing!r} is not allowed; allowed: {', '.join(PHASINGS)}",
                                  ", ".join(PHASINGS))
-    if phasing != "off" and job == "hbm":
-        raise ToleranceSpecError("--phasing", "--phasing helical applies to --job stiffness and --job modes only: the "
-                                 "harmonic balance's static equilibrium with errors reads them at the study mesh's "
-                                 "thread positions (docs/tolerance.md, \"Helical phasing\")", "off (with --job hbm)")
     load = base.axial_preload_n if axial_load_n is None else axial_load_n
     if isinstance(load, bool) or not isinstance(load, (int, float)) or not (math.isfinite(load) and load > 0.0):
         raise ToleranceSpecError("--axial-load", f"--axial-load = {load!r} is out of range; allowed (0, inf) N", "(0, inf) N")

@@ -257,12 +257,10 @@ def test_helical_phasing_is_kept_in_the_study_and_off_keeps_the_old_keys(tmp_pat
     assert "helical phasing" in result.to_text()
 
 
-def test_helical_phasing_is_refused_for_the_hbm_job_and_unknown_values(capsys, tmp_path):
-    with pytest.raises(ToleranceSpecError, match="--phasing"):
-        make_tolerance_spec("G3", 2, 0, "hbm", phasing="helical")
+def test_unknown_phasing_is_refused_before_any_work(capsys, tmp_path):
     with pytest.raises(ToleranceSpecError, match="--phasing"):
         make_tolerance_spec("G3", 2, 0, phasing="spiral")
-    code, out, err = run(capsys, "tolerance", "--class", "G3", "--samples", "2", "--job", "hbm", "--phasing", "helical",
+    code, out, err = run(capsys, "tolerance", "--class", "G3", "--samples", "2", "--phasing", "spiral",
                          "--out", tmp_path / "x")
     assert code == 2 and "--phasing" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()

@@ -152,3 +152,26 @@ def test_full_size_two_mode_study_of_the_physical_preset(tmp_path):
             assert math.isfinite(row[f"mode{m}_peak_hz"])
         assert row["hb_min_contact_force_n"] < nominal["hb_min_contact_force_n"]
     assert result.histograms is not None and result.worst_figure is not None and np.isfinite(result.wall_s)
+
+
+def test_helical_phasing_reads_the_lead_errors_where_the_models_contacts_are():
+    """With ``phasing = "helical"`` the harmonic balance's contact rows read a lead error at
+    the helix-shifted heights of the model's own contact points (the gaps differ from "off"
+    by the shift, thread for thread), and a hbm sample runs on that model."""
+    from mbs_models.error_equilibrium import contact_row_gaps_m, nonlinear_nominal_design
+    from mbs_models.linear import build_linear_model
+    from mbs_models.presets import get_preset
+
+    design = replace(PRSADesign(), load_share="three-body", errors=ManufacturingErrors(screw_lead_error_um=-8.0))
+    options = get_preset(PRESET).options_for(None)
+    gaps = {}
+    for phasing in ("off", "helical"):
+        model = build_linear_model(nonlinear_nominal_design(design), replace(options, phasing=phasing))
+        gaps[phasing] = contact_row_gaps_m(design, model)
+    step = 8e-6 / (design.threads_per_roller - 1)  # the lead error per thread
+    shift = gaps["helical"] - gaps["off"]
+    assert np.all(np.abs(shift) <= step * (1 + 1e-9)) and np.ptp(shift) > 0.1 * step
+    row = run_sample(SampleTask(0, "h", "hbm", PRESET, design, (1,), 15, "helical"))
+    assert row["status"] == "done", row["error"]
+    off = run_sample(SampleTask(0, "o", "hbm", PRESET, design, (1,), 15, "off"))
+    assert off["status"] == "done" and row["result"]["roller_max_to_mean"] > off["result"]["roller_max_to_mean"]
