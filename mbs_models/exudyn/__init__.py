@@ -6,7 +6,8 @@ vectorized contacts), ``screw`` (beam elements, supports, damping, added masses)
 ``reduced_screw`` (the reduced screw: one ``ObjectGenericODE2`` on modal coordinates),
 ``bodies`` (rollers, nut), ``drive_train`` (motor, coupling, screw lock), ``driven``
 (:func:`driven_rotation`), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
-(:func:`build_hertz_oscillator`), ``preload`` (:func:`solve_preload`), ``linearize``
+(:func:`build_hertz_oscillator`), ``preload`` (:func:`solve_preload`), ``error_gaps``
+(:func:`solve_error_gaps`: manufacturing errors as static gaps), ``linearize``
 (:func:`linearized_modes`), ``energy`` (:func:`mechanical_energy_j`), ``simulate``
 (:func:`simulate`), ``types`` (inputs and results).
 
@@ -170,6 +171,7 @@ from __future__ import annotations
 from .builder import build_exudyn_model
 from .driven import DrivenRotationResult, driven_rotation
 from .energy import mechanical_energy_j
+from .error_gaps import ErrorGapState, solve_error_gaps
 from .linearize import LinearizationMethod, linearized_modes
 from .oscillator import build_hertz_oscillator, integrator_frequency_error
 from .preload import solve_preload
@@ -194,6 +196,8 @@ from .types import (
 
 __all__ = [
     "CONTACT_LAWS",
+    "ErrorGapState",
+    "solve_error_gaps",
     "USER_FUNCTION_KINDS",
     "Actuation",
     "ContactLaw",

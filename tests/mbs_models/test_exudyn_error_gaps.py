@@ -1,0 +1,79 @@
+"""Manufacturing errors as static gaps in the Exudyn model (:mod:`mbs_models.exudyn.error_gaps`).
+
+The independent reference is the harmonic balance's static equilibrium with the same gaps
+(:func:`mbs_models.error_equilibrium.solve_error_equilibrium`, Newton on the linear FE
+model's coordinates, dead load): a second solver of the same equations on a second model
+(Exudyn's elements, its static solver).  Reduced design (tests/reduced.py), roller form.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mbs_models import exudyn as em
+from mbs_models.contact_system import contact_system
+from mbs_models.error_equilibrium import contact_row_gaps_m, nonlinear_nominal_design, solve_error_equilibrium
+from mbs_models.linear import build_linear_model
+from mbs_models.manufacturing_errors import ManufacturingErrors
+from mbs_models.options import ModelOptions
+from tests.reduced import REDUCED
+
+
+def _states(screw: str, errors: ManufacturingErrors) -> tuple[em.ErrorGapState, np.ndarray, np.ndarray]:
+    """(Exudyn's state with the gaps, the HB equilibrium's forces, the nominal preload forces)."""
+    design = dataclasses.replace(REDUCED, load_share="three-body", errors=errors)
+    nominal = nonlinear_nominal_design(design)
+    options = ModelOptions(form="roller", screw=screw)
+    linear = build_linear_model(nominal, options)
+    gaps = contact_row_gaps_m(design, linear)
+    model = em.build_exudyn_model(nominal, options, user_function="vectorized")
+    em.solve_preload(model, check_eigenvalues=False)
+    state = em.solve_error_gaps(model, gaps)
+    row = np.zeros(linear.mass.shape[0])
+    row[linear.free[0]] = 1.0
+    system = contact_system(linear, row, row)
+    return state, solve_error_equilibrium(system, gaps).force_n, system.law.preload_n
+
+
+@pytest.mark.parametrize("screw", ["beam", "reduced"])
+def test_exudyn_static_state_with_errors_equals_the_harmonic_balance_equilibrium(screw: str) -> None:
+    """Lead and pitch errors of a few µm move the contact forces by 8 %; Exudyn's static
+    solve and the HB's Newton agree within 1e-8 of the largest force (measured 8e-9 beam,
+    2.7e-9 reduced: the round-off floor of the static solver)."""
+    errors = ManufacturingErrors(screw_lead_error_um=-1.0, nut_lead_error_um=0.5, roller_pitch_error_um=0.3)
+    state, reference, preload = _states(screw, errors)
+    assert np.max(np.abs(reference - preload)) > 0.05 * np.max(preload)  # the errors do move load
+    assert np.max(np.abs(state.nominal_forces_n - preload)) < 1e-9 * np.max(preload)
+    assert np.max(np.abs(state.forces_n - reference)) < 1e-8 * np.max(reference)
+    assert state.open_contacts == 0 and len(state.newton_steps) == 4
+
+
+def test_errors_that_open_contacts_open_the_same_ones_in_both_solvers() -> None:
+    """A 60 µm screw lead error opens 44 of the 110 contacts: the same ones, forces within 1e-8."""
+    errors = ManufacturingErrors(screw_lead_error_um=-60.0, nut_lead_error_um=0.5, roller_pitch_error_um=0.3)
+    state, reference, _ = _states("beam", errors)
+    assert state.open_contacts == int(np.count_nonzero(reference <= 0.0)) > 10
+    assert np.array_equal(state.forces_n <= 0.0, reference <= 0.0)
+    assert np.max(np.abs(state.forces_n - reference)) < 1e-8 * np.max(reference)
+
+
+def test_zero_gaps_leave_the_preloaded_state_and_bad_input_is_refused() -> None:
+    model = em.build_exudyn_model(REDUCED, ModelOptions(form="roller", screw="reduced"), user_function="vectorized")
+    with pytest.raises(ValueError, match="solve_preload"):
+        em.solve_error_gaps(model, np.zeros(110))
+    em.solve_preload(model, check_eigenvalues=False)
+    before = model.contact_forces_n("initial")
+    with pytest.raises(ValueError, match="gaps_m"):
+        em.solve_error_gaps(model, np.zeros(3))
+    with pytest.raises(ValueError, match="gaps_m"):
+        em.solve_error_gaps(model, np.full(110, np.nan))
+    with pytest.raises(ValueError, match="steps"):
+        em.solve_error_gaps(model, np.zeros(110), steps=0)
+    state = em.solve_error_gaps(model, np.zeros(110), steps=1)
+    assert np.max(np.abs(state.forces_n - before)) < 1e-9 * np.max(before)  # one more Newton step: round-off (1.3e-12)
+    linear = em.build_exudyn_model(REDUCED, ModelOptions(form="roller", screw="reduced"), contact_law="linear")
+    with pytest.raises(ValueError, match="hertz"):
+        em.solve_error_gaps(linear, np.zeros(110))
