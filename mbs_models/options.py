@@ -57,6 +57,9 @@ SPRING_MODELS: tuple[str, ...] = get_args(SpringModel)
 #: Where the supports of screw and nut come from (``ModelOptions.supports``).
 SupportSource = Literal["options", "design"]
 SUPPORT_SOURCES: tuple[str, ...] = get_args(SupportSource)
+#: How the Exudyn model reaches its preloaded state (``ModelOptions.preload_state``).
+PreloadState = Literal["rigid-body", "assembled"]
+PRELOAD_STATES: tuple[str, ...] = get_args(PreloadState)
 #: The tooth and ring springs of a model (``ModelOptions.tooth``): the design's choice, or
 #: a preset's that overrides it.
 ToothChoice = Literal["design", "off", "closed-form"]
@@ -281,6 +284,19 @@ class ModelOptions:
         Design support fields (``screw_bearing_*``, ``nut_housing_*``) that a preset
         identified, replacing the design's values when ``supports = "design"``; the
         preset lists them in its ``fitted_parameters``.
+    preload_state : {"rigid-body", "assembled"}
+        How the Exudyn model reaches its preloaded state (the linear model and the harmonic
+        balance are always at the assembled state: every contact at its share's approach, the
+        supports unloaded).  ``rigid-body`` (default, the Exudyn model as it was): the dead
+        preload is applied and solved, a single flank reaching its approach by a rigid axial
+        translation of screw and rollers (interference only for a non-uniform share's
+        offsets).  Where the supports form a load path in parallel with the threads (the
+        screw's bearing and the nut's housing of ``supports = "design"``) part of the preload
+        then goes through them: 18 % lighter contacts on the ``physical`` preset.
+        ``assembled``: the whole approach as interference, so the preloaded state is q = 0
+        with the share's contact forces and the supports unloaded, as in the linear model and
+        the harmonic balance (the ``physical`` preset's choice; opposed flanks and torsion
+        always use it).  Without such a loop both give the same contact forces and tangent.
     torsion : bool
         The screw's torsion as a degree of freedom (one rotation about the axis per
         node, ``G I_p``), coupled to the threads through the leads
@@ -322,6 +338,7 @@ class ModelOptions:
     tooth: ToothChoice = "design"
     supports: SupportSource = "options"
     support_overrides: tuple[tuple[str, float], ...] = ()
+    preload_state: PreloadState = "rigid-body"
     torsion: bool = False
     drive: DriveTrain | None = None
 
@@ -339,6 +356,7 @@ class ModelOptions:
             ("rig_coupling", RIG_COUPLINGS),
             ("spring_model", SPRING_MODELS),
             ("supports", SUPPORT_SOURCES),
+            ("preload_state", PRELOAD_STATES),
             ("tooth", TOOTH_CHOICES),
         ):
             if getattr(self, name) not in allowed:

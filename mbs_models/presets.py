@@ -290,10 +290,13 @@ def physical_options() -> ModelOptions:
     screw-side and nut-side contacts), physical Hertz contacts (scale 1) in series with the
     closed-form tooth and ring springs, the design's supports (the screw's thrust bearing at
     z = 0, the far end free, the nut a rigid body with its own mass on its housing:
-    :func:`mbs_models.supports.resolve_supports`), the default damping.
+    :func:`mbs_models.supports.resolve_supports`), the default damping, and the Exudyn model
+    at the assembled preloaded state (``preload_state = "assembled"``: the supports unloaded at
+    the preload, as in the linear model and the harmonic balance; with ``"rigid-body"`` the
+    bearing-housing loop would take part of the dead preload).
     """
     return ModelOptions(form="roller", beam_theory="timoshenko", damping=DEFAULT_DAMPING, nut="rigid",
-                        tooth="closed-form", supports="design")
+                        tooth="closed-form", supports="design", preload_state="assembled")
 
 
 #: The one support parameter of ``physical-identified`` and what it is identified from:

@@ -202,9 +202,19 @@ def _add_physics(parser: argparse.ArgumentParser) -> None:
                         help="the nut as ground (mass lumped on the screw), a rigid body or an elastic bar (default: the preset's)")
 
 
+def _add_preload_state(parser: argparse.ArgumentParser) -> None:
+    """``--preload-state`` of the commands that build the Exudyn model (``crosscheck``, ``frf``)."""
+    parser.add_argument("--preload-state", choices=("rigid-body", "assembled"), default=None,
+                        help="how the Exudyn model reaches its preload: rigid-body (the dead preload solved against "
+                             "the supports) or assembled (every contact at its share, the supports unloaded, as in the "
+                             "linear model and the harmonic balance); default: the preset's (physical: assembled, the "
+                             "others rigid-body, the same forces without a support loop; docs/stiffness_chain.md)")
+
+
 def _physics_changes(args: argparse.Namespace) -> dict[str, Any]:
     """ModelOptions changes from the physics options."""
-    names = {"phasing": "phasing", "compliance": "compliance", "nut": "nut", "arrangement": "preload_arrangement"}
+    names = {"phasing": "phasing", "compliance": "compliance", "nut": "nut", "arrangement": "preload_arrangement",
+             "preload_state": "preload_state"}
     return {field: getattr(args, name) for name, field in names.items() if getattr(args, name, None) is not None}
 
 

@@ -17,6 +17,7 @@ from comparisons.cli.arguments import (
     _add_allow_long,
     _add_common,
     _add_physics,
+    _add_preload_state,
     _add_screw_options,
     _check_contacts,
     _check_model,
@@ -77,6 +78,7 @@ def _register_crosscheck(sub: Any) -> None:
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N", help="contact fidelity (default per-thread)")
     p.add_argument("--n", type=_count("--n", 1, 100), default=8, help="number of elastic modes (default 8)")
     _add_physics(p)
+    _add_preload_state(p)
     _add_drive_options(p)
     _add_screw_options(p, "beam")
     _add_allow_long(p)

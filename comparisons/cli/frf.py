@@ -20,6 +20,7 @@ from comparisons.cli.arguments import (
     _add_common,
     _add_damping,
     _add_physics,
+    _add_preload_state,
     _add_screw_options,
     _amplitudes,
     _band,
@@ -201,6 +202,7 @@ def _register_frf(sub: Any) -> None:
     _add_screw_options(p, _frf_default_screw())
     _add_physics(p)  # the physics options of modes/study/crosscheck (--nut elastic: linear model only)
     _add_damping(p)
+    _add_preload_state(p)
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
     p.add_argument("--out", metavar="DIR", type=_output_dir("--out"), help="write every finished amplitude, frf.json and figures here")
     p.add_argument("--resume", action="store_true", help="reuse the finished amplitudes in --out DIR")

@@ -404,7 +404,7 @@ def _expected_static(
     rollers), which gives every contact of a side the same approach, the mean
     ``a_mean``; so ``g_c = a_c - a_mean`` (0 for a uniform share).  Opposed flanks
     preload each other without any displacement: ``g_c = a_c`` and the expected
-    displacement is 0.
+    displacement is 0; so is ``ModelOptions.preload_state = "assembled"`` (and torsion).
     """
     f0 = contacts.preload_n
     if law == "hertz":
@@ -418,12 +418,13 @@ def _expected_static(
         series = f0 / contacts.series_tangent_n_per_m
     sides = [series] if options.form == "study" else [screw, nut]
     approach = np.concatenate(sides)
-    if contacts.opposed_flanks or options.has_torsion:
+    if contacts.opposed_flanks or options.has_torsion or options.preload_state == "assembled":
         # with torsion the screw's rigid helical motion (turn and advance through the
         # lead) is free: the rigid-body preload state would be a twist of ~0.05 rad
         # (the approach over h_s), beyond the small rotations of the beam's gap map;
         # the whole approach as interference puts the preloaded state at q = 0 with
-        # the same contact forces and tangent stiffness (docs/exudyn.md)
+        # the same contact forces and tangent stiffness (docs/exudyn.md); preload_state =
+        # "assembled" asks for that state (the supports unloaded, as the linear model's)
         return approach, approach.copy(), 0.0
     if law == "hertz":
         # exactly 0 for a uniform share (no round-off interference)

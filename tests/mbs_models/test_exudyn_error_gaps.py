@@ -77,3 +77,34 @@ def test_zero_gaps_leave_the_preloaded_state_and_bad_input_is_refused() -> None:
     linear = em.build_exudyn_model(REDUCED, ModelOptions(form="roller", screw="reduced"), contact_law="linear")
     with pytest.raises(ValueError, match="hertz"):
         em.solve_error_gaps(linear, np.zeros(110))
+
+
+def test_the_assembled_preload_state_puts_the_exudyn_model_at_the_linear_models_state() -> None:
+    """``preload_state``: on the physical preset's options (the design's bearing and housing,
+    a load path in parallel with the threads) the rigid-body preload sends part of the dead
+    preload through the supports; the assembled state has the share's contact forces (those of
+    the linear model and the harmonic balance) to round-off.  Without such a loop (the study
+    options) both states give the same contact forces."""
+    from mbs_models.presets import get_preset
+
+    physical = dataclasses.replace(get_preset("physical").options_for("roller"), screw="reduced")
+    assert physical.preload_state == "assembled"
+    forces = {}
+    for state in ("rigid-body", "assembled"):
+        model = em.build_exudyn_model(REDUCED, dataclasses.replace(physical, preload_state=state),
+                                      user_function="vectorized")
+        forces[state] = em.solve_preload(model, check_eigenvalues=False)
+    share = np.concatenate([forces["assembled"].expected_forces_n] * 1)
+    lighter = 1.0 - float(np.sum(forces["rigid-body"].screw_side_forces_n)) / float(np.sum(forces["assembled"].screw_side_forces_n))
+    assert lighter > 0.1  # measured 47 % on this 5-thread design, 18 % on Table 1
+    for side in (forces["assembled"].screw_side_forces_n, forces["assembled"].nut_side_forces_n):
+        assert np.max(np.abs(side - share[: side.size])) < 1e-9 * np.max(share)
+    study = ModelOptions(form="roller", screw="reduced")
+    plain = {}
+    for state in ("rigid-body", "assembled"):
+        model = em.build_exudyn_model(REDUCED, dataclasses.replace(study, preload_state=state), user_function="vectorized")
+        em.solve_preload(model, check_eigenvalues=False)
+        plain[state] = model.contact_forces_n("initial")
+    assert np.max(np.abs(plain["rigid-body"] - plain["assembled"])) < 1e-9 * np.max(plain["assembled"])
+    with pytest.raises(ValueError, match="preload_state"):
+        ModelOptions(preload_state="floating")
