@@ -12,9 +12,17 @@ own static solver, a second solver of the same equations:
   applied in ``steps`` equal parts, each followed by ``SolveStatic(updateInitialValues=True)``
   (continuation in the error scale, as the harmonic balance's lambda), so the result becomes
   the initial state of the time integration (:func:`mbs_models.exudyn.simulate`);
-* the load is the dead preload alone (the supports take part of any change in the contacts'
-  total), i.e. :func:`mbs_models.error_equilibrium.solve_error_equilibrium` without its
-  force control.
+* the axial load (``axial_load``, a named choice): ``"held"`` (the harmonic balance's force
+  control): an extra constant axial force ``dP`` on the screw axis at ``load_z_m`` (the screw
+  end, where the harmonic balance puts it), added to the model's constant loads and found by
+  secant steps (each a static solve) so that the contacts' axial force on the screw,
+  ``sum over screw-side contacts F_c n_z,c``, keeps its nominal value -- the three-body
+  share's load held at the design's; ``"dead"``: the dead preload alone, the supports taking
+  part of any change in the contacts' total.  These are
+  :func:`mbs_models.error_equilibrium.solve_error_equilibrium` with and without its
+  ``axial_translation`` / ``load_point_row``.  They differ only where the supports form a
+  load path in parallel with the threads (``supports = "design"``); ``"held"`` needs the
+  load point among the vectorized contacts' coordinates (the reduced screw).
 
 The gaps of a design come from :func:`mbs_models.error_equilibrium.contact_row_gaps_m` on the
 linear model of the *nominal* nonlinear design
@@ -32,10 +40,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .builder import _response_map
 from .preload import _set_interference, _solve_static
 from .types import ExudynModel
 
-__all__ = ["ErrorGapState", "solve_error_gaps"]
+__all__ = ["AXIAL_LOADS", "ErrorGapState", "solve_error_gaps"]
+
+#: How the axial load is applied with the gaps (:func:`solve_error_gaps`).
+AXIAL_LOADS = ("held", "dead")
+#: Secant steps of the held axial load, and its relative tolerance on the contacts' axial force.
+MAX_LOAD_STEPS = 12
+LOAD_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,8 +68,14 @@ class ErrorGapState:
     open_contacts : int
         Contacts that carry nothing there.
     newton_steps : tuple of int
-        Newton steps of every continuation step.
+        Newton steps of every static solve (continuation, then the load's secant steps).
     solve_time_s : float
+    axial_load : {"held", "dead"}
+    axial_load_correction_n : float
+        The extra axial force dP at ``load_z_m`` (0 for ``"dead"``).
+    screw_axial_force_n : tuple of float
+        The contacts' axial force on the screw (sum over the screw-side contacts of F n_z):
+        nominal, with the gaps.
     """
 
     gaps_m: np.ndarray
@@ -63,9 +84,13 @@ class ErrorGapState:
     open_contacts: int
     newton_steps: tuple[int, ...]
     solve_time_s: float
+    axial_load: str = "dead"
+    axial_load_correction_n: float = 0.0
+    screw_axial_force_n: tuple[float, float] = (0.0, 0.0)
 
 
-def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, steps: int = 4, relative_tolerance: float = 1e-6,
+def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, axial_load: str = "dead", load_z_m: float = 0.0,
+                     steps: int = 4, relative_tolerance: float = 1e-6,
                      absolute_tolerance: float = 1e-6) -> ErrorGapState:
     """Apply per-contact error gaps to a preloaded Exudyn model and solve its static equilibrium.
 
@@ -76,6 +101,13 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, steps: int = 4, 
         law's springs have no interference to offset).
     gaps_m : ndarray, shape (C,)
         Gap of every contact [m] (> 0 clearance), in the model's contact order.
+    axial_load : {"dead", "held"}
+        ``"dead"``: the preload's dead loads alone; ``"held"``: the contacts' axial force on
+        the screw kept at its nominal value by an extra axial force at ``load_z_m`` (module
+        docstring).
+    load_z_m : float
+        Axial position of the held load's extra force on the screw axis [m] (default 0: the
+        screw end).
     steps : int
         Continuation steps in [1, 64] from the preloaded state to the full gaps.
     relative_tolerance, absolute_tolerance : float
@@ -85,14 +117,19 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, steps: int = 4, 
     ------
     ValueError
         For the linear law, a model without its preload, gaps of the wrong shape or not finite,
-        or ``steps`` outside [1, 64].
+        ``steps`` outside [1, 64], an unknown ``axial_load``, or ``"held"`` where the load
+        point is not among the vectorized contacts' coordinates.
     RuntimeError
-        If a static solve does not converge (the model keeps the last converged state).
+        If a static solve, or the held load's secant, does not converge (the model keeps the
+        last converged state).
     """
     if model.contact_law != "hertz":
         raise ValueError("error gaps need contact_law = 'hertz' (the linear law's springs have no interference)")
     if model._state.preload is None:
         raise ValueError("solve_preload(model) first: the gaps are applied from the preloaded state")
+    if axial_load not in AXIAL_LOADS:
+        raise ValueError(f"axial_load = {axial_load!r} is not allowed; allowed: {', '.join(AXIAL_LOADS)}")
+    unit = _axial_unit_load(model, load_z_m) if axial_load == "held" else None
     if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= 64:
         raise ValueError(f"steps = {steps!r} is out of range; allowed integers [1, 64]")
     nominal = np.asarray(model._state.interference_m, dtype=float).copy()
@@ -100,12 +137,64 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, steps: int = 4, 
     if gaps.shape != nominal.shape or not np.all(np.isfinite(gaps)):
         raise ValueError(f"gaps_m must be {nominal.shape[0]} finite values (one per contact); got shape {gaps.shape}")
     nominal_forces = model.contact_forces_n("initial")
+    screw_count = len(model.screw_side_contacts)
+    normal_z = np.asarray(model.contacts.normals, dtype=float)[:screw_count, 2]
+
+    def screw_axial(forces: np.ndarray) -> float:
+        return float(forces[:screw_count] @ normal_z)
+
     tolerances = [(relative_tolerance, absolute_tolerance), (100.0 * relative_tolerance, 100.0 * absolute_tolerance)]
     started = time.perf_counter()
     newton = []
     for k in range(1, steps + 1):
         _set_interference(model, nominal - (k / steps) * gaps)
         newton.append(_solve_static(model, tolerances))
+    target = screw_axial(nominal_forces)
+    correction = 0.0
+    if unit is not None:
+        vectorized = model._vectorized
+        assert vectorized is not None
+        base = vectorized.preload_force.copy()
+
+        def residual(dp: float) -> float:
+            vectorized.preload_force = base + dp * unit
+            newton.append(_solve_static(model, tolerances))
+            return screw_axial(model.contact_forces_n("initial")) - target
+
+        p0, h0 = 0.0, screw_axial(model.contact_forces_n("initial")) - target
+        p1 = -h0
+        h1 = residual(p1)
+        for _ in range(MAX_LOAD_STEPS):
+            if abs(h1) <= LOAD_TOLERANCE * abs(target) or h1 == h0:
+                break
+            p0, h0, p1 = p1, h1, p1 - h1 * (p1 - p0) / (h1 - h0)
+            h1 = residual(p1)
+        if abs(h1) > 100.0 * LOAD_TOLERANCE * abs(target):
+            raise RuntimeError(f"the held axial load did not converge: the contacts' axial force on the screw is "
+                               f"{h1:+.3g} N from its nominal {target:.6g} N after {MAX_LOAD_STEPS} secant steps")
+        correction = p1
     forces = model.contact_forces_n("initial")
     return ErrorGapState(gaps, forces, nominal_forces, int(np.count_nonzero(forces <= 0.0)), tuple(newton),
-                         time.perf_counter() - started)
+                         time.perf_counter() - started, axial_load, float(correction),
+                         (target, screw_axial(forces)))
+
+
+def _axial_unit_load(model: ExudynModel, z_m: float) -> np.ndarray:
+    """The generalised force of a unit axial force on the screw axis at ``z_m``, on the
+    vectorized contacts' object coordinates (its constant loads; the transpose of the axis
+    displacement map of :func:`mbs_models.exudyn.builder._response_map`)."""
+    vectorized = model._vectorized
+    if vectorized is None or model.mesh is None:
+        raise ValueError("axial_load = 'held' needs user_function = 'vectorized'; allowed otherwise: axial_load = 'dead'")
+    axis = _response_map(model.mbs, model.mesh, model.screw_nodes, model.reduced_screw, z_m)
+    where = {int(s): k for k, s in enumerate(vectorized.system_index)}
+    unit = np.zeros(vectorized.size)
+    for index, weight in zip(axis.index, axis.matrix[2]):
+        if weight == 0.0:
+            continue
+        if int(index) not in where:
+            raise ValueError(f"axial_load = 'held': the screw axis at z = {z_m:g} m is not among the contacts' "
+                             "coordinates (the beam screw's support end); allowed: the reduced screw, or "
+                             "axial_load = 'dead'")
+        unit[where[int(index)]] += weight
+    return unit

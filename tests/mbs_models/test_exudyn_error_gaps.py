@@ -15,7 +15,12 @@ import pytest
 
 from mbs_models import exudyn as em
 from mbs_models.contact_system import contact_system
-from mbs_models.error_equilibrium import contact_row_gaps_m, nonlinear_nominal_design, solve_error_equilibrium
+from mbs_models.error_equilibrium import (
+    contact_row_gaps_m,
+    error_contact_system,
+    nonlinear_nominal_design,
+    solve_error_equilibrium,
+)
 from mbs_models.linear import build_linear_model
 from mbs_models.manufacturing_errors import ManufacturingErrors
 from mbs_models.options import ModelOptions
@@ -108,3 +113,44 @@ def test_the_assembled_preload_state_puts_the_exudyn_model_at_the_linear_models_
     assert np.max(np.abs(plain["rigid-body"] - plain["assembled"])) < 1e-9 * np.max(plain["assembled"])
     with pytest.raises(ValueError, match="preload_state"):
         ModelOptions(preload_state="floating")
+
+
+@pytest.mark.parametrize("screw", ["reduced", "beam"])
+def test_with_a_support_loop_the_dead_and_the_held_load_match_the_harmonic_balance(screw: str) -> None:
+    """The physical preset's options (bearing and housing in parallel with the threads, the
+    assembled preload): under the dead load the supports take 5.2 % of the 5 kN when the errors
+    act (the contacts' axial force on the screw 4741.75 N); both solvers agree within 1e-7 of
+    the largest force (measured 1.5e-8).  ``axial_load = "held"`` keeps the contacts at 5 kN with
+    an extra force at the screw end equal to the harmonic balance's ``axial_load_correction_n``
+    (measured 1490.927067784 against 1490.927067597 N) and the HB's forces within 1e-4 (1.3e-5:
+    the reduced screw's basis for a load at its end); on the beam screw, whose support end is
+    not among the contacts' coordinates, "held" is refused."""
+    from mbs_models.presets import get_preset
+
+    errors = ManufacturingErrors(screw_lead_error_um=-3.0, nut_lead_error_um=1.0, roller_pitch_error_um=0.3)
+    design = dataclasses.replace(REDUCED, load_share="three-body", errors=errors)
+    nominal = nonlinear_nominal_design(design)
+    options = dataclasses.replace(get_preset("physical").options_for("roller"), screw=screw)
+    linear = build_linear_model(nominal, options)
+    gaps = contact_row_gaps_m(design, linear)
+    row = np.zeros(linear.mass.shape[0])
+    row[linear.free[0]] = 1.0
+    system = contact_system(linear, row, row)
+    model = em.build_exudyn_model(nominal, options, user_function="vectorized")
+    em.solve_preload(model, check_eigenvalues=False)
+    if screw == "beam":
+        with pytest.raises(ValueError, match="held"):
+            em.solve_error_gaps(model, gaps, axial_load="held")
+    dead = em.solve_error_gaps(model, gaps, axial_load="dead")
+    reference = solve_error_equilibrium(system, gaps)
+    assert np.max(np.abs(dead.forces_n - reference.force_n)) < 1e-7 * np.max(reference.force_n)
+    assert dead.screw_axial_force_n[1] < 0.97 * dead.screw_axial_force_n[0]
+    if screw == "beam":
+        return
+    held_model = em.build_exudyn_model(nominal, options, user_function="vectorized")
+    em.solve_preload(held_model, check_eigenvalues=False)
+    held = em.solve_error_gaps(held_model, gaps, axial_load="held")
+    forced = error_contact_system(design, linear, system).equilibrium
+    assert abs(held.screw_axial_force_n[1] - held.screw_axial_force_n[0]) < 1e-8 * held.screw_axial_force_n[0]
+    assert held.axial_load_correction_n == pytest.approx(forced.support_load_n, rel=1e-8)
+    assert np.max(np.abs(held.forces_n - forced.force_n)) < 1e-4 * np.max(forced.force_n)
