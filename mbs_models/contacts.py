@@ -356,19 +356,21 @@ def nonlinear_model_refusal(design: PRSADesign, harmonic_balance: bool = False) 
     """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
     command makes before any work, the same rule as :func:`contact_law_set`.
 
-    ``harmonic_balance``: the harmonic balance takes a three-body design *with manufacturing
-    errors* through the static equilibrium of its own rigid-roller model on the two-bar share
-    (:mod:`mbs_models.error_equilibrium`); without errors that would be the two-bar share
-    itself, so a three-body design without errors is refused there too (not silently run on
-    another share).  The Exudyn model takes neither."""
+    ``harmonic_balance``: the harmonic balance and the Exudyn time domain (``prsa hbm``,
+    ``prsa frf``) take a three-body design *with manufacturing errors* through the static
+    equilibrium of their own rigid-roller model on the two-bar share with the errors as gaps
+    (:mod:`mbs_models.error_equilibrium`, :mod:`mbs_models.exudyn.error_gaps`); without errors
+    that would be the two-bar share itself, so a three-body design without errors is refused
+    there too (not silently run on another share)."""
     if design.load_share != "three-body":
         return None
     if not harmonic_balance:
         return THREE_BODY_NONLINEAR_REFUSAL
     if not design.errors.is_zero:
         return None
-    return (THREE_BODY_NONLINEAR_REFUSAL + "; prsa hbm takes a three-body design with manufacturing errors ([errors]) "
-            "through the static equilibrium of its rigid-roller model on the two-bar share (docs/harmonic_balance.md)")
+    return (THREE_BODY_NONLINEAR_REFUSAL + "; prsa hbm and prsa frf take a three-body design with manufacturing errors "
+            "([errors]) through the static equilibrium of their rigid-roller model on the two-bar share "
+            "(docs/harmonic_balance.md)")
 
 
 def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:

@@ -347,8 +347,9 @@ def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | No
         raise UsageError(f"{_design_source(args)}{exc}") from None
     if held is not None:
         raise UsageError(held)
-    # nonlinear = "harmonic-balance": the HB takes three-body designs and errors (mbs_models.error_equilibrium)
-    refusal = nonlinear_model_refusal(design, harmonic_balance=nonlinear == "harmonic-balance") if nonlinear else None
+    # nonlinear = "error-gaps": the HB and the Exudyn time domain take three-body designs with errors
+    # through the static equilibrium with the errors as gaps (mbs_models.error_equilibrium, exudyn.error_gaps)
+    refusal = nonlinear_model_refusal(design, harmonic_balance=nonlinear == "error-gaps") if nonlinear else None
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
 

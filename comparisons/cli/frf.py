@@ -112,7 +112,11 @@ def _cmd_frf(args: argparse.Namespace) -> None:
         spec = fitted_spec(spec, design)
         notes.append(f"the design has {design.threads_per_roller} threads per roller, fewer than the default "
                      f"{FRFRunSpec().lumped_contacts} lumped contacts: running lumped:{spec.lumped_contacts} (one per thread)")
-    _check_model(design, model_options(spec), args, nonlinear=True)
+    _check_model(design, model_options(spec), args, nonlinear="error-gaps")
+    if not design.errors.is_zero and spec.screw != "reduced":
+        raise UsageError(f"--screw {spec.screw} with manufacturing errors ([errors]): the Exudyn model holds the axial "
+                         "load at the design's by an extra force at the screw end, which only the reduced screw's "
+                         "coordinates carry; allowed: --screw reduced (the default)")
     out = _output_directory(args)
     # bands, amplitudes and cost are checked before anything is simulated
     plans, facts, _ = _solver_step("planning the run", lambda: prepare_frf_run(design, spec, args.workers, args.allow_long))

@@ -40,6 +40,7 @@ from comparisons.runtime.checkpoints import (
 from mbs_models import interrupts
 from mbs_models.integrator import period_corrected_frequency_hz
 from mbs_models.design_files import design_from_dict
+from mbs_models.parameters import PRSADesign
 
 
 def _process_stepped(
@@ -221,10 +222,13 @@ def run_job(
     holder = _SignalHolder()
     actuation = Actuation(holder, z_m=spec.force_z_m, direction=tuple(plan.force_direction))
     started = time.perf_counter()
+    options = model_options(spec)
+    built = design if design.errors.is_zero else _nominal(design, options)
     model = build_exudyn_model(
-        design, model_options(spec), contact_law="hertz", actuation=actuation, user_function="vectorized"
+        built, options, contact_law="hertz", actuation=actuation, user_function="vectorized"
     )
     preload = solve_preload(model)
+    static_state = None if design.errors.is_zero else error_static_state(design, options, model)
     modes = linearized_modes(model, 12, method="exudyn")
     setup_s = time.perf_counter() - started
     sweeps: list[SweepResult] = []
@@ -275,11 +279,55 @@ def run_job(
         exudyn_labels=tuple(modes.labels),
         preload=PreloadCheck.from_dict(preload.to_dict()),
         sweeps=tuple(sweeps),
+        static_state=static_state,
     )
     if out_dir is not None:
         write_checkpoint(out_dir, job_tag(plan.mode, amplitude_n), job_key(result.spec_key, plan.mode, amplitude_n),
                          result.to_dict(), records)
     return result
+
+
+def _nominal(design: PRSADesign, options: Any) -> PRSADesign:
+    """The nominal nonlinear design of a design with errors (its two-bar share, no errors),
+    the one the harmonic balance builds on (:func:`mbs_models.error_equilibrium.nonlinear_nominal_design`)."""
+    from mbs_models.error_equilibrium import nonlinear_nominal_design
+
+    return nonlinear_nominal_design(design, options.preload_arrangement)
+
+
+def error_static_state(design: PRSADesign, options: Any, model: Any) -> dict[str, Any]:
+    """Put a preloaded Exudyn model of :func:`_nominal` at its static equilibrium with the
+    design's manufacturing errors and say what it is (``static_state`` of the job, SI units
+    except where the key says).
+
+    The gaps are the harmonic balance's (:func:`mbs_models.error_equilibrium.contact_row_gaps_m`
+    on the nominal design's linear model), applied by Exudyn's own static solve with the axial
+    load held at the design's, as the harmonic balance holds it
+    (:func:`mbs_models.exudyn.solve_error_gaps`, ``axial_load = "held"``; docs/harmonic_balance.md).
+    A design whose errors leave a roller or every contact unloaded fails the job with the
+    reason (:class:`mbs_models.error_equilibrium.ErrorEquilibriumFailure`)."""
+    from mbs_models.error_equilibrium import ErrorEquilibriumFailure, contact_row_gaps_m
+    from mbs_models.exudyn import solve_error_gaps
+    from mbs_models.linear import build_linear_model
+
+    gaps = contact_row_gaps_m(design, build_linear_model(_nominal(design, options), options))
+    state = solve_error_gaps(model, gaps, axial_load="held")
+    closed = state.forces_n > 0.0
+    if not np.any(closed):
+        raise ErrorEquilibriumFailure("no static equilibrium with the manufacturing errors: they leave no contact "
+                                      "carrying load")
+    return {
+        "method": "exudyn static solve with the errors as gaps, axial load held",
+        "errors": design.errors.nonzero_dict(),
+        "contacts": int(state.forces_n.size),
+        "open_contacts": state.open_contacts,
+        "nominal_max_contact_force_n": float(state.nominal_forces_n.max()),
+        "nominal_min_contact_force_n": float(state.nominal_forces_n.min()),
+        "max_contact_force_n": float(state.forces_n[closed].max()),
+        "min_contact_force_n": float(state.forces_n[closed].min()),
+        "axial_load_correction_n": state.axial_load_correction_n,
+        "newton_steps": list(state.newton_steps),
+    }
 
 
 def _steps(plan: BandPlan, spec: FRFRunSpec) -> int:

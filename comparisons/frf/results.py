@@ -285,6 +285,8 @@ class JobResult:
 
     ``exudyn_linear_hz`` / ``exudyn_labels``: the Exudyn model's linearised modes at
     the preload (the time-domain model's own small-amplitude reference).
+    ``static_state``: for a design with manufacturing errors, the Exudyn model's static
+    state with them (:func:`comparisons.frf.jobs.error_static_state`; None without errors).
     """
 
     mode: int
@@ -296,6 +298,7 @@ class JobResult:
     exudyn_labels: tuple[str, ...]
     preload: PreloadCheck
     sweeps: tuple[SweepResult, ...] = field(default_factory=tuple)
+    static_state: dict[str, Any] | None = None
 
     @property
     def complete(self) -> bool:
@@ -327,7 +330,7 @@ class JobResult:
             "exudyn_labels": list(self.exudyn_labels),
             "preload": self.preload.to_dict(),
             "sweeps": [s.to_dict() for s in self.sweeps],
-        }
+        } | ({} if self.static_state is None else {"static_state": self.static_state})
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "JobResult":
@@ -341,6 +344,7 @@ class JobResult:
             exudyn_labels=tuple(str(x) for x in data["exudyn_labels"]),
             preload=PreloadCheck.from_dict(data["preload"]),
             sweeps=tuple(SweepResult.from_dict(s) for s in data["sweeps"]),
+            static_state=data.get("static_state"),
         )
 
 

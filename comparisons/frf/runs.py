@@ -201,6 +201,7 @@ class FRFRunResult:
             "contact_loss_onset_n": self.contact_loss_onset_n(),
             "contact_loss_estimate_n": {str(p.mode): p.contact_loss_force_n for p in self.plans},
             "exudyn_linear_hz": list(self.jobs[0].exudyn_linear_hz) if self.jobs else None,
+            **({"static_state": self.jobs[0].static_state} if self.jobs and self.jobs[0].static_state else {}),
             "linear_modes_hz": list(self.facts.modes_hz),
             "linear_labels": list(self.facts.labels),
             "linear_damping_ratios": [p.damping_ratio for p in self.plans],
@@ -224,6 +225,12 @@ class FRFRunResult:
             f"PRSA nonlinear FRF run: preset {self.spec.preset}, method {self.spec.method}, "
             f"{len(self.jobs)} job(s) on {self.workers} process(es), {self.wall_s:.0f} s",
         ]
+        state = self.jobs[0].static_state if self.jobs else None
+        if state:
+            lines.append(f"  static state with the errors (Exudyn, axial load held): contact forces "
+                         f"{state['min_contact_force_n']:.4g}-{state['max_contact_force_n']:.4g} N (nominal "
+                         f"{state['nominal_min_contact_force_n']:.4g}-{state['nominal_max_contact_force_n']:.4g} N), "
+                         f"{state['open_contacts']} of {state['contacts']} contacts open")
         skipped = [(f, l, z) for f, l, z in zip(self.facts.modes_hz, self.facts.labels, self.facts.damping_ratios)
                    if self.plans and f < self.plans[0].linear_hz and z >= MAX_DAMPING_RATIO]
         if skipped:
