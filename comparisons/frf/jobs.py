@@ -230,6 +230,8 @@ def run_job(
     preload = solve_preload(model)
     static_state = None if design.errors.is_zero else error_static_state(design, options, model)
     modes = linearized_modes(model, 12, method="exudyn")
+    if static_state is not None:
+        static_state = static_state | _band_check(plan, modes)
     setup_s = time.perf_counter() - started
     sweeps: list[SweepResult] = []
     records: dict[str, np.ndarray] = {}
@@ -328,6 +330,31 @@ def error_static_state(design: PRSADesign, options: Any, model: Any) -> dict[str
         "axial_load_correction_n": state.axial_load_correction_n,
         "newton_steps": list(state.newton_steps),
     }
+
+
+#: Relative distance of the Exudyn model's mode at its error state from the planned linear
+#: frequency above which a run with errors says that its band was planned elsewhere.
+BAND_SHIFT_NOTE = 0.03
+
+
+def _band_check(plan: BandPlan, modes: Any) -> dict[str, Any]:
+    """The analysed mode of the Exudyn model at its static state with the errors against the
+    band's plan (made on the linear model of the design with its errors, as ``prsa hbm`` plans):
+    ``exudyn_mode_hz`` (the nearest mode of the plan's label) and, when it lies more than
+    :data:`BAND_SHIFT_NOTE` from the planned frequency, ``band_note``."""
+    matches = [float(f) for f, label in zip(modes.frequencies_hz, modes.labels) if label == plan.label]
+    if not matches:
+        return {"exudyn_mode_hz": None, "band_note": f"no {plan.label} mode among the Exudyn model's lowest 12 at its "
+                                                      "static state with the errors"}
+    nearest = min(matches, key=lambda f: abs(f - plan.linear_hz))
+    out: dict[str, Any] = {"exudyn_mode_hz": nearest}
+    shift = nearest / plan.linear_hz - 1.0
+    if abs(shift) > BAND_SHIFT_NOTE:
+        out["band_note"] = (f"the {plan.label} mode of the Exudyn model at its static state with the errors is at "
+                            f"{nearest:.4g} Hz, {100 * shift:+.1f} % from the planned {plan.linear_hz:.4g} Hz (the "
+                            f"band {plan.low_hz:.4g}-{plan.high_hz:.4g} Hz was planned on the linear model of the "
+                            "design with its errors); give --band to centre it")
+    return out
 
 
 def _steps(plan: BandPlan, spec: FRFRunSpec) -> int:

@@ -231,6 +231,9 @@ class FRFRunResult:
                          f"{state['min_contact_force_n']:.4g}-{state['max_contact_force_n']:.4g} N (nominal "
                          f"{state['nominal_min_contact_force_n']:.4g}-{state['nominal_max_contact_force_n']:.4g} N), "
                          f"{state['open_contacts']} of {state['contacts']} contacts open")
+        for job in self.jobs:
+            if job.static_state and job.static_state.get("band_note"):
+                lines.append(f"  warning: mode {job.mode}: {job.static_state['band_note']}")
         skipped = [(f, l, z) for f, l, z in zip(self.facts.modes_hz, self.facts.labels, self.facts.damping_ratios)
                    if self.plans and f < self.plans[0].linear_hz and z >= MAX_DAMPING_RATIO]
         if skipped:

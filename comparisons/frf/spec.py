@@ -250,7 +250,8 @@ class FRFRunSpec:
             spec.pop("model_changes", None)  # runs without changes keep their keys from before the field
         # the preset's modelling options themselves, not only its name: a re-calibrated preset
         # (other fitted scalars) must not reuse checkpoints of the old one
-        spec["model_options"] = repr(model_options(self))
+        # (a field at the default it had before it existed is left out, so that older runs keep their keys)
+        spec["model_options"] = repr(model_options(self)).replace(", preload_state='rigid-body'", "")
         text = json.dumps(spec, sort_keys=True) + design_to_toml(design)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -10,14 +10,16 @@ own static solver, a second solver of the same equations:
   interference ``g0_c`` by ``g_c``;
 * from the preloaded state (:func:`mbs_models.exudyn.preload.solve_preload`) the gaps are
   applied in ``steps`` equal parts, each followed by ``SolveStatic(updateInitialValues=True)``
-  (continuation in the error scale, as the harmonic balance's lambda), so the result becomes
-  the initial state of the time integration (:func:`mbs_models.exudyn.simulate`);
+  and halved where it fails (continuation in the error scale, as the harmonic balance's
+  lambda), so the result becomes the initial state of the time integration
+  (:func:`mbs_models.exudyn.simulate`); contact loss there counts only the contacts that carry
+  load at that state (the others, opened by the errors, are reported as ``open_contacts``);
 * the axial load (``axial_load``, a named choice): ``"held"`` (the harmonic balance's force
   control): an extra constant axial force ``dP`` on the screw axis at ``load_z_m`` (the screw
   end, where the harmonic balance puts it), added to the model's constant loads and found by
   secant steps (each a static solve) so that the contacts' axial force on the screw,
-  ``sum over screw-side contacts F_c n_z,c``, keeps its nominal value -- the three-body
-  share's load held at the design's; ``"dead"``: the dead preload alone, the supports taking
+  ``sum over screw-side contacts F_c n_z,c``, equals the design's (the share's forces, the
+  harmonic balance's ``d . f_ext``); ``"dead"``: the dead preload alone, the supports taking
   part of any change in the contacts' total.  These are
   :func:`mbs_models.error_equilibrium.solve_error_equilibrium` with and without its
   ``axial_translation`` / ``load_point_row``.  They differ only where the supports form a
@@ -120,8 +122,9 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, axial_load: str 
         ``steps`` outside [1, 64], an unknown ``axial_load``, or ``"held"`` where the load
         point is not among the vectorized contacts' coordinates.
     RuntimeError
-        If a static solve, or the held load's secant, does not converge (the model keeps the
-        last converged state).
+        If no static equilibrium is found (continuation steps halved down to
+        :data:`MIN_GAP_STEP`), or the held load's secant does not converge; the model is put
+        back at its preloaded state first.  A model can take the gaps once.
     """
     if model.contact_law != "hertz":
         raise ValueError("error gaps need contact_law = 'hertz' (the linear law's springs have no interference)")
@@ -132,6 +135,8 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, axial_load: str 
     unit = _axial_unit_load(model, load_z_m) if axial_load == "held" else None
     if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= 64:
         raise ValueError(f"steps = {steps!r} is out of range; allowed integers [1, 64]")
+    if model._state.error_gaps_m is not None:
+        raise ValueError("the model already holds error gaps (solve_error_gaps was called on it); build a new model")
     nominal = np.asarray(model._state.interference_m, dtype=float).copy()
     gaps = np.asarray(gaps_m, dtype=float)
     if gaps.shape != nominal.shape or not np.all(np.isfinite(gaps)):
@@ -143,40 +148,87 @@ def solve_error_gaps(model: ExudynModel, gaps_m: np.ndarray, *, axial_load: str 
     def screw_axial(forces: np.ndarray) -> float:
         return float(forces[:screw_count] @ normal_z)
 
+    # the design's axial load on the contacts (the share's forces: the harmonic balance's d . f_ext),
+    # and a scale that is not zero for opposed flanks, whose two flanks' axial forces cancel
+    share = np.asarray(model.contacts.preload_n, dtype=float)[:screw_count]
+    target = float(share @ normal_z)
+    scale = max(abs(target), float(np.abs(share) @ np.abs(normal_z)))
     tolerances = [(relative_tolerance, absolute_tolerance), (100.0 * relative_tolerance, 100.0 * absolute_tolerance)]
+    vectorized = model._vectorized
+    base = None if vectorized is None else vectorized.preload_force.copy()
     started = time.perf_counter()
-    newton = []
-    for k in range(1, steps + 1):
-        _set_interference(model, nominal - (k / steps) * gaps)
-        newton.append(_solve_static(model, tolerances))
-    target = screw_axial(nominal_forces)
-    correction = 0.0
-    if unit is not None:
-        vectorized = model._vectorized
-        assert vectorized is not None
-        base = vectorized.preload_force.copy()
-
-        def residual(dp: float) -> float:
-            vectorized.preload_force = base + dp * unit
-            newton.append(_solve_static(model, tolerances))
-            return screw_axial(model.contact_forces_n("initial")) - target
-
-        p0, h0 = 0.0, screw_axial(model.contact_forces_n("initial")) - target
-        p1 = -h0
-        h1 = residual(p1)
-        for _ in range(MAX_LOAD_STEPS):
-            if abs(h1) <= LOAD_TOLERANCE * abs(target) or h1 == h0:
-                break
-            p0, h0, p1 = p1, h1, p1 - h1 * (p1 - p0) / (h1 - h0)
-            h1 = residual(p1)
-        if abs(h1) > 100.0 * LOAD_TOLERANCE * abs(target):
-            raise RuntimeError(f"the held axial load did not converge: the contacts' axial force on the screw is "
-                               f"{h1:+.3g} N from its nominal {target:.6g} N after {MAX_LOAD_STEPS} secant steps")
-        correction = p1
+    newton: list[int] = []
+    try:
+        _apply_gaps(model, nominal, gaps, steps, tolerances, newton)
+        correction = 0.0
+        if unit is not None:
+            assert vectorized is not None and base is not None
+            correction = _hold_axial_load(model, vectorized, base, unit, screw_axial, target, scale, tolerances, newton)
+    except RuntimeError as exc:  # back to the preloaded state, then say where it stopped
+        _set_interference(model, nominal)
+        if vectorized is not None and base is not None:
+            vectorized.preload_force = base
+        try:
+            _solve_static(model, tolerances)
+        except RuntimeError:  # pragma: no cover - the preloaded state solved before
+            pass
+        raise RuntimeError(f"the static solve with the manufacturing-error gaps failed ({exc}); the model is back at "
+                           "its preloaded state") from None
     forces = model.contact_forces_n("initial")
+    model._state.error_gaps_m = gaps.copy()
+    model._state.loss_mask = forces > 0.0  # contact loss counts the contacts loaded at the static state
     return ErrorGapState(gaps, forces, nominal_forces, int(np.count_nonzero(forces <= 0.0)), tuple(newton),
                          time.perf_counter() - started, axial_load, float(correction),
                          (target, screw_axial(forces)))
+
+
+#: Smallest continuation step in the error scale before the gap solve gives up.
+MIN_GAP_STEP = 2.0**-8
+
+
+def _apply_gaps(model: ExudynModel, nominal: np.ndarray, gaps: np.ndarray, steps: int,
+                tolerances: list[tuple[float, float]], newton: list[int]) -> None:
+    """Continuation in the error scale lambda from 0 to 1 in ``steps`` equal steps, each halved
+    (down to :data:`MIN_GAP_STEP`) where the static solve fails, from the last converged state."""
+    done, step = 0.0, 1.0 / steps
+    while done < 1.0 - 1e-12:
+        trial = min(1.0, done + step)
+        _set_interference(model, nominal - trial * gaps)
+        try:
+            newton.append(_solve_static(model, tolerances))
+        except RuntimeError:
+            if step / 2.0 < MIN_GAP_STEP:
+                raise RuntimeError(f"no static equilibrium found beyond {100.0 * done:.4g} % of the gaps (step "
+                                   f"{step:.3g} of the error scale)") from None
+            _set_interference(model, nominal - done * gaps)
+            step /= 2.0
+            continue
+        done = trial
+
+
+def _hold_axial_load(model: ExudynModel, vectorized: object, base: np.ndarray, unit: np.ndarray,
+                     screw_axial: object, target: float, scale: float, tolerances: list[tuple[float, float]],
+                     newton: list[int]) -> float:
+    """The extra axial force dP (secant steps, each a static solve) that puts the contacts' axial
+    force on the screw at ``target``; returns dP."""
+
+    def residual(dp: float) -> float:
+        vectorized.preload_force = base + dp * unit  # type: ignore[attr-defined]
+        newton.append(_solve_static(model, tolerances))
+        return screw_axial(model.contact_forces_n("initial")) - target  # type: ignore[operator]
+
+    p0, h0 = 0.0, screw_axial(model.contact_forces_n("initial")) - target  # type: ignore[operator]
+    p1 = -h0
+    h1 = residual(p1)
+    for _ in range(MAX_LOAD_STEPS):
+        if abs(h1) <= LOAD_TOLERANCE * scale or h1 == h0:
+            break
+        p0, h0, p1 = p1, h1, p1 - h1 * (p1 - p0) / (h1 - h0)
+        h1 = residual(p1)
+    if abs(h1) > 100.0 * LOAD_TOLERANCE * scale:
+        raise RuntimeError(f"the held axial load did not converge: the contacts' axial force on the screw is "
+                           f"{h1:+.3g} N from the design's {target:.6g} N after {MAX_LOAD_STEPS} secant steps")
+    return p1
 
 
 def _axial_unit_load(model: ExudynModel, z_m: float) -> np.ndarray:

@@ -230,9 +230,17 @@ class _Recorder:
             vectorized = self.model._vectorized
             cached = None if vectorized is None else vectorized.cached_forces_n(q)
             if cached is not None:
-                return float(cached.min())
+                return self._loaded_min(cached)
             v = np.asarray(self.data.GetODE2Coordinates_t(configuration=self.current))
-        return float(np.min(self.model._contact_forces(q, v)))
+        return self._loaded_min(self.model._contact_forces(q, v))
+
+    def _loaded_min(self, forces: np.ndarray) -> float:
+        """The smallest force among the contacts that count for contact loss (those loaded at
+        the static state; every contact unless error gaps opened some, ``_ModelState.loss_mask``)."""
+        mask = self.model._state.loss_mask
+        if mask is None:
+            return float(np.min(forces))
+        return float(np.min(forces[mask])) if np.any(mask) else math.inf
 
     def displacement(self, q: np.ndarray) -> np.ndarray:
         """Displacement of the response point from the preloaded state."""

@@ -100,6 +100,10 @@ class _ModelState:
 
     interference_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     preload: "PreloadResult | None" = None
+    #: the manufacturing-error gaps the model holds (:func:`mbs_models.exudyn.solve_error_gaps`), and the
+    #: contacts loaded at that static state, the ones contact loss counts (None: every contact)
+    error_gaps_m: np.ndarray | None = None
+    loss_mask: np.ndarray | None = None
     actuation_on: bool = False
     energy_matrices: tuple[np.ndarray, np.ndarray] | None = None
 

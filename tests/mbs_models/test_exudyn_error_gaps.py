@@ -99,7 +99,7 @@ def test_the_assembled_preload_state_puts_the_exudyn_model_at_the_linear_models_
         model = em.build_exudyn_model(REDUCED, dataclasses.replace(physical, preload_state=state),
                                       user_function="vectorized")
         forces[state] = em.solve_preload(model, check_eigenvalues=False)
-    share = np.concatenate([forces["assembled"].expected_forces_n] * 1)
+    share = np.asarray(forces["assembled"].expected_forces_n)
     lighter = 1.0 - float(np.sum(forces["rigid-body"].screw_side_forces_n)) / float(np.sum(forces["assembled"].screw_side_forces_n))
     assert lighter > 0.1  # measured 47 % on this 5-thread design, 18 % on Table 1
     for side in (forces["assembled"].screw_side_forces_n, forces["assembled"].nut_side_forces_n):
@@ -154,3 +154,50 @@ def test_with_a_support_loop_the_dead_and_the_held_load_match_the_harmonic_balan
     assert abs(held.screw_axial_force_n[1] - held.screw_axial_force_n[0]) < 1e-8 * held.screw_axial_force_n[0]
     assert held.axial_load_correction_n == pytest.approx(forced.support_load_n, rel=1e-8)
     assert np.max(np.abs(held.forces_n - forced.force_n)) < 1e-4 * np.max(forced.force_n)
+
+
+def test_a_failed_solve_restores_the_preloaded_state_and_a_model_takes_the_gaps_once() -> None:
+    """Lead errors of -150/+150 µm leave no static equilibrium the continuation can reach
+    (measured: none beyond 57 % of the gaps): RuntimeError saying so, the model back at its
+    preloaded state (interference and contact forces as before).  A model that holds gaps
+    refuses a second set; contact loss then counts only the contacts loaded at the static
+    state (``loss_mask``)."""
+    options = ModelOptions(form="roller", screw="reduced")
+    for lead_um, succeeds in ((-150.0, False), (-60.0, True)):
+        errors = ManufacturingErrors(screw_lead_error_um=lead_um, nut_lead_error_um=-lead_um if not succeeds else 0.5)
+        design = dataclasses.replace(REDUCED, load_share="three-body", errors=errors)
+        nominal = nonlinear_nominal_design(design)
+        gaps = contact_row_gaps_m(design, build_linear_model(nominal, options))
+        model = em.build_exudyn_model(nominal, options, user_function="vectorized")
+        em.solve_preload(model, check_eigenvalues=False)
+        before_g0 = model._vectorized.interference_m.copy()
+        before = model.contact_forces_n("initial")
+        if not succeeds:
+            with pytest.raises(RuntimeError, match="back at its preloaded state"):
+                em.solve_error_gaps(model, gaps, axial_load="held")
+            assert np.array_equal(model._vectorized.interference_m, before_g0)
+            assert np.max(np.abs(model.contact_forces_n("initial") - before)) < 1e-6 * np.max(before)  # 5.5e-8: solver tolerance
+            assert model._state.error_gaps_m is None and model._state.loss_mask is None
+            continue
+        state = em.solve_error_gaps(model, gaps, axial_load="held")
+        assert state.open_contacts > 10
+        assert np.array_equal(model._state.loss_mask, state.forces_n > 0.0)
+        with pytest.raises(ValueError, match="already holds error gaps"):
+            em.solve_error_gaps(model, gaps)
+
+
+def test_opposed_flanks_hold_their_zero_net_axial_load() -> None:
+    """Opposed flanks: the two flanks' axial forces cancel (the design's axial load on the
+    contacts is 0); the held load converges to it (tolerance scaled by the flanks' own axial
+    forces, not by the zero target) with a negligible extra force."""
+    options = ModelOptions(form="roller", screw="reduced", preload_arrangement="opposed-flanks")
+    errors = ManufacturingErrors(screw_lead_error_um=-1.0, nut_lead_error_um=0.5)
+    design = dataclasses.replace(REDUCED, load_share="three-body", errors=errors)
+    nominal = nonlinear_nominal_design(design, "opposed-flanks")
+    gaps = contact_row_gaps_m(design, build_linear_model(nominal, options))
+    model = em.build_exudyn_model(nominal, options, user_function="vectorized")
+    em.solve_preload(model, check_eigenvalues=False)
+    state = em.solve_error_gaps(model, gaps, axial_load="held")
+    assert abs(state.screw_axial_force_n[1]) < 1e-6 * REDUCED.axial_preload_n
+    assert abs(state.axial_load_correction_n) < 1e-6 * REDUCED.axial_preload_n
+    assert np.max(np.abs(state.forces_n - state.nominal_forces_n)) > 0.01 * np.max(state.nominal_forces_n)

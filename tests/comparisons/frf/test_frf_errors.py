@@ -69,3 +69,13 @@ def test_frf_refuses_what_it_cannot_hold_before_any_run(capsys, tmp_path, toml, 
     _, err = capsys.readouterr()
     assert code == 2 and words in err and "Traceback" not in err
     assert not out.exists() or not any(out.glob("mode*.json"))
+
+
+def test_the_preload_state_option_keeps_the_keys_of_earlier_runs_at_its_default():
+    """``preload_state`` at its default is left out of the run key (earlier checkpoints are
+    reused); a run at the assembled state has its own key."""
+    default = FRFRunSpec()
+    assembled = FRFRunSpec(model_changes=(("preload_state", "assembled"),))
+    assert "preload_state" in repr(model_options(default))
+    assert default.key(REDUCED) != assembled.key(REDUCED)
+    assert default.key(REDUCED) == dataclasses.replace(default).key(REDUCED)
