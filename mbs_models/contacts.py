@@ -352,11 +352,11 @@ THREE_BODY_NONLINEAR_REFUSAL = (
 )
 
 
-def nonlinear_model_refusal(design: PRSADesign, harmonic_balance: bool = False) -> str | None:
+def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False) -> str | None:
     """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
     command makes before any work, the same rule as :func:`contact_law_set`.
 
-    ``harmonic_balance``: the harmonic balance and the Exudyn time domain (``prsa hbm``,
+    ``error_gaps``: the harmonic balance and the Exudyn time domain (``prsa hbm``,
     ``prsa frf``) take a three-body design *with manufacturing errors* through the static
     equilibrium of their own rigid-roller model on the two-bar share with the errors as gaps
     (:mod:`mbs_models.error_equilibrium`, :mod:`mbs_models.exudyn.error_gaps`); without errors
@@ -364,7 +364,7 @@ def nonlinear_model_refusal(design: PRSADesign, harmonic_balance: bool = False) 
     there too (not silently run on another share)."""
     if design.load_share != "three-body":
         return None
-    if not harmonic_balance:
+    if not error_gaps:
         return THREE_BODY_NONLINEAR_REFUSAL
     if not design.errors.is_zero:
         return None

@@ -349,7 +349,7 @@ def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | No
         raise UsageError(held)
     # nonlinear = "error-gaps": the HB and the Exudyn time domain take three-body designs with errors
     # through the static equilibrium with the errors as gaps (mbs_models.error_equilibrium, exudyn.error_gaps)
-    refusal = nonlinear_model_refusal(design, harmonic_balance=nonlinear == "error-gaps") if nonlinear else None
+    refusal = nonlinear_model_refusal(design, error_gaps=nonlinear == "error-gaps") if nonlinear else None
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
 

@@ -67,3 +67,17 @@ def neimark_sacker_intervals_hz(branch: Any) -> list[tuple[float, float]]:
             out.append((lo, hi))
             start = None
     return out
+
+
+def branch_failure(branch: Any, title: str, plan: Any) -> str | None:
+    """Why ``branch`` (titled ``title``) gives no result over ``plan``'s band: no periodic
+    solution, or a stop inside the band; None when it completed.  The one message of the
+    jobs that need a whole branch (the sweep's and the tolerance study's hbm jobs)."""
+    if branch.point_count == 0:
+        return f"{title}: no periodic solution ({branch.message})"
+    if not branch.completed:
+        stop = (branch.stop_omega_rad_s or 0.0) / (2.0 * math.pi)
+        return (f"{title}: the branch stopped at {stop:.2f} Hz of the band {plan.low_hz:.1f}-{plan.high_hz:.1f} Hz "
+                f"({branch.message})")
+    return None
+

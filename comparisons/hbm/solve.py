@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
+import threadpoolctl
 
 from mbs_models.checks import check_integer
 from mbs_models.contact_system import ReducedContactSystem, reduce_contact_system, tangent_matrices
@@ -415,6 +416,7 @@ class BranchTask:
     harmonics: int
     time_samples: int | None
     coordinate_labels: tuple[str, ...] | None = None
+    stability_method: str = "hill"  # the Floquet method (mbs_models.steady_state.stability.STABILITY_METHODS)
 
     @property
     def title(self) -> str:
@@ -440,19 +442,16 @@ class BackboneTask:
 
 def solve_branch(task: BranchTask) -> HBMBranch:
     """The frequency-response branch of one task (in this process or a worker)."""
-    import threadpoolctl
-
     t0 = time.perf_counter()
     with threadpoolctl.threadpool_limits(1):
         branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
-                                    time_samples=task.time_samples, coordinate_labels=task.coordinate_labels)
+                                    time_samples=task.time_samples, coordinate_labels=task.coordinate_labels,
+                                    stability_method=task.stability_method)  # type: ignore[arg-type]
     return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0)
 
 
 def solve_backbone(task: BackboneTask) -> HBMBackbone:
     """The backbone of one task (in this process or a worker)."""
-    import threadpoolctl
-
     t0 = time.perf_counter()
     with threadpoolctl.threadpool_limits(1):
         bb = backbone(task.system, task.mode_shape, task.response_amplitude_max_m, harmonics=task.harmonics,
@@ -476,8 +475,6 @@ def run_hbm(
     point where it stopped and why (never an exception).  Ctrl-C terminates the
     workers and raises KeyboardInterrupt.
     """
-    import threadpoolctl
-
     # small dense matrices: one BLAS thread (several spin-wait badly on a loaded machine)
     with threadpoolctl.threadpool_limits(1):
         return _run_hbm(design, spec, progress)

@@ -190,28 +190,11 @@ def _peak_stable(branch: Any, peak: Any) -> bool | None:
     return True
 
 
-def _solve_branch(task: Any, stability_method: str) -> Any:
-    """:func:`comparisons.hbm.solve.solve_branch` of ``task`` with the job's Floquet method
-    (one BLAS thread; the result has the branch as ``.branch``)."""
-    import time
-
-    import threadpoolctl
-
-    from comparisons.hbm.solve import HBMBranch
-    from mbs_models.steady_state import frequency_response
-
-    started = time.perf_counter()
-    with threadpoolctl.threadpool_limits(1):
-        branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
-                                    time_samples=task.time_samples, coordinate_labels=task.coordinate_labels,
-                                    stability_method=stability_method)
-    return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - started)
-
-
 def run(design: PRSADesign, preset: str | None, options: HBMJobOptions) -> dict[str, Any]:
     """One design point (module docstring): ``{column: value, "warnings": [...]}``."""
     from comparisons.frf.spec import model_options, plan_run
-    from comparisons.hbm.solve import BranchTask, HBMSpec, sensor_rows
+    from comparisons.hbm.describe import branch_failure
+    from comparisons.hbm.solve import BranchTask, HBMSpec, sensor_rows, solve_branch
     from mbs_models.contact_system import contact_system, reduce_contact_system
     from mbs_models.linear import build_linear_model
     from mbs_models.steady_state.resonance import contact_loss_at_resonance
@@ -231,16 +214,12 @@ def run(design: PRSADesign, preset: str | None, options: HBMJobOptions) -> dict[
         full = contact_system(model, b, c)
         reduced = reduce_contact_system(full, min(options.reduction, full.coordinate_count)).system
         band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
-        solved = _solve_branch(BranchTask(m, plan.label, float(force), reduced, band, options.harmonics, None),
-                               options.stability_method)
-        branch = solved.branch
+        branch = solve_branch(BranchTask(m, plan.label, float(force), reduced, band, options.harmonics, None,
+                                         stability_method=options.stability_method)).branch
         title = f"f{m} ({plan.label}) at {force:.4g} N"
-        if branch.point_count == 0:
-            raise RuntimeError(f"{title}: no periodic solution ({branch.message})")
-        if not branch.completed:
-            stop = (branch.stop_omega_rad_s or 0.0) / (2.0 * math.pi)
-            raise RuntimeError(f"{title}: the branch stopped at {stop:.2f} Hz of the band {plan.low_hz:.1f}-"
-                               f"{plan.high_hz:.1f} Hz ({branch.message})")
+        failure = branch_failure(branch, title, plan)
+        if failure is not None:
+            raise RuntimeError(failure)
         peak = branch.peak
         unstable = getattr(branch, "unstable_peak", None)
         folds = sorted(e.frequency_hz for e in branch.folds)

@@ -209,9 +209,11 @@ def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
     Raises :class:`SampleFailure` with the reason when the equilibrium or a branch fails."""
     import math
 
+    from comparisons.hbm.describe import branch_failure
     from comparisons.hbm.solve import BranchTask, sensor_rows, solve_branch
     from comparisons.hbm.static_state import harmonic_balance_system
-    from mbs_models.contact_system import reduce_contact_system, tangent_matrices
+    from mbs_models.contact_system import reduce_contact_system
+    from mbs_models.steady_state.system import linear_modes
     from mbs_models.error_equilibrium import ErrorEquilibriumFailure, nonlinear_nominal_design
     from mbs_models.steady_state.resonance import contact_loss_at_resonance
 
@@ -229,21 +231,13 @@ def hbm_row(design: PRSADesign, preset: str, modes: tuple[int, ...] = HBM_MODES,
         except ErrorEquilibriumFailure as exc:
             raise SampleFailure(str(exc)) from None
         reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count)).system
-        k_t, _ = tangent_matrices(reduced)
-        import scipy.linalg
-
-        omega2 = scipy.linalg.eigh(k_t, reduced.mass_matrix, eigvals_only=True)
-        linear_hz = np.sqrt(np.maximum(omega2, 0.0)) / (2.0 * math.pi)
+        linear_hz = np.maximum(linear_modes(reduced)[0], 0.0) / (2.0 * math.pi)
         force = float(plan.amplitudes_n[-1])
         band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
-        title = f"f{m} ({plan.label}) at {force:.4g} N"
         branch = solve_branch(BranchTask(m, plan.label, force, reduced, band, spec.harmonics, None)).branch
-        if branch.point_count == 0:
-            raise SampleFailure(f"{title}: no periodic solution ({branch.message})")
-        if not branch.completed:
-            stop = (branch.stop_omega_rad_s or 0.0) / (2.0 * math.pi)
-            raise SampleFailure(f"{title}: the branch stopped at {stop:.2f} Hz of the band {plan.low_hz:.1f}-"
-                                f"{plan.high_hz:.1f} Hz ({branch.message})")
+        failure = branch_failure(branch, f"f{m} ({plan.label}) at {force:.4g} N", plan)
+        if failure is not None:
+            raise SampleFailure(failure)
         peak = branch.peak
         loss = contact_loss_at_resonance(reduced, branch)
         values = {

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
@@ -206,18 +207,18 @@ def _apply_gaps(model: ExudynModel, nominal: np.ndarray, gaps: np.ndarray, steps
         done = trial
 
 
-def _hold_axial_load(model: ExudynModel, vectorized: object, base: np.ndarray, unit: np.ndarray,
-                     screw_axial: object, target: float, scale: float, tolerances: list[tuple[float, float]],
-                     newton: list[int]) -> float:
+def _hold_axial_load(model: ExudynModel, vectorized: Any, base: np.ndarray, unit: np.ndarray,
+                     screw_axial: Callable[[np.ndarray], float], target: float, scale: float,
+                     tolerances: list[tuple[float, float]], newton: list[int]) -> float:
     """The extra axial force dP (secant steps, each a static solve) that puts the contacts' axial
     force on the screw at ``target``; returns dP."""
 
     def residual(dp: float) -> float:
-        vectorized.preload_force = base + dp * unit  # type: ignore[attr-defined]
+        vectorized.preload_force = base + dp * unit
         newton.append(_solve_static(model, tolerances))
-        return screw_axial(model.contact_forces_n("initial")) - target  # type: ignore[operator]
+        return screw_axial(model.contact_forces_n("initial")) - target
 
-    p0, h0 = 0.0, screw_axial(model.contact_forces_n("initial")) - target  # type: ignore[operator]
+    p0, h0 = 0.0, screw_axial(model.contact_forces_n("initial")) - target
     p1 = -h0
     h1 = residual(p1)
     for _ in range(MAX_LOAD_STEPS):

@@ -108,12 +108,12 @@ def test_zero_errors_give_the_nominal_system_to_round_off(case):
 
 
 def test_the_harmonic_balance_takes_three_body_designs_and_errors_and_exudyn_does_not(case):
-    assert nonlinear_model_refusal(case.design, harmonic_balance=True) is None
+    assert nonlinear_model_refusal(case.design, error_gaps=True) is None
     assert nonlinear_model_refusal(case.design) == THREE_BODY_NONLINEAR_REFUSAL
     # without errors the HB would be the two-bar share itself: refused, not silently run on another share
     plain = replace(case.design, errors=ManufacturingErrors())
-    assert nonlinear_model_refusal(plain, harmonic_balance=True).startswith(THREE_BODY_NONLINEAR_REFUSAL)
-    assert nonlinear_model_refusal(PRSADesign(), harmonic_balance=True) is None
+    assert nonlinear_model_refusal(plain, error_gaps=True).startswith(THREE_BODY_NONLINEAR_REFUSAL)
+    assert nonlinear_model_refusal(PRSADesign(), error_gaps=True) is None
 
 
 def test_a_roller_flank_offset_is_a_rigid_motion_and_moves_no_load(case):

@@ -69,11 +69,11 @@ def test_neimark_sacker_interval_from_the_complex_pair_only():
 
 
 def test_a_branch_without_solution_fails_the_point_with_its_reason(monkeypatch):
-    def no_solution(task, stability_method):
+    def no_solution(task):
         empty = SimpleNamespace(point_count=0, completed=False, message="no start solution: planted")
         return SimpleNamespace(branch=empty)
 
-    monkeypatch.setattr(hbm_job, "_solve_branch", no_solution)
+    monkeypatch.setattr("comparisons.hbm.solve.solve_branch", no_solution)
     options = hbm_job.HBMJobOptions(modes=1, harmonics=3, reduction=4)
     outcome = run_point(PointTask(0, "k", "hbm", None, options, TINY))
     assert outcome["status"] == "failed"
