@@ -53,10 +53,44 @@ def contact_approach_maps(model: LinearModel) -> tuple[np.ndarray, np.ndarray]:
 
     Study form: one series approach per contact (the nut-side block is empty).
     """
+    return _direction_maps(model, model.contacts.normals)
+
+
+def contact_tangents(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents of every contact plane: ``t_1`` the axial direction's part in the
+    plane (the flank's meridional direction, along which an axial vibration slips), ``t_2 =
+    n x t_1`` (along the thread, circumferential).  ``normals`` (N, 3), unit."""
+    n = np.asarray(normals, dtype=float)
+    axial = np.array([0.0, 0.0, 1.0])
+    t1 = axial[None, :] - (n @ axial)[:, None] * n
+    norm = np.linalg.norm(t1, axis=1)
+    if np.any(norm < 1e-9):  # pragma: no cover - a purely axial normal (no flank angle)
+        radial = np.array([1.0, 0.0, 0.0])
+        t1 = np.where((norm < 1e-9)[:, None], radial - (n @ radial)[:, None] * n, t1)
+        norm = np.linalg.norm(t1, axis=1)
+    t1 = t1 / norm[:, None]
+    return t1, np.cross(n, t1)
+
+
+def contact_tangent_maps(model: LinearModel) -> np.ndarray:
+    """Rows mapping the full DOF vector to every contact's slip along its two tangents
+    (:func:`contact_tangents`), in the contact order of :func:`contact_approach_maps`
+    (screw sides, then nut sides): shape (2, n_rows, ndof).  The slip of the screw side is
+    the screw's contact point against the roller's (roller form) or the nut's (study form:
+    the roller is a massless series link), of the nut side the roller's against the nut's
+    (docs/harmonic_balance.md, "Friction at the contacts")."""
+    t1, t2 = contact_tangents(model.contacts.normals)
+    maps = [np.vstack(_direction_maps(model, t)) for t in (t1, t2)]
+    return np.stack(maps)
+
+
+def _direction_maps(model: LinearModel, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Relative displacement of every contact's two bodies along ``directions`` (N, 3): the
+    approach for the normals, the slip for a tangent (screw sides, nut sides)."""
     contacts = model.contacts
     builder = _Builder(model.mesh, model.section, model.options, model.layout, nut_body(model.design, model.options))
     index, maps = _screw_point_rows_batch(builder, contacts.z_m, contacts.screw_points_m)
-    n = contacts.normals
+    n = np.asarray(directions, dtype=float)
     g_screw = np.einsum("ci,cij->cj", n, maps)
     total = model.layout.total
     screw = np.zeros((contacts.count, total))

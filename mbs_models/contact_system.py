@@ -232,4 +232,5 @@ def project_contact_system(system: ContactSystem, basis: np.ndarray) -> ContactS
         static_force_n=t.T @ system.static_force_n,
         excitation_shape=t.T @ system.excitation_shape,
         output_row=system.output_row @ t,
+        friction=None if system.friction is None else system.friction.project(t),
     )

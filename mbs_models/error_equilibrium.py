@@ -307,6 +307,7 @@ def recentred_system(system: ContactSystem, equilibrium: ErrorEquilibrium) -> Co
         approach0_m=equilibrium.approach_m[keep],
         static_force_n=gap.T @ equilibrium.force_n[keep],
         law=law,
+        friction=None if system.friction is None else system.friction.subset(keep),
     )
 
 

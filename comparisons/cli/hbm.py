@@ -38,6 +38,7 @@ from comparisons.cli.arguments import (
 from comparisons.runtime.errors import (
     RunFailed,
 )
+from comparisons.cli.efficiency import _friction_coefficient
 from mbs_models.presets import DEFAULT_PRESET
 
 #: (harmonics, reduction) defaults of prsa hbm (comparisons.hbm.solve; cheap to import)
@@ -68,9 +69,16 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
             lumped_contacts=args.contacts if args.contacts_given else HBMSpec().lumped_contacts,
             workers=args.workers or os.cpu_count() or 1,
             model_changes=tuple(changes.items()),
+            friction_coefficient=args.friction_coefficient,
+            friction_velocity_m_per_s=args.friction_velocity,
+            friction_law=args.friction_law,
+            friction_stiffness_ratio=args.friction_stiffness_ratio,
         )
     except ValueError as exc:
         raise UsageError(_option_message(str(exc))) from None
+    if args.friction_coefficient > 0.0 and args.track is not None:
+        raise UsageError("--friction-coefficient with --track: the fold and Neimark-Sacker tracks are solved without "
+                         "friction; allowed --friction-coefficient 0 with --track")
     if args.contacts_given:
         _check_contacts(spec.lumped_contacts, design)
     try:
@@ -111,6 +119,10 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
             with directory_lock(out):
                 atomic_write_text(out / "hbm.json", json.dumps(result.to_dict(), allow_nan=False, indent=1))
                 plot_hbm(result, out / "hbm.png")
+                if result.spec.friction_coefficient > 0.0:
+                    from comparisons.hbm.friction_plot import plot_friction
+
+                    plot_friction(result, out / "friction.png")
                 write_csv(out / "hbm_branches.csv", ["mode", "label", "amplitude_n", "frequency_hz", "response_amplitude_um",
                                                      "stable", "contact_open_fraction"], branch_rows(result))
                 records = result.frf_records()
@@ -248,11 +260,34 @@ def _check_bands_hold_the_changed_modes(design: Any, spec: Any, plans: Any, chan
 
 def _option_message(message: str) -> str:
     """Name the command-line option in a spec error (``harmonics = 0 ...`` -> ``--harmonics 0 ...``)."""
-    for name in ("harmonics", "reduction", "amplitudes_n", "band_hz", "modes", "time_samples"):
+    for name in ("harmonics", "reduction", "amplitudes_n", "band_hz", "modes", "time_samples", "friction_coefficient"):
         option = "--" + name.replace("_n", "").replace("_hz", "").replace("_", "-")
         if message.startswith(name + " "):
             return option + message[len(name):]
     return message
+
+
+def _friction_velocity(text: str) -> float:
+    from mbs_models.steady_state.friction import REGULARISATION_VELOCITY_RANGE_M_PER_S
+
+    low, high = REGULARISATION_VELOCITY_RANGE_M_PER_S
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--friction-velocity must be a number [m/s], got {text!r}") from None
+    if not (low <= value <= high):  # also rejects nan
+        raise argparse.ArgumentTypeError(f"--friction-velocity = {text} is out of range; allowed [{low:g}, {high:g}] m/s")
+    return value
+
+
+def _stiffness_ratio(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--friction-stiffness-ratio must be a number, got {text!r}") from None
+    if not (0.0 < value <= 10.0):  # also rejects nan
+        raise argparse.ArgumentTypeError(f"--friction-stiffness-ratio = {text} is out of range; allowed (0, 10]")
+    return value
 
 
 def _register_hbm(sub: Any) -> None:
@@ -270,7 +305,8 @@ def _register_hbm(sub: Any) -> None:
     p.add_argument("--contacts", type=_contacts, default=None, metavar="per-thread|lumped:N",
                    help="contact fidelity (default: as prsa frf)")
     p.add_argument("--out", metavar="DIR", type=_output_dir("--out"),
-                   help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here")
+                   help="write hbm.json, hbm.png, hbm_branches.csv, hbm_frf.csv and hbm.uff here (and friction.png with "
+                        "--friction-coefficient)")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None,
                    help="parallel processes for the branches and backbones (default: all cores; the result does not depend on it)")
     p.add_argument("--track", choices=("folds", "neimark-sacker"), default=None,
@@ -286,6 +322,19 @@ def _register_hbm(sub: Any) -> None:
     p.add_argument("--points", type=_count("--points", 2, 50), default=None, metavar="N",
                    help="--track neimark-sacker: branches inside the range searched for a start when neither end "
                         "has a Neimark-Sacker point, 2-50 (default 5)")
+    p.add_argument("--friction-coefficient", type=_friction_coefficient, default=0.0, metavar="MU",
+                   help="regularised Coulomb friction at every thread contact, [0, 0.5] (default 0: none); the "
+                        "branches give its equivalent damping ratio (docs/harmonic_balance.md, 'Friction at the contacts')")
+    p.add_argument("--friction-law", choices=("elastic-coulomb", "regularised-coulomb"), default="elastic-coulomb",
+                   help="elastic-coulomb (default): a stuck contact is a tangential spring (Mindlin), a sliding one "
+                        "carries mu N (Jenkins element; no Floquet stability); regularised-coulomb: mu N tanh-like in "
+                        "the slip speed, viscous below --friction-velocity")
+    p.add_argument("--friction-stiffness-ratio", type=_stiffness_ratio, default=None, metavar="RATIO",
+                   help="elastic-coulomb: the stuck contact's tangential over normal stiffness, (0, 10] (default "
+                        "Mindlin's 4 G*/E* of the two materials: 0.82 for steel)")
+    p.add_argument("--friction-velocity", type=_friction_velocity, default=1e-4, metavar="M_PER_S",
+                   help="regularised-coulomb: the regularisation velocity [m/s], 1e-9-1 (default 1e-4): viscous below "
+                        "it, Coulomb above it")
     _add_allow_long(p)
     # the physics options of modes/study/crosscheck and the contact damping: the model the
     # HB solves (the bands and default forces stay the preset's, as in the report's readings)

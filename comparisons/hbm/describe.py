@@ -32,6 +32,11 @@ def bifurcation_dict(event: Any) -> dict[str, Any]:
 def contact_text(branch: Any) -> str:
     """Contact loss of a branch in words: the intervals on stable states, and the first point along the path."""
     intervals = branch.contact_open_intervals_hz
+    if not branch.branch.stability_computed:
+        onset = branch.contact_loss_onset_hz
+        return ("stability not computed, so no contact-open interval on stable states"
+                + ("; no contact opens along the path" if onset is None else
+                   f"; first open point along the path: {fixed(onset, 1)} Hz"))
     on_stable = ("contacts open on stable states at " + ", ".join(f"{fixed(lo, 1)}–{fixed(hi, 1)}" for lo, hi in intervals)
                  + " Hz") if intervals else "no contact opens on a stable state"
     onset = branch.contact_loss_onset_hz
@@ -81,3 +86,17 @@ def branch_failure(branch: Any, title: str, plan: Any) -> str | None:
                 f"({branch.message})")
     return None
 
+
+def json_value(value: Any) -> Any:
+    """A model-option value as JSON (a :class:`~mbs_models.options.DampingSpec` as its fields)."""
+    import dataclasses
+
+    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) and not isinstance(value, type) else value
+
+
+def change_text(value: Any) -> str:
+    import dataclasses
+
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return "(" + ", ".join(f"{f.name} {getattr(value, f.name)!r}" for f in dataclasses.fields(value)) + ")"
+    return str(value)

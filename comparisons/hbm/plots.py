@@ -57,7 +57,8 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
         for k, hb in enumerate(result.branches_of(plan.mode)):
             color = colours[(hb.mode, hb.amplitude_n)]
             f, a = hb.frequency_hz, 1e6 * hb.response_amplitude_m
-            for xs, ys, stable in _segments(f, a, hb.branch.stable):
+            known = hb.branch.stability_computed  # not computed (friction): drawn solid, as not known unstable
+            for xs, ys, stable in _segments(f, a, hb.branch.stable if known else np.ones(f.size, dtype=bool)):
                 ax.plot(xs, ys, ls="-" if stable else _UNSTABLE, color=color if stable else UNSTABLE_COLOUR, lw=1.6)
             ax.plot([], [], "-", color=color, label=f"{hb.amplitude_n:g} N")
             for fold in hb.branch.folds:
@@ -100,7 +101,9 @@ def plot_hbm(result: Any, path: str | Path, check: Any | None = None, frf_run: A
             ax.plot([], [], ls=_SWEEP_DOWN, color="0.4", lw=0.8, label="sweep envelope down")
         ax.axvline(plan.linear_hz, color="0.6", lw=0.8, ls="-.")
         ax.set_yscale("log")
-        ax.set_xlim(plan.low_hz, plan.high_hz)
+        bands = [hb.branch.band_rad_s for hb in result.branches_of(plan.mode)]  # friction widens them
+        ax.set_xlim(min([plan.low_hz] + [b[0] / (2.0 * np.pi) for b in bands]),
+                    max([plan.high_hz] + [b[1] / (2.0 * np.pi) for b in bands]))
         ax.set_xlabel("excitation frequency [Hz]")
         ax.set_ylabel(f"first-harmonic response, {plan.channel} [µm]")
         ax.set_title(f"f{plan.mode} ({plan.label}): linear {plan.linear_hz:.1f} Hz", fontsize=9)

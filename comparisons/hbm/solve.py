@@ -42,14 +42,19 @@ import numpy as np
 import threadpoolctl
 
 from mbs_models.checks import check_integer
-from mbs_models.contact_system import ReducedContactSystem, reduce_contact_system, tangent_matrices
+from mbs_models.contact_system import ReducedContactSystem, contact_system
 from mbs_models.linear import LinearModel, build_linear_model
 from mbs_models.parameters import PRSADesign
 from mbs_models.presets import DEFAULT_PRESET, get_preset
-from mbs_models.steady_state import Backbone, Branch, ContactSystem, backbone, frequency_response
+from mbs_models.steady_state import Branch, ContactSystem, ContinuationOptions, frequency_response
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
-from comparisons.hbm.describe import bifurcation_dict, bifurcation_text, contact_text, event_dict
+from comparisons.hbm.describe import (change_text, json_value, bifurcation_dict, bifurcation_text, contact_text,
+                                      event_dict)
+from comparisons.hbm.friction import (DEFAULT_FRICTION_LAW, DEFAULT_FRICTION_VELOCITY_M_PER_S, FrictionDamping,
+                                      branch_friction_damping, check_friction, friction_band_hz, friction_facts_text,
+                                      friction_reduction, friction_summary, friction_text, stuck_linear_hz, with_friction)
+from comparisons.hbm.backbone_start import BackboneTask, HBMBackbone, analysed_mode_shape, conservative, solve_backbone
 from comparisons.hbm.static_state import harmonic_balance_system, nonlinear_nominal_design, static_state_text
 from comparisons.runtime.workers import spawn_pool, terminate
 from comparisons.output.tables import fixed, number
@@ -82,6 +87,10 @@ class HBMSpec:
     ``(field, value)`` pairs applied to the preset's model options (e.g. the reading
     ``(("compliance", "series"),)``); the bands and default amplitudes still come from
     the preset's plan, so two readings are driven by the same forces.
+    ``friction_coefficient`` mu (0: none), ``friction_law`` (``elastic-coulomb``: a Jenkins
+    element whose stuck stiffness is ``friction_stiffness_ratio`` (None: Mindlin's) times the
+    normal one; ``regularised-coulomb`` with ``friction_velocity_m_per_s``): friction at every
+    contact (:mod:`comparisons.hbm.friction`).
     """
 
     preset: str = DEFAULT_PRESET
@@ -95,8 +104,14 @@ class HBMSpec:
     backbones: bool = True
     model_changes: tuple[tuple[str, Any], ...] = ()
     workers: int = 1
+    friction_coefficient: float = 0.0
+    friction_velocity_m_per_s: float = DEFAULT_FRICTION_VELOCITY_M_PER_S
+    friction_law: str = DEFAULT_FRICTION_LAW
+    friction_stiffness_ratio: float | None = None
 
     def __post_init__(self) -> None:
+        check_friction(self.friction_coefficient, self.friction_velocity_m_per_s, self.friction_law,
+                       self.friction_stiffness_ratio)
         check_integer("harmonics", self.harmonics, 1, MAX_HARMONICS)
         check_integer("reduction", self.reduction, 1, MAX_REDUCTION)
         check_integer("workers", self.workers, 1, MAX_WORKERS)
@@ -119,23 +134,11 @@ class HBMSpec:
             "reduction": self.reduction,
             "lumped_contacts": self.lumped_contacts,
             "time_samples": self.time_samples,
-            "model_changes": {k: _json_value(v) for k, v in self.model_changes},
-        }
-
-
-def _json_value(value: Any) -> Any:
-    """A model-option value as JSON (a :class:`~mbs_models.options.DampingSpec` as its fields)."""
-    import dataclasses
-
-    return dataclasses.asdict(value) if dataclasses.is_dataclass(value) and not isinstance(value, type) else value
-
-
-def _change_text(value: Any) -> str:
-    import dataclasses
-
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return "(" + ", ".join(f"{f.name} {getattr(value, f.name)!r}" for f in dataclasses.fields(value)) + ")"
-    return str(value)
+            "model_changes": {k: json_value(v) for k, v in self.model_changes},
+        } | ({} if self.friction_coefficient == 0.0 else {
+            "friction_coefficient": self.friction_coefficient, "friction_law": self.friction_law,
+            "friction_velocity_m_per_s": self.friction_velocity_m_per_s,
+            "friction_stiffness_ratio": self.friction_stiffness_ratio})
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,6 +150,7 @@ class HBMBranch:
     amplitude_n: float
     branch: Branch
     wall_s: float
+    friction: FrictionDamping | None = None  # with friction: its damping at every point
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -202,9 +206,10 @@ class HBMBranch:
             "label": self.label,
             "amplitude_n": self.amplitude_n,
             "points": [
-                {"frequency_hz": float(f), "response_amplitude_um": 1e6 * float(a), "stable": bool(s),
-                 "contact_open_fraction": float(o)}
-                for f, a, s, o in zip(self.frequency_hz, b.response_amplitude, b.stable, b.open_fraction)
+                {"frequency_hz": float(f), "response_amplitude_um": 1e6 * float(a),
+                 "stable": bool(s) if b.stability_computed else None,
+                 "contact_open_fraction": float(o)} | ({} if self.friction is None else self.friction.point(i))
+                for i, (f, a, s, o) in enumerate(zip(self.frequency_hz, b.response_amplitude, b.stable, b.open_fraction))
             ],
             "peak": event_dict(peak),
             "unstable_peak": event_dict(b.unstable_peak),
@@ -219,35 +224,7 @@ class HBMBranch:
             "message": b.message,
             "stopped_at_hz": None if b.stop_omega_rad_s is None else b.stop_omega_rad_s / (2.0 * math.pi),
             "wall_s": self.wall_s,
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class HBMBackbone:
-    """The backbone (nonlinear normal mode) of one analysed mode."""
-
-    mode: int
-    label: str
-    backbone: Backbone
-    wall_s: float
-
-    @property
-    def frequency_hz(self) -> np.ndarray:
-        return self.backbone.omega_rad_s / (2.0 * math.pi)
-
-    def to_dict(self) -> dict[str, Any]:
-        b = self.backbone
-        return {
-            "mode": self.mode,
-            "label": self.label,
-            "linear_hz": b.linear_omega_rad_s / (2.0 * math.pi),
-            "points": [{"frequency_hz": float(f), "response_amplitude_um": 1e6 * float(a), "contact_open_fraction": float(o)}
-                       for f, a, o in zip(self.frequency_hz, b.response_amplitude, b.open_fraction)],
-            "completed": bool(b.completed),
-            "message": b.message,
-            "ended": b.ended,
-            "wall_s": self.wall_s,
-        }
+        } | ({} if self.friction is None else {"friction": friction_summary(self, self.friction)})
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,6 +241,7 @@ class HBMResult:
     wall_s: float
     systems: dict[int, ReducedContactSystem] = field(default_factory=dict, repr=False)
     static_state: dict[str, Any] | None = None  # comparisons.hbm.static_state (None: the share's own state)
+    friction: dict[str, Any] | None = None  # per mode: the stuck linear frequency and the band [Hz]
 
     @property
     def linear_hz(self) -> list[float]:
@@ -314,7 +292,8 @@ class HBMResult:
                        "force_direction": list(p.force_direction), "contact_loss_force_n": p.contact_loss_force_n}
                       for p in self.plans],
             "wall_s": self.wall_s,
-        } | ({} if self.static_state is None else {"static_state": self.static_state})
+        } | ({} if self.static_state is None else {"static_state": self.static_state}) | (
+            {} if self.friction is None else {"friction": self.friction})
 
     @property
     def normal_modes_kept(self) -> dict[int, int]:
@@ -337,11 +316,12 @@ class HBMResult:
         lines += [] if self.static_state is None else ["  static state: " + static_state_text(self.static_state)]
         if self.spec.model_changes:
             lines.append("  model changes (the bands and default forces are the preset's): " + ", ".join(
-                f"{k} = {_change_text(v)}" for k, v in self.spec.model_changes))
+                f"{k} = {change_text(v)}" for k, v in self.spec.model_changes))
         for plan in self.plans:
             preset = " (the preset's model)" if self.spec.model_changes else ""
             lines.append(f"  f{plan.mode} ({plan.label}): linear{preset} {fixed(plan.linear_hz, 2)} Hz, band "
                          f"{fixed(plan.low_hz, 1)}–{fixed(plan.high_hz, 1)} Hz")
+            lines += friction_facts_text((self.friction or {}).get(str(plan.mode)))
             for b in self.branches_of(plan.mode):
                 br = b.branch
                 peak, unstable = br.peak, br.unstable_peak
@@ -349,15 +329,21 @@ class HBMResult:
                 status = "" if br.completed else f"  [stopped at {fixed((br.stop_omega_rad_s or 0) / (2 * math.pi), 1)} Hz: {br.message}]"
                 largest = (f"largest unstable {number(1e6 * unstable.response_amplitude)} µm at "
                            f"{fixed(unstable.frequency_hz, 2)} Hz" if unstable is not None else "no unstable point")
+                largest = largest if br.stability_computed else "stability not computed"
                 lines.append(
-                    f"    {number(b.amplitude_n):>6} N: peak (stable) {fixed(peak.frequency_hz if peak else None, 2)} Hz, "
+                    f"    {number(b.amplitude_n):>6} N: peak ({'stable' if br.stability_computed else 'stability not computed'}) "
+                    f"{fixed(peak.frequency_hz if peak else None, 2)} Hz, "
                     f"{number(1e6 * peak.response_amplitude if peak else None)} µm; {largest}; {folds}; "
-                    f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}{status}"
+                    + (f"unstable points {int(np.count_nonzero(~br.stable))}/{br.stable.size}" if br.stability_computed
+                       else f"{br.stable.size} points") + status
                 )
                 lines.append(f"            {contact_text(b)}")
+                lines += [] if b.friction is None else [f"            {friction_text(b)}"]
                 for e in br.bifurcations:
                     if e.type != "fold":
                         lines.append(f"            {bifurcation_text(e)}")
+        if self.spec.friction_coefficient > 0.0:
+            lines.append("  no backbone: a backbone is a conservative system's, and friction is not conservative")
         for bb in self.backbones:
             f = bb.frequency_hz
             lines.append(f"  backbone f{bb.mode} ({bb.label}): {fixed(f[0] if f.size else None, 2)} → "
@@ -375,35 +361,6 @@ def sensor_rows(model: LinearModel, plan: BandPlan, force_z_m: float) -> tuple[n
     return b, c
 
 
-def analysed_mode_shape(reduced: ReducedContactSystem, frequency_hz: float) -> np.ndarray:
-    """The reduced system's linear mode at ``frequency_hz`` that the force excites.
-
-    For a degenerate pair (the swing and lateral pairs of 11 equal rollers) the
-    M-orthogonal projection of the force on the pair's eigenspace; mass-normalised.
-    """
-    system = reduced.system
-    k_t, _ = tangent_matrices(system)
-    import scipy.linalg
-
-    omega2, shapes = scipy.linalg.eigh(k_t, system.mass_matrix)
-    freq = np.sqrt(np.maximum(omega2, 0.0)) / (2.0 * math.pi)
-    near = np.flatnonzero(np.abs(freq - frequency_hz) <= 1e-5 * frequency_hz)
-    if near.size == 0:
-        near = np.array([int(np.argmin(np.abs(freq - frequency_hz)))])
-    pair = shapes[:, near]
-    phi = pair @ (pair.T @ system.excitation_shape)
-    if not np.any(phi):
-        phi = pair[:, 0]
-    return phi / math.sqrt(float(phi @ system.mass_matrix @ phi))
-
-
-def conservative(system: ContactSystem) -> ContactSystem:
-    """The undamped conservative system: no damping matrix, no contact damping."""
-    law = system.law
-    undamped = replace(law, damping_n_s_per_m=np.zeros(law.count)) if hasattr(law, "damping_n_s_per_m") else law
-    return replace(system, damping_matrix=np.zeros_like(system.damping_matrix), law=undamped)
-
-
 @dataclass(frozen=True, eq=False)
 class BranchTask:
     """One amplitude branch to solve (picklable: it goes to a worker process)."""
@@ -417,27 +374,12 @@ class BranchTask:
     time_samples: int | None
     coordinate_labels: tuple[str, ...] | None = None
     stability_method: str = "hill"  # the Floquet method (mbs_models.steady_state.stability.STABILITY_METHODS)
+    stability: bool = True  # Floquet stability at every point
+    max_step: float = ContinuationOptions().max_step  # scaled arclength (friction's wider band: shorter)
 
     @property
     def title(self) -> str:
         return f"f{self.mode} ({self.label}) at {self.amplitude_n:g} N"
-
-
-@dataclass(frozen=True, eq=False)
-class BackboneTask:
-    """One mode's backbone to solve (picklable)."""
-
-    mode: int
-    label: str
-    system: ContactSystem
-    mode_shape: np.ndarray
-    response_amplitude_max_m: float
-    harmonics: int
-    time_samples: int | None
-
-    @property
-    def title(self) -> str:
-        return f"backbone f{self.mode} ({self.label})"
 
 
 def solve_branch(task: BranchTask) -> HBMBranch:
@@ -446,17 +388,10 @@ def solve_branch(task: BranchTask) -> HBMBranch:
     with threadpoolctl.threadpool_limits(1):
         branch = frequency_response(task.system, task.amplitude_n, task.band_rad_s, harmonics=task.harmonics,
                                     time_samples=task.time_samples, coordinate_labels=task.coordinate_labels,
-                                    stability_method=task.stability_method)  # type: ignore[arg-type]
-    return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0)
-
-
-def solve_backbone(task: BackboneTask) -> HBMBackbone:
-    """The backbone of one task (in this process or a worker)."""
-    t0 = time.perf_counter()
-    with threadpoolctl.threadpool_limits(1):
-        bb = backbone(task.system, task.mode_shape, task.response_amplitude_max_m, harmonics=task.harmonics,
-                      time_samples=task.time_samples)
-    return HBMBackbone(task.mode, task.label, bb, time.perf_counter() - t0)
+                                    stability_method=task.stability_method, stability=task.stability,  # type: ignore[arg-type]
+                                    options=ContinuationOptions(initial_step=min(0.02, task.max_step), max_step=task.max_step))
+        friction = branch_friction_damping(task.system, branch)
+    return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0, friction)
 
 
 def run_hbm(
@@ -499,6 +434,8 @@ def _top_index(tasks: list[BranchTask], mode: int) -> int:
 
 def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] | None) -> HBMResult:
     started = time.perf_counter()
+    # a backbone is of the conservative system: with friction (not conservative) none is run
+    spec = replace(spec, backbones=spec.backbones and spec.friction_coefficient == 0.0)
     frf_spec = spec.frf_spec()
     plans, facts = plan_run(design, frf_spec)
     tasks = sum(len(plan.amplitudes_n) + (1 if spec.backbones else 0) for plan in plans)
@@ -509,14 +446,29 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
         systems: dict[int, ReducedContactSystem] = {}
         branch_tasks: list[BranchTask] = []
         coordinates, contacts, static_state = 0, 0, None
+        friction_facts: dict[str, Any] = {}
         for plan in plans:
-            full, static_state = harmonic_balance_system(design, model, *sensor_rows(model, plan, frf_spec.force_z_m))
-            reduced = reduce_contact_system(full, min(spec.reduction, full.coordinate_count), model=model)
+            rows = sensor_rows(model, plan, frf_spec.force_z_m)
+            nominal = with_friction(contact_system(model, *rows), model, spec.friction_coefficient,
+                                    spec.friction_velocity_m_per_s, spec.friction_law, spec.friction_stiffness_ratio)
+            full, static_state = harmonic_balance_system(design, model, *rows, nominal=nominal)
+            reduced = friction_reduction(full, min(spec.reduction, full.coordinate_count), model)
             systems[plan.mode] = reduced
             coordinates, contacts = reduced.system.coordinate_count, full.contact_count
-            band = (2.0 * math.pi * plan.low_hz, 2.0 * math.pi * plan.high_hz)
+            low_hz, high_hz = plan.low_hz, plan.high_hz
+            if reduced.system.friction is not None:
+                stuck = stuck_linear_hz(reduced.system, analysed_mode_shape(reduced, plan.linear_hz))
+                friction_facts[str(plan.mode)] = {"stuck_linear_hz": stuck, "band_hz": None if spec.band_hz else
+                                                  list(friction_band_hz(plan, stuck))}
+                if spec.band_hz is None:
+                    low_hz, high_hz = friction_band_hz(plan, stuck)
+            band = (2.0 * math.pi * low_hz, 2.0 * math.pi * high_hz)
             branch_tasks += [BranchTask(plan.mode, plan.label, float(a), reduced.system, band, spec.harmonics,
-                                        spec.time_samples, reduced.coordinate_names) for a in plan.amplitudes_n]
+                                        spec.time_samples, reduced.coordinate_names,
+                                        stability=not getattr(reduced.system.friction, "hysteretic", False),
+                                        max_step=ContinuationOptions().max_step * min(1.0, (plan.high_hz - plan.low_hz)
+                                                                                     / (high_hz - low_hz)) ** 0.5)
+                             for a in plan.amplitudes_n]
         if pool is None:
             branches, backbones = _solve_here(plans, systems, branch_tasks, spec, progress)
         else:
@@ -533,7 +485,7 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
             logger.warning("f%d at %g N stopped at %.2f Hz: %s", br.mode, br.amplitude_n,
                            (br.branch.stop_omega_rad_s or 0.0) / (2 * math.pi), br.branch.message)
     return HBMResult(spec, tuple(plans), facts, tuple(branches), tuple(backbones), coordinates, contacts,
-                     time.perf_counter() - started, systems, static_state)
+                     time.perf_counter() - started, systems, static_state, friction_facts or None)
 
 
 def _solve_here(plans: list[BandPlan], systems: dict[int, ReducedContactSystem], branch_tasks: list[BranchTask],

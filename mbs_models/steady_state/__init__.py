@@ -8,6 +8,7 @@ with a vectorised contact law F (:class:`ContactLaw`).  Modules, one job each:
 
 fourier             real Fourier basis, time sampling (AFT matrices)
 laws                contact-law protocol; cubic spring, viscous Hertz (as in Exudyn), Hunt-Crossley Hertz
+friction            regularised Coulomb friction at the contacts (tangent maps, law, dissipation)
 system              the system dataclass, static equilibrium, linearisation, linear modes
 aft                 contact forces on time samples -> Fourier coefficients, analytic derivatives,
                     exact treatment of force jumps between samples
@@ -33,6 +34,7 @@ from .backbone import Backbone, backbone
 from .bifurcations import BIFURCATION_TYPES, Bifurcation
 from .branch import Branch, BranchEvent
 from .continuation import ContinuationOptions
+from .friction import ContactFriction, dissipated_energy_j
 from .fourier import FourierBasis, default_time_samples, first_harmonic_amplitude
 from .frequency_response import PeriodicSolution, frequency_response, solve_periodic
 from .laws import ContactLaw, CubicSpring, HuntCrossleyHertz, ViscousHertz, hunt_crossley_alpha_s_per_m
@@ -47,6 +49,7 @@ __all__ = [
     "Bifurcation",
     "Branch",
     "BranchEvent",
+    "ContactFriction",
     "ContactLaw",
     "ContactSystem",
     "ContinuationOptions",
@@ -62,6 +65,7 @@ __all__ = [
     "ViscousHertz",
     "backbone",
     "default_time_samples",
+    "dissipated_energy_j",
     "first_harmonic_amplitude",
     "floquet_exponents",
     "frequency_response",

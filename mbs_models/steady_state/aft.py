@@ -16,6 +16,15 @@ so that ``dF_nl/dQ = K_nl + Omega B (D x I)`` and ``dF_nl/dOmega = B vec(D Qmat)
 (Krack & Gross 2019, sec. 3.3).  ``G^T diag(w) G`` for all samples is one matrix
 product ``w @ gap_outer`` (no loop over contacts).
 
+**Friction** (:mod:`.friction`, ``system.friction``): the slip velocities
+``v_a = Omega (E D Qmat) T_a^T`` on the same samples, the regularised Coulomb force
+``f_a`` with the elastic normal force ``N(delta)``, and its generalised force
+``T_1^T f_1 + T_2^T f_2`` added before the transform; its derivatives enter ``K_nl``
+(through N: ``T_a^T diag(df_a/ddelta) G``) and ``B`` (through the slip:
+``T_a^T diag(df_a/dv_b) T_b``), so the residual's Jacobian, dR/dOmega and Hill's
+matrices carry friction without further change.  The conservative evaluation
+(``include_rate=False``) leaves friction out.
+
 **Crossing correction.**  A unilateral law with viscous damping jumps from 0 to
 ``c rate`` when a contact closes.  Sampled on N_t points, the Fourier coefficients
 then jump whenever a sample crosses ``delta = 0``, so the AFT residual is
@@ -44,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .elastic_friction import elastic_friction_coefficients
 from .fourier import FourierBasis
 from .laws import ContactLaw
 from .system import ContactSystem
@@ -64,11 +74,16 @@ class ContactSamples:
     rate_m_per_s : ndarray, shape (N_t, n_c)
     force_n : ndarray, shape (N_t, n_c)
         Law force plus the crossing correction.
+    friction_force_n, slip_m_per_s : ndarray, shape (2, N_t, n_c), or None
+        The friction forces and slip velocities along the two tangents
+        (:mod:`.friction`; None without friction or with the rate left out).
     """
 
     approach_m: FloatArray
     rate_m_per_s: FloatArray
     force_n: FloatArray
+    friction_force_n: FloatArray | None = None
+    slip_m_per_s: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,12 +237,41 @@ def contact_force_coefficients(system: ContactSystem, basis: FourierBasis, coeff
                 k_r = k_r + kr_self
             else:
                 kr_next = kr_prev = None
-    nonlinear_force = p @ (force @ g)
-    samples = ContactSamples(delta, rate, force)
+    generalised = force @ g
+    friction = system.friction if include_rate else None
+    friction_terms = None
+    elastic_jacobian = None
+    if friction is not None and getattr(friction, "hysteretic", False):
+        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
+        extra, elastic_jacobian, f_t, _ = elastic_friction_coefficients(
+            friction, e, p, coefficients, np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float), g, jacobian)
+        generalised = generalised + extra
+        slip = friction.slip_velocities(omega_rad_s * (e @ (basis.derivative @ coefficients)))
+        samples = ContactSamples(delta, rate, force, f_t, slip)
+        friction = None  # rate-independent: nothing for the rate terms below
+    elif friction is not None:
+        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
+        slip = friction.slip_velocities(omega_rad_s * (e @ (basis.derivative @ coefficients)))
+        f_t, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
+                                                    slip)
+        generalised = generalised + f_t[0] @ friction.tangent_maps[0] + f_t[1] @ friction.tangent_maps[1]
+        friction_terms = (df_ddelta, df_dslip)
+        samples = ContactSamples(delta, rate, force, f_t, slip)
+    else:
+        samples = ContactSamples(delta, rate, force)
+    nonlinear_force = p @ generalised
     if not jacobian:
         return AFTResult(nonlinear_force, None, None, samples)
     # neighbouring-sample terms of the crossing correction: E shifted by +-1 sample
     outer = system.gap_outer
     stiffness = fourier_matrix_sum(basis, [(0, k_d), (1, kd_next), (-1, kd_prev)], outer, r)
     rate_matrix = fourier_matrix_sum(basis, [(0, k_r), (1, kr_next), (-1, kr_prev)], outer, r)
+    if elastic_jacobian is not None:
+        stiffness += elastic_jacobian
+    if friction is not None and friction_terms is not None:
+        df_ddelta, df_dslip = friction_terms
+        for a in range(2):
+            stiffness += fourier_matrix_sum(basis, [(0, df_ddelta[a])], friction.outer(a, g), r)
+            for b in range(2):
+                rate_matrix += fourier_matrix_sum(basis, [(0, df_dslip[a, b])], friction.outer(a, b), r)
     return AFTResult(nonlinear_force, stiffness, rate_matrix, samples)

@@ -56,6 +56,7 @@ from .monodromy import (
 )
 from .newton import NewtonOptions, NewtonResult, ResidualFunction, newton_solve
 from .residual import HBEvaluation, hb_residual
+from .elastic_friction import check_stability_supported
 from .stability import (
     Sorting,
     StabilityMethod,
@@ -320,6 +321,8 @@ def frequency_response(system: ContactSystem, force_amplitude_n: float, band_rad
         raise ValueError(f"sorting = {sorting!r} is not allowed; allowed 'imaginary' or 'symmetry'")
     check_number("stability_tolerance", stability_tolerance, 0.0, 1.0, low_open=False)
     check_stability_method(stability_method)
+    if stability:
+        check_stability_supported(system.friction)
     monodromy_resolution = (check_integer("monodromy_steps", monodromy_steps, 4, MAX_STEPS),
                             check_integer("monodromy_samples_per_step", monodromy_samples_per_step, 1,
                                           MAX_SAMPLES_PER_STEP))

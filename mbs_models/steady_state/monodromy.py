@@ -34,6 +34,11 @@ blocks are balanced (``y~ = (d q, q')``, d the coordinates' frequencies) so that
 (13, 13) Pade approximant needs few squarings (:func:`batched_expm`).
 Convergence in N and m on the default branches: docs/harmonic_balance.md.
 
+**Friction** (``system.friction``, :mod:`.friction`): the regularised Coulomb force
+adds ``sum_a T_a^T diag(df_a/ddelta) G`` to K_t(t) and ``sum_ab T_a^T diag(df_a/dv_b)
+T_b`` to C_t(t) (not symmetric), integrated by the same quadrature; it is continuous
+(the elastic normal force vanishes where a contact opens), so it brings no impulse.
+
 **Saltation at a force jump.**  A law that jumps at ``delta = 0`` (viscous damping:
 ``F(0+, r) - F(0-, r) = c r`` when a contact closes at rate r) makes the acceleration
 jump there; the perturbation then crosses the switching surface ``delta_c = 0`` with the
@@ -67,6 +72,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from .elastic_friction import check_stability_supported
 from .fourier import FourierBasis
 from .system import ContactSystem
 from .validation import check_integer, check_number
@@ -167,6 +173,8 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
         The impulse of a force jump at a contact crossing (module docstring).
     """
     omega = check_number("omega_rad_s", omega_rad_s, 0.0, math.inf, unit="rad/s")
+    if include_damping:
+        check_stability_supported(system.friction)
     n = check_integer("steps", steps, 4, MAX_STEPS)
     m = check_integer("samples_per_step", samples_per_step, 1, MAX_SAMPLES_PER_STEP)
     r = system.coordinate_count
@@ -200,6 +208,28 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
         damping1 = (kr1 @ outer).reshape(n, r, r)
     else:
         damping0 = damping1 = np.zeros((n, r, r))
+    friction = system.friction if include_damping else None
+    if friction is not None:
+        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
+        slip = friction.slip_velocities(e @ (omega * (derivative @ q)))
+        _, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
+                                                  slip)
+
+        def moments(values: FloatArray, outer_ab: FloatArray) -> tuple[FloatArray, FloatArray]:
+            per_step = values.reshape(n, m, -1)
+            v0, v1 = np.einsum("nmc,m->nc", per_step, w0), np.einsum("nmc,m->nc", per_step, w1)
+            return (v0 @ outer_ab).reshape(n, r, r), (v1 @ outer_ab).reshape(n, r, r)
+
+        stiffness0, stiffness1 = stiffness0.copy(), stiffness1.copy()
+        damping0, damping1 = damping0.copy(), damping1.copy()
+        for a in range(2):
+            k0_a, k1_a = moments(df_ddelta[a], friction.outer(a, g))
+            stiffness0 += k0_a
+            stiffness1 += k1_a
+            for b in range(2):
+                c0_ab, c1_ab = moments(df_dslip[a, b], friction.outer(a, b))
+                damping0 += c0_ab
+                damping1 += c1_ab
     return magnus_monodromy(system.mass_matrix, (stiffness0, stiffness1), (damping0, damping1), h)
 
 

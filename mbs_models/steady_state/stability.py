@@ -269,6 +269,10 @@ def floquet_stability(system: ContactSystem, basis: FourierBasis, evaluation: HB
     ``max Re lambda < tolerance Omega`` for both.
     """
     check_stability_method(method)
+    if include_damping:
+        from .elastic_friction import check_stability_supported
+
+        check_stability_supported(system.friction)
     if method == "hill":
         if evaluation is None:
             raise ValueError("evaluation is needed by stability_method = 'hill'")

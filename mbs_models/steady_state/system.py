@@ -19,6 +19,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from .elastic_friction import ElasticCoulombFriction
+from .friction import ContactFriction
 from .laws import ContactLaw
 from .newton import NewtonOptions, NewtonResult, newton_solve
 from .validation import as_matrix, as_vector, check_integer
@@ -46,6 +48,10 @@ class ContactSystem:
         c_out: response ``y = c_out . q``.
     law : ContactLaw
         Vectorised contact law (:mod:`.laws`).
+    friction : ContactFriction, ElasticCoulombFriction or None
+        Friction at the contacts: regularised Coulomb (:mod:`.friction`) or elastic
+        Coulomb, a Jenkins element (:mod:`.elastic_friction`); None: frictionless.  Its
+        tangent maps have the contacts of ``gap_map``.
     """
 
     mass_matrix: FloatArray
@@ -57,6 +63,7 @@ class ContactSystem:
     excitation_shape: FloatArray
     output_row: FloatArray
     law: ContactLaw
+    friction: ContactFriction | ElasticCoulombFriction | None = None
 
     def __post_init__(self) -> None:
         mass = np.atleast_2d(np.array(self.mass_matrix, dtype=float))
@@ -81,6 +88,12 @@ class ContactSystem:
             object.__setattr__(self, name, value)
         if not callable(getattr(self.law, "evaluate", None)):
             raise ValueError("law must have a method evaluate(delta, rate) -> (force, dforce_ddelta, dforce_drate)")
+        if self.friction is not None:
+            if not isinstance(self.friction, (ContactFriction, ElasticCoulombFriction)):
+                raise ValueError("friction must be a ContactFriction, an ElasticCoulombFriction or None")
+            if self.friction.tangent_maps.shape[1:] != (n_c, r):
+                raise ValueError(f"friction.tangent_maps has shape {self.friction.tangent_maps.shape}; "
+                                 f"allowed (2, {n_c}, {r}) (the contacts and coordinates of gap_map)")
         count = getattr(self.law, "contact_count", n_c)
         if count != n_c:
             raise ValueError(f"law has {count} contacts; allowed {n_c} (the rows of gap_map)")
