@@ -162,27 +162,36 @@ def _crossing_correction(law: ContactLaw, delta: FloatArray, rate: FloatArray) -
 
     Returns ``(dF, kd_self, kd_next, kd_prev, kr_self, kr_next, kr_prev)`` (each
     (N_t, n_c)): ``d(dF_n)/d(delta_n)``, ``/d(delta_{n+1})``, ``/d(delta_{n-1})`` and the
-    same for the rate; None when nothing crosses.
+    same for the rate; None when nothing crosses.  Computed on the crossing cells only (a
+    few per contact that opens) and scattered into the sample arrays; the law is evaluated
+    on the sample rows that hold a crossing (it broadcasts per-contact coefficients along
+    the last axis).
     """
     closed = delta > 0.0
     closed_next = np.roll(closed, -1, axis=0)
     cross = closed != closed_next
     if not np.any(cross):
         return None
-    d0, d1 = delta, np.roll(delta, -1, axis=0)
-    r0, r1 = rate, np.roll(rate, -1, axis=0)
-    denominator = np.where(cross, d0 - d1, 1.0)
-    theta = np.where(cross, d0 / denominator, 0.0)
-    dtheta_d0 = np.where(cross, -d1 / denominator**2, 0.0)
-    dtheta_d1 = np.where(cross, d0 / denominator**2, 0.0)
-    r_star = np.where(cross, r0 + theta * (r1 - r0), 0.0)
-    f_plus, _, c_plus = law.evaluate(np.full_like(delta, _TINY), r_star)
-    f_minus, _, c_minus = law.evaluate(np.full_like(delta, -_TINY), r_star)
-    jump = np.where(cross, f_plus - f_minus, 0.0)
-    djump = np.where(cross, c_plus - c_minus, 0.0)  # dJ/dr*
+    samples = delta.shape[0]
+    n, c = np.nonzero(cross)
+    following = (n + 1) % samples
+    d0, d1 = delta[n, c], delta[following, c]
+    r0, r1 = rate[n, c], rate[following, c]
+    denominator = d0 - d1
+    theta = d0 / denominator
+    dtheta_d0 = -d1 / denominator**2
+    dtheta_d1 = d0 / denominator**2
+    r_star = r0 + theta * (r1 - r0)
+    rows, place = np.unique(n, return_inverse=True)
+    rates_at_rows = np.zeros((rows.size, delta.shape[1]))
+    rates_at_rows[place, c] = r_star
+    f_plus, _, c_plus = law.evaluate(np.full_like(rates_at_rows, _TINY), rates_at_rows)
+    f_minus, _, c_minus = law.evaluate(np.full_like(rates_at_rows, -_TINY), rates_at_rows)
+    jump = (np.asarray(f_plus, dtype=float) - np.asarray(f_minus, dtype=float))[place, c]
+    djump = (np.asarray(c_plus, dtype=float) - np.asarray(c_minus, dtype=float))[place, c]  # dJ/dr*
     if not (np.any(jump) or np.any(djump)):
         return None
-    sigma = np.where(closed_next, 1.0, -1.0)  # +1 closing, -1 opening
+    sigma = np.where(closed_next[n, c], 1.0, -1.0)  # +1 closing, -1 opening
     a = 0.5 * (1.0 - theta) ** 2
     b = 0.5 * theta**2
     da, db = -(1.0 - theta), theta
@@ -197,14 +206,19 @@ def _crossing_correction(law: ContactLaw, delta: FloatArray, rate: FloatArray) -
     cs_r0, cs_r1 = sigma * a * djump * (1.0 - theta), sigma * a * djump * theta
     cn_r0, cn_r1 = -sigma * b * djump * (1.0 - theta), -sigma * b * djump * theta
 
-    def shift(x: FloatArray) -> FloatArray:  # value of cell n - 1 -> sample n
-        return np.roll(x, 1, axis=0)
+    def scatter(at_cell: FloatArray | None, at_following: FloatArray | None) -> FloatArray:
+        """A cell's value at its sample n, a cell's value at n + 1 (the next one's), summed."""
+        out = np.zeros_like(delta)
+        if at_cell is not None:
+            np.add.at(out, (n, c), at_cell)
+        if at_following is not None:
+            np.add.at(out, (following, c), at_following)
+        return out
 
-    correction = corr_self + shift(corr_next)
     return (
-        correction,
-        cs_d0 + shift(cn_d1), cs_d1, shift(cn_d0),
-        cs_r0 + shift(cn_r1), cs_r1, shift(cn_r0),
+        scatter(corr_self, corr_next),
+        scatter(cs_d0, cn_d1), scatter(cs_d1, None), scatter(None, cn_d0),
+        scatter(cs_r0, cn_r1), scatter(cs_r1, None), scatter(None, cn_r0),
     )
 
 

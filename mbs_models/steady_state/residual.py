@@ -66,12 +66,35 @@ def excitation_coefficients(system: ContactSystem, basis: FourierBasis, force_am
 
 def linear_dynamic_matrix(system: ContactSystem, basis: FourierBasis, omega_rad_s: float,
                           include_damping: bool = True) -> FloatArray:
-    """``S(Omega) = kron(Omega^2 D^2, M) + kron(Omega D, C) + kron(I, K)`` (N, N)."""
+    """``S(Omega) = kron(Omega^2 D^2, M) + kron(Omega D, C) + kron(I, K)`` (N, N).
+
+    Assembled block by block (``D^2`` is diagonal, ``D`` has one 2 x 2 block per harmonic)
+    on a kept copy of ``kron(I, K)``: the same products and sums as the Kronecker form, bit
+    for bit, without forming three (N, N) products at every call.
+    """
+    r = system.coordinate_count
     d = basis.derivative
-    s = np.kron(omega_rad_s**2 * (d @ d), system.mass_matrix) + np.kron(np.eye(basis.size), system.stiffness_matrix)
+    s = _block_stiffness(system, basis).copy()
+    mass_diagonal = np.diag(omega_rad_s**2 * (d @ d))
+    for j in range(basis.size):
+        block = slice(j * r, (j + 1) * r)
+        s[block, block] += mass_diagonal[j] * system.mass_matrix
     if include_damping:
-        s += np.kron(omega_rad_s * d, system.damping_matrix)
+        scaled = omega_rad_s * d
+        for i, j in zip(*np.nonzero(d)):
+            s[i * r : (i + 1) * r, j * r : (j + 1) * r] += scaled[i, j] * system.damping_matrix
     return s
+
+
+def _block_stiffness(system: ContactSystem, basis: FourierBasis) -> FloatArray:
+    """``kron(I, K)`` on ``basis``, kept on the system for its last basis size."""
+    cache = system.__dict__.setdefault("_block_stiffness_cache", {})
+    value = cache.get(basis.size)
+    if value is None:
+        value = np.kron(np.eye(basis.size), system.stiffness_matrix)
+        cache.clear()
+        cache[basis.size] = value
+    return value
 
 
 def times_derivative(matrix: FloatArray, basis: FourierBasis, coordinates: int) -> FloatArray:
