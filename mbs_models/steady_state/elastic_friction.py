@@ -248,10 +248,12 @@ def elastic_friction_coefficients(friction: ElasticCoulombFriction, synthesis: F
     total = np.zeros((size * size, r * r))
     for a in range(2):
         for b in range(3):
-            key = (a, b, id(rows[b]))
+            # the tangent maps are the object's own (fixed); the gap map is the caller's: keep
+            # one product per pair, the gap map's checked by identity (never a growing cache)
+            key = (a, b)
             found = friction._cache.get(key)
-            if found is None or found[0] is not rows[b]:
-                found = (rows[b], (maps[a][:, :, None] * rows[b][:, None, :]).reshape(n_c, r * r))
+            if found is None or (b == 2 and found[0] is not rows[2]):
+                found = (rows[b] if b == 2 else None, (maps[a][:, :, None] * rows[b][:, None, :]).reshape(n_c, r * r))
                 friction._cache[key] = found
             total += compact[a, :, :, b, :].reshape(n_c, size * size).T @ found[1]
     full = total.reshape(size, size, r, r).transpose(0, 2, 1, 3).reshape(size * r, size * r)

@@ -159,7 +159,7 @@ class ContactFriction:
     def outer(self, a: int, other: FloatArray | int) -> FloatArray:
         """``A[c, r] B[c, s]`` as (n_c, R*R) for ``A = T_a`` and ``B = T_b`` (an int) or a
         given map (the gap map G): ``w @ outer`` is ``T_a^T diag(w) B``."""
-        key = (a, other) if isinstance(other, int) else (a, "G", id(other))
+        key = (a, other) if isinstance(other, int) else (a, "G")  # one slot: the last gap map, by identity
         found = self._cache.get(key)
         if found is not None and (isinstance(other, int) or found[0] is other):
             return found[1]

@@ -204,3 +204,17 @@ def test_mindlin_ratio():
     assert mindlin_stiffness_ratio(0.0) == 1.0
     with pytest.raises(ValueError, match="poisson_ratio"):
         mindlin_stiffness_ratio(0.5)
+
+
+def test_the_jacobian_cache_does_not_grow():
+    """One product per (tangent, row) pair: 20 Jacobians leave 6 entries (a cache keyed on
+    fresh views grew by 4 arrays per call, 2 GB in a default run)."""
+    rng = np.random.default_rng(0)
+    friction = ElasticCoulombFriction(rng.normal(size=(2, 50, 6)), 0.1, 1e6)
+    system = ContactSystem(np.eye(6), np.eye(6), np.eye(6) * 1e4, rng.normal(size=(50, 6)), np.full(50, 1e-6),
+                           np.zeros(6), np.ones(6), np.ones(6), ViscousHertz(np.full(50, 1e9), np.zeros(50)),
+                           friction=friction)
+    basis = FourierBasis.build(3)
+    for seed in range(20):
+        hb_residual(system, basis, np.random.default_rng(seed).normal(size=basis.size * 6) * 1e-7, 10.0, 1.0)
+    assert len(system.friction._cache) == 6
