@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .friction import FRICTION_COEFFICIENT_RANGE, per_contact
+from .friction import checked_maps_and_coefficient, per_contact
 
 FloatArray = NDArray[np.float64]
 
@@ -96,16 +96,8 @@ class ElasticCoulombFriction:
     hysteretic = True
 
     def __post_init__(self) -> None:
-        maps = np.array(self.tangent_maps, dtype=float)
-        if maps.ndim != 3 or maps.shape[0] != 2 or maps.shape[1] < 1:
-            raise ValueError(f"tangent_maps has shape {maps.shape}; allowed (2, n_c, R)")
-        if not np.all(np.isfinite(maps)):
-            raise ValueError("tangent_maps must be finite")
+        maps, mu = checked_maps_and_coefficient(self.tangent_maps, self.coefficient)
         n_c = maps.shape[1]
-        mu = per_contact("coefficient", self.coefficient, n_c)
-        lo, hi = FRICTION_COEFFICIENT_RANGE
-        if not np.all(np.isfinite(mu)) or np.any(mu < lo) or np.any(mu > hi):
-            raise ValueError(f"friction coefficient must lie in [{lo}, {hi}]")
         k_t = per_contact("tangential_stiffness_n_per_m", self.tangential_stiffness_n_per_m, n_c)
         if not np.all(np.isfinite(k_t)) or np.any(k_t <= 0.0):
             raise ValueError("tangential_stiffness_n_per_m must be finite and > 0 (one value per contact)")

@@ -67,6 +67,21 @@ def per_contact(name: str, values: ArrayLike, count: int) -> FloatArray:
     return np.broadcast_to(array.reshape(-1) if array.ndim else array, (count,)).copy()
 
 
+def checked_maps_and_coefficient(tangent_maps: ArrayLike, coefficient: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The tangent maps (2, n_c, R) and the friction coefficients (n_c,) of a friction law,
+    checked (ValueError naming the parameter)."""
+    maps = np.array(tangent_maps, dtype=float)
+    if maps.ndim != 3 or maps.shape[0] != 2 or maps.shape[1] < 1:
+        raise ValueError(f"tangent_maps has shape {maps.shape}; allowed (2, n_c, R)")
+    if not np.all(np.isfinite(maps)):
+        raise ValueError("tangent_maps must be finite")
+    mu = per_contact("coefficient", coefficient, maps.shape[1])
+    lo, hi = FRICTION_COEFFICIENT_RANGE
+    if not np.all(np.isfinite(mu)) or np.any(mu < lo) or np.any(mu > hi):
+        raise ValueError(f"friction coefficient must lie in [{lo}, {hi}]")
+    return maps, mu
+
+
 @dataclass(frozen=True, eq=False)
 class ContactFriction:
     """Regularised Coulomb friction of every contact (module docstring; SI units).
@@ -88,15 +103,7 @@ class ContactFriction:
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        maps = np.array(self.tangent_maps, dtype=float)
-        if maps.ndim != 3 or maps.shape[0] != 2 or maps.shape[1] < 1:
-            raise ValueError(f"tangent_maps has shape {maps.shape}; allowed (2, n_c, R)")
-        if not np.all(np.isfinite(maps)):
-            raise ValueError("tangent_maps must be finite")
-        mu = per_contact("coefficient", self.coefficient, maps.shape[1])
-        lo, hi = FRICTION_COEFFICIENT_RANGE
-        if not np.all(np.isfinite(mu)) or np.any(mu < lo) or np.any(mu > hi):
-            raise ValueError(f"friction coefficient must lie in [{lo}, {hi}]")
+        maps, mu = checked_maps_and_coefficient(self.tangent_maps, self.coefficient)
         v_e = float(self.regularisation_velocity_m_per_s)
         lo_v, hi_v = REGULARISATION_VELOCITY_RANGE_M_PER_S
         if not (math.isfinite(v_e) and lo_v <= v_e <= hi_v):
