@@ -64,6 +64,9 @@ Arrangement = Literal["planetary", "locked-rollers"]
 ARRANGEMENTS: tuple[str, ...] = get_args(Arrangement)
 #: Allowed Coulomb friction coefficient.
 FRICTION_COEFFICIENT_RANGE = (0.0, 0.5)
+#: Allowed regularisation velocities [m/s] of the harmonic balance's regularised Coulomb law
+#: (:mod:`mbs_models.steady_state.friction`).
+REGULARISATION_VELOCITY_RANGE_M_PER_S = (1e-9, 1.0)
 CONTACT_TYPES = ("screw-roller", "roller-nut")
 
 

@@ -31,6 +31,7 @@ from comparisons.cli.arguments import (
     _physics_changes,
     _physics_design,
     _physics_options_text,
+    _positive,
     _preset_name,
     _range_n,
     _solver_step,
@@ -39,6 +40,7 @@ from comparisons.runtime.errors import (
     RunFailed,
 )
 from comparisons.cli.efficiency import _friction_coefficient
+from contact_laws.friction import REGULARISATION_VELOCITY_RANGE_M_PER_S as VELOCITY_RANGE
 from mbs_models.presets import DEFAULT_PRESET
 
 #: (harmonics, reduction) defaults of prsa hbm (comparisons.hbm.solve; cheap to import)
@@ -267,29 +269,6 @@ def _option_message(message: str) -> str:
     return message
 
 
-def _friction_velocity(text: str) -> float:
-    from mbs_models.steady_state.friction import REGULARISATION_VELOCITY_RANGE_M_PER_S
-
-    low, high = REGULARISATION_VELOCITY_RANGE_M_PER_S
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--friction-velocity must be a number [m/s], got {text!r}") from None
-    if not (low <= value <= high):  # also rejects nan
-        raise argparse.ArgumentTypeError(f"--friction-velocity = {text} is out of range; allowed [{low:g}, {high:g}] m/s")
-    return value
-
-
-def _stiffness_ratio(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--friction-stiffness-ratio must be a number, got {text!r}") from None
-    if not (0.0 < value <= 10.0):  # also rejects nan
-        raise argparse.ArgumentTypeError(f"--friction-stiffness-ratio = {text} is out of range; allowed (0, 10]")
-    return value
-
-
 def _register_hbm(sub: Any) -> None:
     """Add ``prsa hbm`` to the sub-parsers ``sub``."""
     p = sub.add_parser("hbm", help="steady-state nonlinear FRFs by harmonic balance: branches, stability, folds, backbones")
@@ -323,16 +302,18 @@ def _register_hbm(sub: Any) -> None:
                    help="--track neimark-sacker: branches inside the range searched for a start when neither end "
                         "has a Neimark-Sacker point, 2-50 (default 5)")
     p.add_argument("--friction-coefficient", type=_friction_coefficient, default=0.0, metavar="MU",
-                   help="regularised Coulomb friction at every thread contact, [0, 0.5] (default 0: none); the "
-                        "branches give its equivalent damping ratio (docs/harmonic_balance.md, 'Friction at the contacts')")
+                   help="friction at every thread contact (the law: --friction-law), [0, 0.5] (default 0: none); "
+                        "the branches give its equivalent damping ratio (docs/harmonic_balance.md, 'Friction at the contacts')")
     p.add_argument("--friction-law", choices=("elastic-coulomb", "regularised-coulomb"), default="elastic-coulomb",
                    help="elastic-coulomb (default): a stuck contact is a tangential spring (Mindlin), a sliding one "
                         "carries mu N (Jenkins element; no Floquet stability); regularised-coulomb: mu N tanh-like in "
                         "the slip speed, viscous below --friction-velocity")
-    p.add_argument("--friction-stiffness-ratio", type=_stiffness_ratio, default=None, metavar="RATIO",
+    p.add_argument("--friction-stiffness-ratio", type=_positive("--friction-stiffness-ratio", "", high=10.0), default=None,
+                   metavar="RATIO",
                    help="elastic-coulomb: the stuck contact's tangential over normal stiffness, (0, 10] (default "
                         "Mindlin's 4 G*/E* of the two materials: 0.82 for steel)")
-    p.add_argument("--friction-velocity", type=_friction_velocity, default=1e-4, metavar="M_PER_S",
+    p.add_argument("--friction-velocity", type=_positive("--friction-velocity", "m/s", high=VELOCITY_RANGE[1],
+                                                             low=VELOCITY_RANGE[0]), default=1e-4, metavar="M_PER_S",
                    help="regularised-coulomb: the regularisation velocity [m/s], 1e-9-1 (default 1e-4): viscous below "
                         "it, Coulomb above it")
     _add_allow_long(p)

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from contact_laws.materials import mindlin_stiffness_ratio
 from mbs_models.contact_loss import contact_tangent_maps
 from mbs_models.contact_system import contact_sides
 from mbs_models.linear import LinearModel
@@ -35,7 +36,7 @@ from mbs_models.steady_state import (
     dissipated_energy_j,
     hb_residual,
 )
-from mbs_models.steady_state.elastic_friction import ElasticCoulombFriction
+from mbs_models.steady_state.elastic_friction import ElasticCoulombFriction, hysteretic
 from mbs_models.steady_state.friction import (
     FRICTION_COEFFICIENT_RANGE,
     REGULARISATION_VELOCITY_RANGE_M_PER_S,
@@ -65,7 +66,6 @@ __all__ = [
     "check_friction",
     "friction_summary",
     "friction_text",
-    "mindlin_ratio",
     "tangential_stiffness_n_per_m",
     "with_friction",
 ]
@@ -88,27 +88,17 @@ def check_friction(coefficient: float, velocity_m_per_s: float, law: str = DEFAU
         raise ValueError(f"friction_velocity_m_per_s is {velocity_m_per_s!r}; allowed [{lo_v:g}, {hi_v:g}] m/s")
 
 
-def mindlin_ratio(first: Any, second: Any) -> float:
-    """``k_t / k_n = 4 G* / E*`` of two bodies in Hertz contact (Mindlin 1949; Johnson 1985,
-    eqs. 4.24 and 7.40: ``k_n = 2 a E*``, ``k_t = 8 a G*``), ``1/E* = sum (1 - nu^2) / E``,
-    ``1/G* = sum (2 - nu) / G``; ``2 (1 - nu) / (2 - nu)`` for equal materials."""
-    e_star = 1.0 / sum((1.0 - m.poisson_ratio**2) / m.youngs_modulus_pa for m in (first, second))
-    g_star = 1.0 / sum((2.0 - m.poisson_ratio) * 2.0 * (1.0 + m.poisson_ratio) / m.youngs_modulus_pa
-                       for m in (first, second))
-    return 4.0 * g_star / e_star
-
-
 def tangential_stiffness_n_per_m(system: ContactSystem, model: LinearModel, ratio: float | None = None) -> np.ndarray:
     """Per contact row the stuck contact's tangential stiffness: ``ratio`` (default the
-    Mindlin ratio of the row's two materials, :func:`mindlin_ratio`) times the normal
+    Mindlin ratio of the row's two materials, :func:`contact_laws.materials.mindlin_stiffness_ratio`) times the normal
     tangent stiffness of the row's law at its preload ``dF/ddelta(delta0)`` (the law as the
     model has it: a preset's stiffness scale and series compliance included)."""
     _, normal, _ = system.law.evaluate(system.approach0_m, np.zeros(system.contact_count))
     design = model.design
     if ratio is None:
         sides = contact_sides(model)
-        screw = mindlin_ratio(design.screw_material, design.roller_material)
-        nut = mindlin_ratio(design.roller_material, design.nut_material)
+        screw = mindlin_stiffness_ratio(design.screw_material, design.roller_material)
+        nut = mindlin_stiffness_ratio(design.roller_material, design.nut_material)
         factor = np.where(sides == "nut", nut, screw)  # the study form's series row: the screw side's
     else:
         factor = np.full(system.contact_count, float(ratio))
@@ -199,7 +189,7 @@ def point_friction_damping(system: ContactSystem, basis: FourierBasis, coefficie
         speed = np.sqrt(samples.slip_m_per_s[0] ** 2 + samples.slip_m_per_s[1] ** 2)
         slip = float(speed.max())
         total = float(np.sum(elastic))
-        if getattr(system.friction, "hysteretic", False):  # Jenkins: at the slip limit
+        if system.friction.hysteretic:  # Jenkins: at the slip limit
             limit = system.friction.coefficient * np.maximum(elastic, 0.0)
             fast = (np.hypot(*samples.friction_force_n) >= limit * (1.0 - 1e-9)) & (limit > 0.0)
         else:
@@ -224,7 +214,7 @@ def branch_friction_damping(system: ContactSystem, branch: Any) -> FrictionDampi
     rows = [point_friction_damping(system, basis, q, w, branch.force_amplitude_n)
             for q, w in zip(branch.coefficients, branch.omega_rad_s)]
     values = np.array(rows, dtype=float).reshape(-1, 5)
-    law = "elastic-coulomb" if getattr(system.friction, "hysteretic", False) else "regularised-coulomb"
+    law = "elastic-coulomb" if system.friction.hysteretic else "regularised-coulomb"
     return FrictionDamping(*(values[:, k] for k in range(5)), law=law)
 
 
@@ -280,20 +270,14 @@ def damping_law_text(law: str) -> str:
 
 
 def stuck_linear_hz(system: ContactSystem, mode_shape: np.ndarray) -> float | None:
-    """The linear frequency [Hz] of the mode with every contact stuck (elastic Coulomb:
-    ``K_t + sum_a T_a^T diag(k_t) T_a``) that is most like ``mode_shape`` (the frictionless
-    analysed mode; largest mass-weighted MAC); None for the regularised law (no stuck
-    stiffness)."""
+    """The linear frequency [Hz] of the mode with every contact stuck (elastic Coulomb,
+    :func:`stuck_stiffness`) that is most like ``mode_shape`` (the frictionless analysed mode;
+    largest mass-weighted MAC); None for the regularised law (no stuck stiffness)."""
     import scipy.linalg
 
-    from mbs_models.contact_system import tangent_matrices
-
-    friction = system.friction
-    if not getattr(friction, "hysteretic", False):
+    if not hysteretic(system.friction):
         return None
-    k, _ = tangent_matrices(system)
-    maps, k_t = friction.tangent_maps, friction.tangential_stiffness_n_per_m
-    stuck = k + sum(maps[a].T @ (k_t[:, None] * maps[a]) for a in range(2))
+    stuck = stuck_stiffness(system)
     m = system.mass_matrix
     omega2, shapes = scipy.linalg.eigh(0.5 * (stuck + stuck.T), m)
     weight = np.abs(shapes.T @ (m @ mode_shape)) ** 2 / float(mode_shape @ m @ mode_shape)
@@ -325,7 +309,7 @@ def stuck_stiffness(system: ContactSystem) -> np.ndarray:
 
     friction = system.friction
     k, _ = tangent_matrices(system)
-    if not getattr(friction, "hysteretic", False):
+    if not hysteretic(friction):
         return k
     maps, k_t = friction.tangent_maps, friction.tangential_stiffness_n_per_m
     return k + sum(maps[a].T @ (k_t[:, None] * maps[a]) for a in range(2))
@@ -350,7 +334,7 @@ def friction_reduction(full: ContactSystem, modes: int, model: LinearModel) -> A
     from mbs_models.reduction import Reduction, modal_reduction
 
     plain = reduce_contact_system(full, modes, model=model)
-    if not getattr(full.friction, "hysteretic", False):
+    if not hysteretic(full.friction):
         return plain
     loads = np.stack([full.excitation_shape, full.output_row], axis=1)
     stuck = modal_reduction(full.mass_matrix, stuck_stiffness(full), plain.reduction.normal_modes, static_loads=loads)

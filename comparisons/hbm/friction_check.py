@@ -78,6 +78,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from mbs_models.steady_state import ContactSystem, FourierBasis, hb_residual
+from mbs_models.steady_state.elastic_friction import hysteretic
 
 FloatArray = NDArray[np.float64]
 
@@ -187,7 +188,7 @@ def integrate_periodic(system: ContactSystem, omega_rad_s: float, force_amplitud
     g, delta0, law = system.gap_map, system.approach0_m, system.law
     b, f_static, row = system.excitation_shape, system.static_force_n, system.output_row
     friction = system.friction
-    if friction is not None and not getattr(friction, "hysteretic", False):
+    if friction is not None and not hysteretic(friction):
         raise ValueError("integrate_periodic needs the elastic-Coulomb friction (or none)")
     maps = friction.tangent_maps if friction is not None else np.zeros((2, system.contact_count, r))
     mu = friction.coefficient if friction is not None else np.zeros(system.contact_count)

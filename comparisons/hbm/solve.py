@@ -47,6 +47,7 @@ from mbs_models.linear import LinearModel, build_linear_model
 from mbs_models.parameters import PRSADesign
 from mbs_models.presets import DEFAULT_PRESET, get_preset
 from mbs_models.steady_state import Branch, ContactSystem, ContinuationOptions, frequency_response
+from mbs_models.steady_state.elastic_friction import hysteretic
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
 from comparisons.hbm.describe import (change_text, json_value, bifurcation_dict, bifurcation_text, contact_text,
@@ -54,7 +55,7 @@ from comparisons.hbm.describe import (change_text, json_value, bifurcation_dict,
 from comparisons.hbm.friction import (DEFAULT_FRICTION_LAW, DEFAULT_FRICTION_VELOCITY_M_PER_S, FrictionDamping,
                                       branch_friction_damping, check_friction, friction_band_hz, friction_facts_text,
                                       friction_reduction, friction_summary, friction_text, stuck_linear_hz, with_friction)
-from comparisons.hbm.backbone_start import BackboneTask, HBMBackbone, analysed_mode_shape, conservative, solve_backbone
+from comparisons.hbm.backbones import BackboneTask, HBMBackbone, analysed_mode_shape, conservative, solve_backbone
 from comparisons.hbm.static_state import harmonic_balance_system, nonlinear_nominal_design, static_state_text
 from comparisons.runtime.workers import spawn_pool, terminate
 from comparisons.output.tables import fixed, number
@@ -458,14 +459,14 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
             low_hz, high_hz = plan.low_hz, plan.high_hz
             if reduced.system.friction is not None:
                 stuck = stuck_linear_hz(reduced.system, analysed_mode_shape(reduced, plan.linear_hz))
-                friction_facts[str(plan.mode)] = {"stuck_linear_hz": stuck, "band_hz": None if spec.band_hz else
-                                                  list(friction_band_hz(plan, stuck))}
                 if spec.band_hz is None:
                     low_hz, high_hz = friction_band_hz(plan, stuck)
+                friction_facts[str(plan.mode)] = {"stuck_linear_hz": stuck,
+                                                  "band_hz": None if spec.band_hz else [low_hz, high_hz]}
             band = (2.0 * math.pi * low_hz, 2.0 * math.pi * high_hz)
             branch_tasks += [BranchTask(plan.mode, plan.label, float(a), reduced.system, band, spec.harmonics,
                                         spec.time_samples, reduced.coordinate_names,
-                                        stability=not getattr(reduced.system.friction, "hysteretic", False),
+                                        stability=not hysteretic(reduced.system.friction),
                                         max_step=ContinuationOptions().max_step * min(1.0, (plan.high_hz - plan.low_hz)
                                                                                      / (high_hz - low_hz)) ** 0.5)
                              for a in plan.amplitudes_n]

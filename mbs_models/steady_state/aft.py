@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .elastic_friction import elastic_friction_coefficients
+from .elastic_friction import elastic_friction_coefficients, hysteretic
 from .fourier import FourierBasis
 from .laws import ContactLaw
 from .system import ContactSystem
@@ -233,10 +233,9 @@ def contact_force_coefficients(system: ContactSystem, basis: FourierBasis, coeff
     e, p, g = basis.synthesis, basis.analysis, system.gap_map
     r = system.coordinate_count
     delta = system.approach0_m + (e @ coefficients) @ g.T
-    if include_rate:
-        rate = omega_rad_s * ((e @ (basis.derivative @ coefficients)) @ g.T)
-    else:
-        rate = np.zeros_like(delta)
+    # generalised velocity per unit Omega (N_t, R); the rate as before, Omega applied last
+    unit_velocity = e @ (basis.derivative @ coefficients) if include_rate else None
+    rate = omega_rad_s * (unit_velocity @ g.T) if unit_velocity is not None else np.zeros_like(delta)
     force, k_d, k_r = system.law.evaluate(delta, rate)
     k_d = np.array(k_d, dtype=float)
     k_r = np.array(k_r, dtype=float) if include_rate else np.zeros_like(delta)
@@ -255,19 +254,18 @@ def contact_force_coefficients(system: ContactSystem, basis: FourierBasis, coeff
     friction = system.friction if include_rate else None
     friction_terms = None
     elastic_jacobian = None
-    if friction is not None and getattr(friction, "hysteretic", False):
-        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
-        extra, elastic_jacobian, f_t, _ = elastic_friction_coefficients(
-            friction, e, p, coefficients, np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float), g, jacobian)
+    if friction is not None:
+        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))  # the elastic normal force
+        normal, normal_k = np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float)
+        slip = friction.slip_velocities(omega_rad_s * unit_velocity)
+    if friction is not None and hysteretic(friction):
+        extra, elastic_jacobian, f_t, _ = elastic_friction_coefficients(friction, e, p, coefficients, normal, normal_k,
+                                                                        g, jacobian)
         generalised = generalised + extra
-        slip = friction.slip_velocities(omega_rad_s * (e @ (basis.derivative @ coefficients)))
         samples = ContactSamples(delta, rate, force, f_t, slip)
         friction = None  # rate-independent: nothing for the rate terms below
     elif friction is not None:
-        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
-        slip = friction.slip_velocities(omega_rad_s * (e @ (basis.derivative @ coefficients)))
-        f_t, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
-                                                    slip)
+        f_t, df_ddelta, df_dslip = friction.evaluate(normal, normal_k, slip)
         generalised = generalised + f_t[0] @ friction.tangent_maps[0] + f_t[1] @ friction.tangent_maps[1]
         friction_terms = (df_ddelta, df_dslip)
         samples = ContactSamples(delta, rate, force, f_t, slip)

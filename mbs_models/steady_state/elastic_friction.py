@@ -8,7 +8,7 @@ the contacts") that is neither stick nor slip.  Here each contact's tangential f
 ``f`` (two components along the tangents ``t_1``, ``t_2`` of :mod:`.friction`) follows
 the slip *displacement* ``s_a = T_a q`` through a spring ``k_t`` in series with a
 Coulomb slider (Jenkins element; Krack & Gross 2019, sec. 2.3, "elastic dry friction";
-Mindlin 1949 for ``k_t``), on the AFT's time samples by the return map
+Mindlin 1949 for ``k_t``, :func:`contact_laws.materials.mindlin_stiffness_ratio`), on the AFT's time samples by the return map
 
     f_trial = f_{n-1} + k_t (s_n - s_{n-1}),
     f_n = f_trial                           if |f_trial| <= mu N_n   (stick),
@@ -45,29 +45,17 @@ refuses; ``prsa hbm`` computes such branches with ``stability = False`` and says
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .friction import checked_maps_and_coefficient, per_contact
+from .friction import along_tangents, checked_maps_and_coefficient, per_contact
 
 FloatArray = NDArray[np.float64]
 
 #: Periods the return map is marched (module docstring).
 DEFAULT_PASSES = 2
-
-
-def mindlin_stiffness_ratio(poisson_ratio: float) -> float:
-    """``k_t / k_n = 2 (1 - nu) / (2 - nu)`` of two equal-material bodies in Hertz contact
-    under constant normal load, at the onset of tangential loading (Mindlin 1949, *J. Appl.
-    Mech.* 16:259; Johnson 1985, *Contact Mechanics*, eq. 7.40 over eq. 4.24 for a circular
-    contact: ``k_t = 8 G* a``, ``k_n = 2 E* a``); 0.8235 for nu = 0.3."""
-    nu = float(poisson_ratio)
-    if not (math.isfinite(nu) and -1.0 < nu < 0.5):
-        raise ValueError(f"poisson_ratio is {poisson_ratio!r}; allowed (-1, 0.5)")
-    return 2.0 * (1.0 - nu) / (2.0 - nu)
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,7 +112,7 @@ class ElasticCoulombFriction:
 
     def slip_velocities(self, velocity: FloatArray) -> FloatArray:
         """``(v_1, v_2)`` of shape (2, N_t, n_c) for generalised velocities (N_t, R)."""
-        return np.stack([velocity @ self.tangent_maps[0].T, velocity @ self.tangent_maps[1].T])
+        return along_tangents(self.tangent_maps, velocity)
 
     def march(self, slip_m: FloatArray, normal_force_n: FloatArray, *,
               slip_derivative: FloatArray | None = None,
@@ -219,7 +207,7 @@ def elastic_friction_coefficients(friction: ElasticCoulombFriction, synthesis: F
     e = synthesis
     n_t, size = e.shape
     maps = friction.tangent_maps
-    slip = np.stack([(e @ coefficients) @ maps[0].T, (e @ coefficients) @ maps[1].T])  # (2, N_t, n_c)
+    slip = along_tangents(maps, e @ coefficients)  # (2, N_t, n_c)
     n_c = slip.shape[2]
     seeds_s = seeds_n = None
     if jacobian:
@@ -252,8 +240,13 @@ def elastic_friction_coefficients(friction: ElasticCoulombFriction, synthesis: F
     return generalised, full, force, sliding
 
 
+def hysteretic(friction: object) -> bool:
+    """Whether ``friction`` (a friction law or None) has a state: the Jenkins element."""
+    return bool(getattr(friction, "hysteretic", False))
+
+
 def check_stability_supported(friction: object) -> None:
     """Raise ValueError for a hysteretic friction law (module docstring, "Stability")."""
-    if getattr(friction, "hysteretic", False):
+    if hysteretic(friction):
         raise ValueError("stability with the elastic-Coulomb friction (a Jenkins element has a state that the Floquet "
                          "methods do not carry) is not available; allowed stability = False")

@@ -49,12 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from contact_laws.friction import (
-    FRICTION_COEFFICIENT_RANGE,  # the prsa efficiency range, [0, 0.5]
-)
-
-#: Allowed regularisation velocities [m/s].
-REGULARISATION_VELOCITY_RANGE_M_PER_S = (1e-9, 1.0)
+# the prsa efficiency range of mu, [0, 0.5], and the allowed regularisation velocities [m/s]
+from contact_laws.friction import FRICTION_COEFFICIENT_RANGE, REGULARISATION_VELOCITY_RANGE_M_PER_S
 
 FloatArray = NDArray[np.float64]
 
@@ -65,6 +61,12 @@ def per_contact(name: str, values: ArrayLike, count: int) -> FloatArray:
     if array.ndim > 1 or (array.ndim == 1 and array.size not in (1, count)):
         raise ValueError(f"{name} has shape {array.shape}; allowed a scalar or ({count},) (one value per contact)")
     return np.broadcast_to(array.reshape(-1) if array.ndim else array, (count,)).copy()
+
+
+def along_tangents(tangent_maps: FloatArray, values: FloatArray) -> FloatArray:
+    """``(T_1 x, T_2 x)`` of shape (2, N_t, n_c) for generalised samples ``x`` (N_t, R): the
+    slip (displacements) or slip velocities along the two tangents."""
+    return np.stack([values @ tangent_maps[0].T, values @ tangent_maps[1].T])
 
 
 def checked_maps_and_coefficient(tangent_maps: ArrayLike, coefficient: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -102,6 +104,9 @@ class ContactFriction:
     regularisation_velocity_m_per_s: float
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
+    #: Rate-dependent and stateless: the Floquet methods apply (:mod:`.elastic_friction` has a state).
+    hysteretic = False
+
     def __post_init__(self) -> None:
         maps, mu = checked_maps_and_coefficient(self.tangent_maps, self.coefficient)
         v_e = float(self.regularisation_velocity_m_per_s)
@@ -131,7 +136,7 @@ class ContactFriction:
 
     def slip_velocities(self, velocity: FloatArray) -> FloatArray:
         """``(v_1, v_2)`` of shape (2, N_t, n_c) for generalised velocities (N_t, R)."""
-        return np.stack([velocity @ self.tangent_maps[0].T, velocity @ self.tangent_maps[1].T])
+        return along_tangents(self.tangent_maps, velocity)
 
     def evaluate(self, normal_force_n: FloatArray, normal_stiffness_n_per_m: FloatArray,
                  slip_m_per_s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

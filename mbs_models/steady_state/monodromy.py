@@ -188,7 +188,8 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
     e = _synthesis(harmonics, tau)
     g = system.gap_map
     delta = system.approach0_m + (e @ q) @ g.T
-    rate = (e @ (omega * (derivative @ q))) @ g.T if include_damping else np.zeros_like(delta)
+    velocity = e @ (omega * (derivative @ q)) if include_damping else None  # (N m, R)
+    rate = velocity @ g.T if velocity is not None else np.zeros_like(delta)
     _, k_d, k_r = system.law.evaluate(delta, rate)
     w0 = h * weights  # int A dt
     w1 = (offsets - 0.5) * w0  # int (t - t_mid) / h A dt
@@ -211,7 +212,7 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
     friction = system.friction if include_damping else None
     if friction is not None:
         normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
-        slip = friction.slip_velocities(e @ (omega * (derivative @ q)))
+        slip = friction.slip_velocities(velocity)
         _, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
                                                   slip)
 

@@ -134,7 +134,7 @@ def test_stuck_contacts_give_the_stuck_linear_mode():
     tangential springs (the enriched basis holds it: equal to the full model's eigenvalue)."""
     import scipy.linalg
 
-    from comparisons.hbm.backbone_start import analysed_mode_shape
+    from comparisons.hbm.backbones import analysed_mode_shape
     from comparisons.hbm.friction import (
         friction_reduction,
         stuck_linear_hz,

@@ -16,10 +16,7 @@ from mbs_models.steady_state import (
     dissipated_energy_j,
     hb_residual,
 )
-from mbs_models.steady_state.elastic_friction import (
-    ElasticCoulombFriction,
-    mindlin_stiffness_ratio,
-)
+from mbs_models.steady_state.elastic_friction import ElasticCoulombFriction
 from mbs_models.steady_state.frequency_response import (
     frequency_response,
     solve_periodic,
@@ -196,14 +193,6 @@ def test_bad_input_names_the_parameter(kwargs, fragment):
     values.update(kwargs)
     with pytest.raises(ValueError, match=fragment):
         ElasticCoulombFriction(**values)
-
-
-def test_mindlin_ratio():
-    """2 (1 - nu) / (2 - nu): 0.8235 for steel's 0.3, 1 for nu = 0 (Johnson 1985, sec. 7.2)."""
-    assert mindlin_stiffness_ratio(0.3) == pytest.approx(1.4 / 1.7, rel=1e-15)
-    assert mindlin_stiffness_ratio(0.0) == 1.0
-    with pytest.raises(ValueError, match="poisson_ratio"):
-        mindlin_stiffness_ratio(0.5)
 
 
 def test_the_jacobian_cache_does_not_grow():
