@@ -17,6 +17,7 @@ from mbs_models.linear import (
     _rigid_rows,
     _screw_point_rows_batch,
     nut_body,
+    roller_bar_columns,
 )
 
 from .beam import DOF_PER_NODE
@@ -110,6 +111,12 @@ def _direction_maps(model: LinearModel, directions: np.ndarray) -> tuple[np.ndar
         nut[k, sl] += np.concatenate([n[k], np.cross(contacts.nut_points_m[k] - centres[k], n[k])])
         if body is not None:
             nut[k, block] -= n[k] @ body.point_rows(contacts.nut_points_m[k])
+    bars = model.roller_bars
+    if bars is not None:  # the roller's axial stretch at the contact's thread node
+        bar_index, bar_weight = roller_bar_columns(model.layout, bars, contacts.roller_index)
+        rows = np.arange(contacts.count)
+        np.add.at(screw, (rows, bar_index), -bar_weight * n[:, 2])
+        np.add.at(nut, (rows, bar_index), bar_weight * n[:, 2])
     return screw, nut
 
 

@@ -352,7 +352,8 @@ THREE_BODY_NONLINEAR_REFUSAL = (
 )
 
 
-def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False) -> str | None:
+def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False, roller_axial: str = "rigid",
+                            exudyn: bool = True) -> str | None:
     """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
     command makes before any work, the same rule as :func:`contact_law_set`.
 
@@ -361,16 +362,29 @@ def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False) -> str
     equilibrium of their own rigid-roller model on the two-bar share with the errors as gaps
     (:mod:`mbs_models.error_equilibrium`, :mod:`mbs_models.exudyn.error_gaps`); without errors
     that would be the two-bar share itself, so a three-body design without errors is refused
-    there too (not silently run on another share)."""
+    there too (not silently run on another share).
+
+    ``roller_axial`` (``ModelOptions.roller_axial``): with ``"elastic"`` rollers the three-body
+    share is the model's own equilibrium (:mod:`mbs_models.roller_bars`), so the harmonic
+    balance (``exudyn = False``) takes it as it is; with manufacturing errors it goes through
+    the errors' equilibrium as on rigid rollers (``error_gaps``; the track, without it, refuses
+    errors).  The Exudyn model (``exudyn = True``) has rigid rollers and refuses elastic ones."""
+    if roller_axial == "elastic" and exudyn:
+        return ("roller_axial = 'elastic' (--roller-axial elastic): the Exudyn model's rollers are rigid bodies; "
+                "allowed there: rigid (prsa hbm, prsa modes and prsa statespace take elastic rollers)")
     if design.load_share != "three-body":
         return None
+    if roller_axial == "elastic" and design.errors.is_zero:
+        return None
     if not error_gaps:
-        return THREE_BODY_NONLINEAR_REFUSAL
+        hint = "; prsa hbm takes it without errors with --roller-axial elastic" if not exudyn else ""
+        return THREE_BODY_NONLINEAR_REFUSAL + hint
     if not design.errors.is_zero:
         return None
     return (THREE_BODY_NONLINEAR_REFUSAL + "; prsa hbm and prsa frf take a three-body design with manufacturing errors "
             "([errors]) through the static equilibrium of their rigid-roller model on the two-bar share "
-            "(docs/harmonic_balance.md)")
+            "(docs/harmonic_balance.md)" + ("; prsa hbm takes it as it is with --roller-axial elastic (axially "
+                                           "elastic rollers, docs/stiffness_chain.md)" if not exudyn else ""))
 
 
 def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:
@@ -384,8 +398,12 @@ def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSe
     ``options.damping`` (``c = 2 zeta k_t / (2 pi f_ref)`` on the total tangent),
     the preload force of each spring, and ``options.damping.contact_damping_model``.
     The Exudyn vectorized contacts and the harmonic balance both evaluate this law.
+
+    Sides with different preloads (the three-body share) need axially elastic rollers
+    (``options.roller_axial = "elastic"``), on which that share is the model's equilibrium;
+    each side's law then has its own preload.
     """
-    if contacts.nut_preload_n is not None:
+    if contacts.nut_preload_n is not None and not (options.form == "roller" and options.roller_axial == "elastic"):
         raise ValueError(THREE_BODY_NONLINEAR_REFUSAL)
     spec = options.damping
     if options.form == "study":
@@ -401,7 +419,7 @@ def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSe
             if contacts.screw_linear_n_per_m is None or contacts.nut_linear_n_per_m is None
             else np.concatenate([contacts.screw_linear_n_per_m, contacts.nut_linear_n_per_m])
         )
-        preload = np.concatenate([contacts.preload_n, contacts.preload_n])
+        preload = np.concatenate([contacts.preload_n, contacts.nut_side_preload_n])
     return ContactLawSet(
         stiffness_coefficient_n_per_m1p5=hertz_coefficient_from_tangent(hertz, preload),
         damping_n_s_per_m=spec.contact_damping_n_s_per_m(tangent),

@@ -84,12 +84,16 @@ class ErrorEquilibriumFailure(RuntimeError):
     """The static equilibrium with the errors cannot be found (one-line reason)."""
 
 
-def nonlinear_nominal_design(design: PRSADesign, arrangement: str = "single-flank") -> PRSADesign:
+def nonlinear_nominal_design(design: PRSADesign, arrangement: str = "single-flank",
+                             roller_axial: str = "rigid") -> PRSADesign:
     """The nominal design of the nonlinear models (module docstring, step 1): no errors, and a
     ``three-body`` share replaced by the two-bar ``elastic`` one (the uniform one with opposed
-    flanks); a ``uniform`` or ``elastic`` design keeps its share."""
+    flanks); a ``uniform`` or ``elastic`` design keeps its share.  On axially elastic rollers
+    (``roller_axial = "elastic"``, the harmonic balance's option, :mod:`mbs_models.roller_bars`)
+    the three-body share is the model's own equilibrium and is kept: the errors' equilibrium
+    then starts from the three-body share without errors."""
     share = design.load_share
-    if share == "three-body":
+    if share == "three-body" and roller_axial != "elastic":
         share = "uniform" if arrangement == "opposed-flanks" else "elastic"
     if share == design.load_share and design.errors.is_zero:
         return design

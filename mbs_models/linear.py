@@ -43,6 +43,7 @@ from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz, rigid_
 from .mesh import ScrewMesh, screw_mesh
 from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
+from .roller_bars import RollerBars, bar_element_matrices, roller_bars
 from .supports import resolve_supports
 
 
@@ -60,6 +61,8 @@ class DofLayout:
     nut_bar_dofs: int = 0
     torsion_nodes: int = 0
     motor_dofs: int = 0
+    #: relative axial DOF per roller of axially elastic rollers (:mod:`mbs_models.roller_bars`)
+    roller_bar_dofs: int = 0
 
     @property
     def screw_dofs(self) -> int:
@@ -95,9 +98,21 @@ class DofLayout:
         """The motor's rotor angle (a ``drive``), or None."""
         return self.torsion_slice.stop if self.motor_dofs else None
 
+    def roller_bar_slice(self, index: int) -> slice:
+        """Roller ``index``'s relative axial DOF (``roller_axial = "elastic"``; empty
+        otherwise), after every other DOF."""
+        start = self.torsion_slice.stop + self.motor_dofs + self.roller_bar_dofs * index
+        return slice(start, start + self.roller_bar_dofs)
+
+    @property
+    def roller_bars_block(self) -> slice:
+        """All rollers' relative axial DOF."""
+        start = self.torsion_slice.stop + self.motor_dofs
+        return slice(start, start + self.roller_bar_dofs * self.rollers)
+
     @property
     def total(self) -> int:
-        return self.torsion_slice.stop + self.motor_dofs
+        return self.torsion_slice.stop + self.motor_dofs + self.roller_bar_dofs * self.rollers
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,6 +145,8 @@ class LinearModel:
     beam_mass: np.ndarray
     damping: np.ndarray
     free: np.ndarray
+    #: the rollers' axial bars (``roller_axial = "elastic"``), else None
+    roller_bars: RollerBars | None = None
 
     @property
     def dof_count(self) -> int:
@@ -195,6 +212,8 @@ class _Builder:
     nut: "NutBody | None" = None
     #: ``(h_screw, h_roller, h_nut)`` = lead / 2 pi of each body with torsion, else None
     leads: tuple[float, float, float] | None = None
+    #: the rollers' axial bars (``roller_axial = "elastic"``), else None
+    bars: RollerBars | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,10 +319,13 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
     drive = None if options.bare else options.drive
     if drive is not None and drive.driven == "nut" and nut is None:
         raise ValueError("drive.driven = 'nut' needs the nut as a body; allowed nut: rigid, elastic (or supports = 'design')")
+    contacts = build_contacts(design, options)
+    bars = _roller_bars(design, options, contacts) if rollers else None
     layout = DofLayout(mesh.node_count, rollers, nut is not None, 0 if nut is None else max(nut.bar_z_m.size - 1, 0),
-                       mesh.node_count if torsion else 0, 1 if drive is not None else 0)
+                       mesh.node_count if torsion else 0, 1 if drive is not None else 0,
+                       0 if bars is None else bars.dofs_per_roller)
     leads = tuple(lead_parameter_m(lead) for lead in thread_leads_m(design)) if torsion else None
-    builder = _Builder(mesh, section, options, layout, nut, leads)  # type: ignore[arg-type]
+    builder = _Builder(mesh, section, options, layout, nut, leads, bars)  # type: ignore[arg-type]
     ndof = layout.total
     mass = np.zeros((ndof, ndof))
     beam_k = np.zeros((ndof, ndof))
@@ -320,8 +342,6 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
             mass[st, st] += mt
     stiffness = beam_k.copy()
     beam_m = mass.copy()
-
-    contacts = build_contacts(design, options)
 
     # added masses: uniform over the engaged thread positions, on the screw axis
     added = 0.0 if options.bare else default_added_mass_kg(design, options)
@@ -361,9 +381,15 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
         j_axial, j_transverse = design.roller_inertia_kg_m2
         for i, theta in enumerate(contacts.roller_angles_rad):
             sl = layout.roller_slice(i)
-            mass[sl, sl] += np.diag([m_r, m_r, m_r, j_transverse, j_transverse, j_axial])
+            mass[sl, sl] += np.diag([m_r, m_r, 0.0 if bars is not None else m_r, j_transverse, j_transverse, j_axial])
             for g6, k in _carrier_springs(theta, design.contact_angle_rad, options):
                 stiffness[sl, sl] += k * np.outer(g6, g6)
+            if bars is not None:  # the axial mass and stiffness of its bar on a = T [uz, b]
+                transform = bars.transform(i)
+                bar_k, bar_m = bar_element_matrices(bars.node_z_m[i], bars.axial_stiffness_n, m_r)
+                index = np.concatenate([[sl.start + 2], np.arange(layout.roller_bar_slice(i).start, layout.roller_bar_slice(i).stop)])
+                mass[np.ix_(index, index)] += transform.T @ bar_m @ transform
+                stiffness[np.ix_(index, index)] += transform.T @ bar_k @ transform
     if nut is not None:
         _add_nut_body(mass, stiffness, layout, nut, design, options)
     if drive is not None:
@@ -376,7 +402,25 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
         for d, k in enumerate(support.dof_stiffnesses):
             stiffness[base + d, base + d] += k
     free = np.setdiff1d(np.arange(ndof), np.array(fixed, dtype=int))
-    return LinearModel(design, options, mesh, section, contacts, layout, mass, stiffness, beam_k, beam_m, damping, free)
+    return LinearModel(design, options, mesh, section, contacts, layout, mass, stiffness, beam_k, beam_m, damping, free, bars)
+
+
+def _roller_bars(design: PRSADesign, options: ModelOptions, contacts: ContactSet) -> RollerBars | None:
+    """The rollers' axial bars of ``options.roller_axial = "elastic"`` (root-section
+    ``EA_r``, :func:`mbs_models.load_share.roller_root_axial_stiffness_n`), else None."""
+    if options.roller_axial != "elastic":
+        return None
+    from .load_share import roller_root_axial_stiffness_n
+
+    return roller_bars(contacts, roller_root_axial_stiffness_n(design))
+
+
+def roller_bar_columns(layout: DofLayout, bars: RollerBars, roller_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per contact row, the full-vector index of its roller node's relative axial DOF and
+    its weight (0 at the reference node: the roller's own uz, already in the rigid part)."""
+    first = np.array([layout.roller_bar_slice(i).start for i in range(layout.rollers)], dtype=int)
+    uz = np.array([layout.roller_slice(i).start + 2 for i in range(layout.rollers)], dtype=int)
+    return bars.contact_columns(first, uz, roller_index)
 
 
 def _add_nut_body(
@@ -555,6 +599,11 @@ def _add_contact_springs(
     if builder.leads is not None:  # the roller's spin through its lead (0 before: arm and normal in one axial plane)
         g_roller_p[:, 5] += -builder.leads[1] * n[:, 2]
         g_roller_q[:, 5] += -builder.leads[1] * n[:, 2]
+    if builder.bars is not None:  # the roller's axial stretch at the contact's thread node
+        bar_index, bar_weight = roller_bar_columns(layout, builder.bars, contacts.roller_index)
+        roller_index = np.concatenate([roller_index, bar_index[:, None]], axis=1)
+        g_roller_p = np.concatenate([g_roller_p, (bar_weight * n[:, 2])[:, None]], axis=1)
+        g_roller_q = np.concatenate([g_roller_q, (bar_weight * n[:, 2])[:, None]], axis=1)
     _scatter_springs(
         stiffness,
         np.concatenate([index, roller_index], axis=1),
@@ -816,7 +865,8 @@ def _energy_fractions(model: LinearModel, shapes: np.ndarray) -> dict[str, np.nd
         "lateral": per_dof[:screw][node < 2].sum(axis=0),
         "axial": per_dof[:screw][node == 2].sum(axis=0),
         "rotation": per_dof[:screw][node > 2].sum(axis=0),
-        "rollers": per_dof[screw : screw + 6 * model.layout.rollers].sum(axis=0),
+        "rollers": per_dof[screw : screw + 6 * model.layout.rollers].sum(axis=0)
+        + per_dof[model.layout.roller_bars_block].sum(axis=0),
         "nut": per_dof[model.layout.nut_block].sum(axis=0) if model.layout.rigid_nut else np.zeros(shapes.shape[1]),
     }
     if model.layout.torsion_nodes:  # only models with torsion have these groups

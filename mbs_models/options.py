@@ -64,6 +64,9 @@ PRELOAD_STATES: tuple[str, ...] = get_args(PreloadState)
 #: a preset's that overrides it.
 ToothChoice = Literal["design", "off", "closed-form"]
 TOOTH_CHOICES: tuple[str, ...] = get_args(ToothChoice)
+#: The rollers' axial body (``ModelOptions.roller_axial``).
+RollerAxial = Literal["rigid", "elastic"]
+ROLLER_AXIAL_CHOICES: tuple[str, ...] = get_args(RollerAxial)
 #: Axial bar elements of an elastic nut.
 NUT_BAR_ELEMENTS = 13
 
@@ -305,6 +308,15 @@ class ModelOptions:
     drive : DriveTrain or None
         The motor, its coupling and the driven member (:class:`mbs_models.drive.DriveTrain`);
         implies ``torsion``.  None (default): no motor.
+    roller_axial : {"rigid", "elastic"}
+        The rollers' axial body (roller form; :mod:`mbs_models.roller_bars`).  ``rigid``
+        (default, the model as it was): each roller one rigid body.  ``elastic``: each roller
+        also an axial bar of its root section with a node per thread group, so the screw side
+        and the nut side of a thread can carry different loads, the roller stretching between
+        them: the three-body share's rollers, and the only rollers on which the harmonic
+        balance takes ``load_share = "three-body"`` without errors (its preloaded state is then
+        an equilibrium of the model's own bodies).  Linear model and harmonic balance only: the
+        Exudyn model refuses it.
     """
 
     form: Form = "study"
@@ -341,6 +353,7 @@ class ModelOptions:
     preload_state: PreloadState = "rigid-body"
     torsion: bool = False
     drive: DriveTrain | None = None
+    roller_axial: RollerAxial = "rigid"
 
     def __post_init__(self) -> None:
         if self.form not in ("study", "roller"):
@@ -358,6 +371,7 @@ class ModelOptions:
             ("supports", SUPPORT_SOURCES),
             ("preload_state", PRELOAD_STATES),
             ("tooth", TOOTH_CHOICES),
+            ("roller_axial", ROLLER_AXIAL_CHOICES),
         ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} = {getattr(self, name)!r} is unknown; allowed {', '.join(allowed)}")
@@ -366,6 +380,9 @@ class ModelOptions:
                 f"compliance = 'series' needs stiffness_scale < 1 (a linear spring in series with the "
                 f"physical Hertz contact), got {self.stiffness_scale!r}; allowed (0, 1)"
             )
+        if self.roller_axial == "elastic" and self.form != "roller":
+            raise ValueError("roller_axial = 'elastic' (--roller-axial elastic) needs the rollers as bodies; "
+                             "allowed form: roller (--form roller)")
         if self.spring_model == "study-literal" and self.form != "study":
             raise ValueError("spring_model = 'study-literal' is a study-form model; allowed form: study")
         for name in ("rig_mass_kg", "rig_radius_of_gyration_m"):
@@ -442,7 +459,7 @@ class ModelOptions:
 
     def as_bare(self) -> "ModelOptions":
         """The bare-screw variant: study form, no springs or masses, free ends."""
-        return replace(self, bare=True, form="study", left_end=EndSupport(), right_end=EndSupport())
+        return replace(self, bare=True, form="study", left_end=EndSupport(), right_end=EndSupport(), roller_axial="rigid")
 
     def at_contact_fidelity(self, lumped_contacts: int | None) -> "ModelOptions":
         """Copy with ``lumped_contacts`` and the mesh that fidelity needs.

@@ -61,14 +61,32 @@ _DEG = 180.0 / math.pi
 # -- model sizes -------------------------------------------------------------------------------
 def linear_model_dof(design: "PRSADesign", options: "ModelOptions") -> int:
     """DOF of the linear FE model of ``design`` with ``options`` (before supports):
-    5 per screw node, 6 per roller (roller form), 6 for a rigid nut.  Counts the
-    mesh nodes without building the mesh arrays for the per-thread zone."""
-    nodes = screw_node_count(design, options)
+    5 per screw node, 6 per roller (roller form), 6 for a rigid nut (plus
+    ``NUT_BAR_ELEMENTS`` for an elastic one), one torsion rotation per node with torsion
+    (and the motor's angle with a drive, not on a bare screw), and with axially elastic
+    rollers (``roller_axial = "elastic"``) one axial DOF per thread group but one on every
+    roller.  Counts the mesh nodes without building the mesh arrays for the per-thread zone."""
+    from .mesh import screw_mesh
+    from .options import NUT_BAR_ELEMENTS
+    from .supports import resolve_supports
+
+    options = resolve_supports(design, options)  # supports = "design" makes the nut a body
+    # a lumped zone's mesh is small: counted from the mesh itself (a group mean on an end
+    # thread is one node, which screw_node_count counts twice)
+    nodes = screw_mesh(design, options.mesh).node_count if options.mesh.zone_groups is not None \
+        else screw_node_count(design, options)
     form = "study" if options.bare else options.form
     rollers = design.roller_count if form == "roller" else 0
-    nut = 6 if form == "roller" and options.nut == "rigid" else 0
-    torsion = 0 if options.bare or not options.has_torsion else nodes + (1 if options.drive is not None else 0)
-    return 5 * nodes + 6 * rollers + nut + torsion
+    nut = 0
+    if not options.bare and options.nut != "ground":
+        nut = 6 + (NUT_BAR_ELEMENTS if options.nut == "elastic" else 0)
+    torsion = (nodes if options.has_torsion else 0) + (1 if options.drive is not None and not options.bare else 0)
+    bars = 0
+    if rollers and options.roller_axial == "elastic":
+        groups = design.threads_per_roller if options.lumped_contacts is None else min(options.lumped_contacts,
+                                                                                     design.threads_per_roller)
+        bars = rollers * max(groups - 1, 0)
+    return 5 * nodes + 6 * rollers + nut + torsion + bars
 
 
 def screw_node_count(design: "PRSADesign", options: "ModelOptions") -> int:

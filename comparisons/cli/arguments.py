@@ -200,6 +200,10 @@ def _add_physics(parser: argparse.ArgumentParser) -> None:
                         help="where the calibrated compliance lives (default: in-hertz)")
     parser.add_argument("--nut", choices=("ground", "rigid", "elastic"), default=None,
                         help="the nut as ground (mass lumped on the screw), a rigid body or an elastic bar (default: the preset's)")
+    parser.add_argument("--roller-axial", choices=("rigid", "elastic"), default=None,
+                        help="the rollers axially rigid bodies (default) or also axial bars of their root section with a "
+                             "node per thread, which the three-body share needs to be the model's own equilibrium "
+                             "(roller form; linear model and harmonic balance only; docs/stiffness_chain.md)")
 
 
 def _add_preload_state(parser: argparse.ArgumentParser) -> None:
@@ -214,7 +218,7 @@ def _add_preload_state(parser: argparse.ArgumentParser) -> None:
 def _physics_changes(args: argparse.Namespace) -> dict[str, Any]:
     """ModelOptions changes from the physics options."""
     names = {"phasing": "phasing", "compliance": "compliance", "nut": "nut", "arrangement": "preload_arrangement",
-             "preload_state": "preload_state"}
+             "preload_state": "preload_state", "roller_axial": "roller_axial"}
     return {field: getattr(args, name) for name, field in names.items() if getattr(args, name, None) is not None}
 
 
@@ -273,7 +277,7 @@ def _damping_changes(args: argparse.Namespace, base: Any) -> Any:
 
 def _physics_options_text(args: argparse.Namespace) -> str:
     """The physics and damping options given, as typed (for messages)."""
-    names = ("phasing", "compliance", "nut", "arrangement", "damping_model", "damping_ratio")
+    names = ("phasing", "compliance", "nut", "roller_axial", "arrangement", "damping_model", "damping_ratio")
     given = [f"--{n.replace('_', '-')} {getattr(args, n):g}" if isinstance(getattr(args, n), float)
              else f"--{n.replace('_', '-')} {getattr(args, n)}" for n in names if getattr(args, n, None) is not None]
     return ", ".join(given) or "the preset's options"
@@ -327,7 +331,7 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
 
 
 def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None,
-                 nonlinear: bool | str = False) -> None:
+                 nonlinear: bool | str = False, exudyn: bool = True) -> None:
     """Model sizes (:func:`mbs_models.validation.check_design_size`: the same limit in
     every command) before building; a lumped contact set that cannot hold the assembly
     (:func:`mbs_models.contact_set_check.contact_set_refusal`, with the smallest count
@@ -349,7 +353,9 @@ def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | No
         raise UsageError(held)
     # nonlinear = "error-gaps": the HB and the Exudyn time domain take three-body designs with errors
     # through the static equilibrium with the errors as gaps (mbs_models.error_equilibrium, exudyn.error_gaps)
-    refusal = nonlinear_model_refusal(design, error_gaps=nonlinear == "error-gaps") if nonlinear else None
+    # exudyn = False: the harmonic balance alone (prsa hbm), which takes axially elastic rollers
+    refusal = (nonlinear_model_refusal(design, error_gaps=nonlinear == "error-gaps", roller_axial=options.roller_axial,
+                                       exudyn=exudyn) if nonlinear else None)
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
 

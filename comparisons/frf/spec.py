@@ -251,7 +251,8 @@ class FRFRunSpec:
         # the preset's modelling options themselves, not only its name: a re-calibrated preset
         # (other fitted scalars) must not reuse checkpoints of the old one
         # (a field at the default it had before it existed is left out, so that older runs keep their keys)
-        spec["model_options"] = repr(model_options(self)).replace(", preload_state='rigid-body'", "")
+        spec["model_options"] = (repr(model_options(self)).replace(", preload_state='rigid-body'", "")
+                                 .replace(", roller_axial='rigid'", ""))
         text = json.dumps(spec, sort_keys=True) + design_to_toml(design)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -443,7 +443,8 @@ def _run_hbm(design: PRSADesign, spec: HBMSpec, progress: Callable[[str], None] 
     pool = spawn_pool(min(spec.workers, tasks)) if spec.workers > 1 and tasks > 1 else None
     try:
         options = replace(model_options(frf_spec), **dict(spec.model_changes))
-        model = build_linear_model(nonlinear_nominal_design(design, options.preload_arrangement), options)
+        nominal_design = nonlinear_nominal_design(design, options.preload_arrangement, options.roller_axial)
+        model = build_linear_model(nominal_design, options)
         systems: dict[int, ReducedContactSystem] = {}
         branch_tasks: list[BranchTask] = []
         coordinates, contacts, static_state = 0, 0, None

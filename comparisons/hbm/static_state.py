@@ -26,16 +26,18 @@ def harmonic_balance_system(design: PRSADesign, model: LinearModel, force_row: n
 
     ``model`` is the linear model of :func:`mbs_models.error_equilibrium.nonlinear_nominal_design`
     (``design`` itself for a uniform or elastic design without errors: then the share's
-    preloaded system, :func:`mbs_models.contact_system.contact_system`, and None).  A
-    ``three-body`` design, or one with manufacturing errors, is solved for the static
+    preloaded system, :func:`mbs_models.contact_system.contact_system`, and None; so is a
+    ``three-body`` design without errors on axially elastic rollers, ``roller_axial =
+    "elastic"``, whose share is the model's own equilibrium, :mod:`mbs_models.roller_bars`).  A
+    ``three-body`` design on rigid rollers, or one with manufacturing errors, is solved for the static
     equilibrium of the nonlinear model with its errors as gaps and re-centred there
     (:func:`mbs_models.error_equilibrium.error_contact_system`, docs/harmonic_balance.md);
     the dict says what that state is (:func:`static_state_dict`).  ``nominal``: the contact
     system of ``model`` with these rows, if already built.
     """
     full = contact_system(model, force_row, response_row) if nominal is None else nominal
-    if design.load_share != "three-body" and design.errors.is_zero:
-        return full, None
+    if design.errors.is_zero and (design.load_share != "three-body" or model.options.roller_axial == "elastic"):
+        return full, None  # the share's preloaded state is the model's own equilibrium
     solved = error_contact_system(design, model, full)
     return solved.system, static_state_dict(design, model, full, solved.equilibrium)
 

@@ -46,6 +46,9 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
     _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function, options.compliance)
     if options.nut == "elastic" and not options.bare:
         raise ValueError("nut = 'elastic' is implemented in the linear model only; allowed here: ground, rigid")
+    if options.roller_axial != "rigid" and not options.bare:
+        raise ValueError("roller_axial = 'elastic' is implemented in the linear model and the harmonic balance only "
+                         "(mbs_models.roller_bars); allowed here: rigid")
     if options.has_torsion and not options.bare and contact_law == "hertz" and user_function != "vectorized":
         raise ValueError(
             f"torsion and drive need user_function = 'vectorized' with the Hertz law, got {user_function!r} "
