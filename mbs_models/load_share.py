@@ -322,7 +322,7 @@ def nut_face_distance_m(design: PRSADesign, loading: str | None = None, nut_held
 
 def thread_load_share(
     design: PRSADesign, axial_load_n: float | None = None, stiffness_scale: float = 1.0,
-    arrangement: str = "single-flank", phasing: str = "off",
+    arrangement: str = "single-flank", phasing: str = "off", geometry: dict[str, str] | None = None,
 ) -> ThreadShare:
     """The share of ``axial_load_n`` (default: the preload) as ``design.load_share`` says.
 
@@ -330,7 +330,9 @@ def thread_load_share(
     (``elastic``: the screw-side and nut-side springs in series with the pair, the law
     solved exactly by :class:`contact_laws.three_body.SeriesSpringLaw`).  With opposed
     flanks the load is the preload each flank family carries against the other, with no
-    external load (as :func:`contact_laws.assembly_stiffness` reads it).
+    external load (as :func:`contact_laws.assembly_stiffness` reads it).  ``geometry``: the
+    three-body model's geometry options (``nut_held_at``, ``nut_contacts``, ``roller_rocking``
+    of :func:`three_body_from_design`; default its zone model).
     """
     load = design.axial_preload_n if axial_load_n is None else float(axial_load_n)
     if design.load_share != "three-body" and not design.errors.is_zero:
@@ -342,9 +344,11 @@ def thread_load_share(
         if arrangement == "opposed-flanks":
             solved = three_body_from_design(design, 0.0, stiffness_scale=stiffness_scale, arrangement=arrangement,
                                             phasing=phasing,
-                                            opposed_flank_preload_n=design.thread_normal_load_n(load))
+                                            opposed_flank_preload_n=design.thread_normal_load_n(load),
+                                            **(geometry or {}))  # type: ignore[arg-type]
         else:
-            solved = three_body_from_design(design, load, stiffness_scale=stiffness_scale, phasing=phasing)
+            solved = three_body_from_design(design, load, stiffness_scale=stiffness_scale, phasing=phasing,
+                                            **(geometry or {}))  # type: ignore[arg-type]
         # loaded flank, mean over the rollers (equal rollers: all the same)
         screw = solved.screw_side_normal_loads_n[0].mean(axis=0)
         nut = solved.nut_side_normal_loads_n[0].mean(axis=0)

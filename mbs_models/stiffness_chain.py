@@ -45,7 +45,7 @@ import numpy as np
 from contact_laws.chain import ChainLink, StiffnessChain, parallel_axial_stiffness_n_per_m, series_stiffness_n_per_m
 from contact_laws.three_body import ThreeBodyLoadDistribution
 
-from .load_share import roller_root_axial_stiffness_n, three_body_from_design
+from .load_share import nut_face_distance_m, roller_root_axial_stiffness_n, three_body_from_design
 from .parameters import PRSADesign
 from .tooth_springs import tooth_springs
 
@@ -93,8 +93,11 @@ def stiffness_chain(design: PRSADesign, axial_load_n: float | None = None,
     flanks = 2 if arrangement == "opposed-flanks" else 1
     teeth_pair = series_stiffness_n_per_m(springs.screw_side_n_per_m, springs.nut_side_n_per_m)
     teeth = np.inf if np.isinf(teeth_pair) else parallel_axial_stiffness_n_per_m(teeth_pair, beta, flanks * n * m)
-    shaft_length = design.nut_centre_m - 0.5 * design.roller_length_m
-    nut_overhang = 0.5 * (design.nut_length_m - design.roller_length_m)
+    # the solved zone ends at the end threads' nodes (the three-body model's), (m - 1) P apart
+    # and centred on the nut: the screw shaft reaches the first of them, the nut's face lies
+    # (L_n - (m - 1) P) / 2 beyond the held one (Table 1: 113.2 mm and 17.7 mm)
+    shaft_length = design.nut_centre_m - 0.5 * (m - 1) * design.thread_pitch_m
+    nut_overhang = nut_face_distance_m(design, nut_held_at="face")
     face_in_zone = solved.nut_face_distance_m > 0.0
     if face_in_zone:
         nut_overhang = solved.nut_face_distance_m
@@ -115,7 +118,7 @@ def stiffness_chain(design: PRSADesign, axial_load_n: float | None = None,
                   False, True, "screw from its thrust bearing at z = 0 to the first engaged thread"),
         ChainLink("nut_to_face", design.nut_axial_stiffness_n / nut_overhang if nut_overhang > 0 else np.inf,
                   False, not face_in_zone,
-                  "nut body from the engaged zone to the face where it is held, EA_n / ((L_n - L_r) / 2)"
+                  "nut body from the held end thread to the face where it is held, EA_n / ((L_n - (m - 1) P) / 2)"
                   if not face_in_zone else
                   f"nut body from the held end's nut-side contacts to the held face ({nut_overhang * 1e3:.4g} mm), "
                   "inside the solved zone"),

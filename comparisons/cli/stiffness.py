@@ -50,9 +50,36 @@ def _cmd_stiffness(args: argparse.Namespace) -> None:
             f"{_design_source(args)}{design.roller_count * design.threads_per_roller} thread contacts (roller_count x "
             f"threads_per_roller); the limit is MAX_LAYOUT_CONTACTS = {MAX_LAYOUT_CONTACTS} (docs/parameters.md)"
         )
+    geometry = _three_body_geometry(design, args, arrangement)
     _geometry_notes(design, args)
-    result = stiffness_summary(design, args.thread_load, args.axial_load, args.method, arrangement)
+    result = stiffness_summary(design, args.thread_load, args.axial_load, args.method, arrangement, geometry=geometry)
     _emit(args, result)
+
+
+#: The three-body geometry options of ``prsa stiffness`` (option, field).
+_GEOMETRY_OPTIONS = (("--nut-held-at", "nut_held_at"), ("--nut-contacts", "nut_contacts"),
+                     ("--roller-rocking", "roller_rocking"))
+
+
+def _three_body_geometry(design: Any, args: argparse.Namespace, arrangement: str) -> dict[str, str] | None:
+    """The three-body geometry options given (None: none), checked before any work: they need
+    ``--load-share three-body``; ``line-of-action`` needs ``face`` and single flanks, and the
+    shifted contacts must lie on the nut (:func:`mbs_models.load_share.nut_face_distance_m`)."""
+    from mbs_models.load_share import nut_face_distance_m
+
+    given = {field: getattr(args, field) for _, field in _GEOMETRY_OPTIONS if getattr(args, field, None) is not None}
+    if not given:
+        return None
+    options = ", ".join(f"{option} {getattr(args, field)}" for option, field in _GEOMETRY_OPTIONS if field in given)
+    if design.load_share != "three-body":
+        raise UsageError(f"{options}: the three-body model's geometry; allowed only with --load-share three-body "
+                         f"(the load share is {design.load_share!r})")
+    try:
+        nut_face_distance_m(design, nut_held_at=given.get("nut_held_at", "end-thread"),
+                            nut_contacts=given.get("nut_contacts", "at-threads"), arrangement=arrangement)
+    except ValueError as exc:
+        raise UsageError(f"{options}: {exc}") from None
+    return given
 
 
 def _register_stiffness(sub: Any) -> None:
@@ -67,5 +94,16 @@ def _register_stiffness(sub: Any) -> None:
                       help=f"total axial load [N], at least {MIN_AXIAL_LOAD_N:g} (default: the design preload)")
     p.add_argument("--method", choices=("exact", "hamrock-brewe"), default="exact", help="Hertz solution (default exact)")
     _add_load_share(p)
+    geometry = p.add_argument_group("three-body geometry (--load-share three-body; docs/stiffness_chain.md)")
+    geometry.add_argument("--nut-held-at", choices=("end-thread", "face"), default=None,
+                          help="where the nut is held: at its end thread's node (default, the zone model) or at the "
+                               "design's nut face, the nut body between them then part of the solved model (the "
+                               "linear FE model's)")
+    geometry.add_argument("--nut-contacts", choices=("at-threads", "line-of-action"), default=None,
+                          help="each nut-side contact at its thread (default) or on the screw-side contact's line of "
+                               "action, 2 r_r tan(b) further along +z (the FE's; needs --nut-held-at face)")
+    geometry.add_argument("--roller-rocking", choices=("held", "free"), default=None,
+                          help="each roller's rigid rotation in its axial plane: held (default) or free, held only by "
+                               "its threads (the FE's)")
     _add_common(p)
     p.set_defaults(handler=_cmd_stiffness)

@@ -41,6 +41,8 @@ class StiffnessSummary:
     arrangement: str = "single-flank"
     share: ThreadShare | None = None
     chain: StiffnessChain | None = None
+    #: the three-body geometry options given (``nut_held_at``, ``nut_contacts``, ``roller_rocking``)
+    geometry: dict[str, str] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON object of ``prsa stiffness --json`` (public keys)."""
@@ -99,6 +101,9 @@ class StiffnessSummary:
             "screw_side_load_ratio_max_to_mean": self.share.screw_side_load_ratio_max_to_mean,
             "nut_side_load_ratio_max_to_mean": self.share.nut_side_load_ratio_max_to_mean,
             "end_to_end_axial_stiffness_n_per_um": solved.axial_stiffness_n_per_m * 1e-6,
+            # the geometry the share was solved with (docs/stiffness_chain.md; the defaults: the zone model)
+            "three_body_geometry": {"nut_held_at": "end-thread", "nut_contacts": "at-threads", "roller_rocking": "held",
+                                    **(self.geometry or {})},
         }
         if not solved.lumped:
             out["per_roller"] = {
@@ -176,6 +181,7 @@ def stiffness_summary(
     method: HertzMethod = "exact",
     arrangement: str = "single-flank",
     with_chain: bool = True,
+    geometry: dict[str, str] | None = None,
 ) -> StiffnessSummary:
     """Stiffness of ``design`` at a thread normal load or a total axial load.
 
@@ -198,6 +204,11 @@ def stiffness_summary(
     with_chain : bool
         Solve the stiffness chain too (a three-body share, 10-25 ms); the sweep jobs,
         which report none of its links, leave it out.
+    geometry : dict, optional
+        The three-body model's geometry options (``nut_held_at``, ``nut_contacts``,
+        ``roller_rocking``; :func:`mbs_models.load_share.three_body_from_design`), for the
+        share and the chain alike; ``FE_GEOMETRY`` of :mod:`mbs_models.stiffness_chain`
+        (with rigid rollers) is the linear FE model's.  None: the zone model.
     """
     if thread_load_n is not None and axial_load_n is not None:
         raise ValueError("give thread_load_n or axial_load_n, not both")
@@ -214,7 +225,7 @@ def stiffness_summary(
     sides: dict[str, dict[str, Any]] = {}
     for name, contact in (("screw", meshing.screw_side), ("nut", meshing.nut_side)):
         sides[name] = _side(contact, q)
-    share = thread_load_share(design, axial, arrangement=arrangement)
+    share = thread_load_share(design, axial, arrangement=arrangement, geometry=geometry)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ContactValidityWarning)
         # at the most loaded thread (the mean load for a uniform share)
@@ -242,7 +253,8 @@ def stiffness_summary(
         load_ratio_max_to_mean=share.screw_side_load_ratio_max_to_mean,
         arrangement=arrangement,
         share=share,
-        chain=stiffness_chain(design, axial, arrangement) if with_chain else None,
+        chain=stiffness_chain(design, axial, arrangement, **(geometry or {})) if with_chain else None,  # type: ignore[arg-type]
+        geometry=dict(geometry) if geometry else None,
     )
 
 

@@ -25,7 +25,8 @@ def test_body_and_support_links_by_hand(design):
     assert chain.link("screw_body").stiffness_n_per_m == pytest.approx(e * math.pi * 10.5e-3**2 / length, rel=1e-12)
     assert chain.link("nut_body").stiffness_n_per_m == pytest.approx(e * math.pi * (27e-3**2 - 17.5e-3**2) / length, rel=1e-12)
     assert chain.link("roller_bodies").stiffness_n_per_m == pytest.approx(11 * e * math.pi * 3.4e-3**2 / length, rel=1e-12)
-    assert chain.link("screw_shaft").stiffness_n_per_m == pytest.approx(e * math.pi * 10.5e-3**2 / (0.128 - 0.015), rel=1e-12)
+    # from z = 0 to the first engaged thread, (m - 1) P / 2 = 14.8 mm before the nut centre
+    assert chain.link("screw_shaft").stiffness_n_per_m == pytest.approx(e * math.pi * 10.5e-3**2 / (0.128 - 0.0148), rel=1e-12)
     assert chain.link("screw_support").stiffness_n_per_m == design.screw_bearing_axial_stiffness_n_per_m
     assert chain.link("nut_support").stiffness_n_per_m == design.nut_housing_axial_stiffness_n_per_m
     assert chain.link("teeth").stiffness_n_per_m == math.inf  # tooth_compliance = "off"
@@ -36,7 +37,8 @@ def test_zone_and_total(design):
     chain = stiffness_chain(design, 5000.0)
     solved = three_body_from_design(design, 5000.0)
     assert chain.zone_n_per_m == solved.axial_stiffness_n_per_m
-    nut_to_face = 210e9 * math.pi * (27e-3**2 - 17.5e-3**2) / (0.5 * (65e-3 - 30e-3))
+    # from the end thread (the solved zone's held node) to the face: (65 - 74 x 0.4) / 2 = 17.7 mm
+    nut_to_face = 210e9 * math.pi * (27e-3**2 - 17.5e-3**2) / (0.5 * (65e-3 - 29.6e-3))
     assert chain.link("nut_to_face").stiffness_n_per_m == pytest.approx(nut_to_face, rel=1e-12)
     series = series_stiffness_n_per_m(chain.link("screw_shaft").stiffness_n_per_m, nut_to_face,
                                       design.screw_bearing_axial_stiffness_n_per_m,

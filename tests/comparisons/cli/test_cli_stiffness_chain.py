@@ -57,3 +57,43 @@ def test_nonlinear_commands_refuse_the_three_body_share_at_once(capsys, command)
     err = capsys.readouterr().err
     assert "three-body" in err and "allowed there: load_share = uniform or elastic" in err
     assert len(err.strip().splitlines()) == 1
+
+
+# -- the three-body geometry options (--nut-held-at, --nut-contacts, --roller-rocking) ----------
+@pytest.mark.parametrize("loading", ["same-side", "opposite-side"])
+def test_fe_geometry_options_solve_the_share_and_chain_with_them(capsys, loading):
+    """The three options reach the share and the chain: the JSON equals the three-body model
+    solved with them (and differs from the zone model's), and says which geometry it used."""
+    from mbs_models.stiffness_chain import stiffness_chain
+
+    geometry = {"nut_held_at": "face", "nut_contacts": "line-of-action", "roller_rocking": "free"}
+    d = _run(capsys, "--load-share", "three-body", "--loading", loading, "--axial-load", "5000",
+             "--nut-held-at", "face", "--nut-contacts", "line-of-action", "--roller-rocking", "free")
+    design = PRSADesign(loading=loading, load_share="three-body")
+    solved = three_body_from_design(design, 5000.0, **geometry)
+    assert d["three_body_geometry"] == geometry
+    assert d["screw_side_thread_loads_n"] == pytest.approx(list(solved.screw_side_thread_loads_n), rel=1e-12)
+    assert d["end_to_end_axial_stiffness_n_per_um"] == pytest.approx(solved.axial_stiffness_n_per_m * 1e-6, rel=1e-12)
+    chain = stiffness_chain(design, 5000.0, **geometry)
+    assert d["stiffness_chain"]["total"] == pytest.approx(chain.total_n_per_m * 1e-6, rel=1e-12)
+    zone = three_body_from_design(design, 5000.0)
+    assert abs(solved.axial_stiffness_n_per_m / zone.axial_stiffness_n_per_m - 1.0) > 0.05  # 16 % / 10 % softer
+    default = _run(capsys, "--load-share", "three-body", "--loading", loading, "--axial-load", "5000")
+    assert default["three_body_geometry"] == {"nut_held_at": "end-thread", "nut_contacts": "at-threads",
+                                              "roller_rocking": "held"}
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["--nut-held-at", "face"], "allowed only with --load-share three-body"),
+        (["--load-share", "three-body", "--nut-contacts", "line-of-action"], "needs nut_held_at = 'face'"),
+        (["--load-share", "three-body", "--arrangement", "opposed-flanks", "--nut-held-at", "face",
+          "--nut-contacts", "line-of-action"], "allowed nut_contacts = 'at-threads'"),
+        (["--load-share", "three-body", "--roller-rocking", "loose"], "--roller-rocking"),
+    ],
+)
+def test_geometry_options_refused_with_one_line(capsys, argv, fragment):
+    code = main(["stiffness", *argv])
+    _, err = capsys.readouterr()
+    assert code == 2 and fragment in err and len(err.strip().splitlines()) == 1, err
