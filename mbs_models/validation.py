@@ -31,9 +31,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from .contacts import build_contacts
+from .mesh import ScrewMesh, screw_mesh, thread_groups
 from .options import ModelOptions
 from .parameter_ranges import ParameterError
 from .parameters import PRSADesign
+from .supports import resolve_supports
 
 #: Largest number of free DOF of the dense linear FE model (``mbs_models.linear``):
 #: its ~9 dense n x n float64 matrices (M, K, C, the beam parts, the reduced copies
@@ -101,12 +106,97 @@ def screw_node_count(design: "PRSADesign", options: "ModelOptions") -> int:
     return coarse + zone
 
 
-def exudyn_coordinates(design: "PRSADesign", options: "ModelOptions") -> int:
-    """ODE2 coordinates of the Exudyn model (roller form): 6 per screw node
-    (geometrically exact beam), 6 per roller, 6 for a rigid nut (306 at the
-    default fidelity, 654 per-thread)."""
+#: The reduced screw's highest Legendre degree of the contact-zone loads and its normal
+#: torsion modes: :data:`mbs_models.screw_reduction.ZONE_LOAD_DEGREE` and
+#: :data:`~mbs_models.screw_reduction.TORSION_MODES`, restated here because that module
+#: builds the linear model, which imports this one (a test holds them equal).
+_ZONE_LOAD_DEGREE = 2
+_TORSION_MODES = 3
+
+
+def exudyn_coordinates(design: "PRSADesign", options: "ModelOptions", force_z_m: float | None = None) -> int:
+    """ODE2 coordinates of the Exudyn model of ``design`` with ``options``, as
+    :func:`mbs_models.exudyn.build_exudyn_model` builds it (its ``ode2_size``), counted
+    without building it; ``force_z_m``: the axial position of the model's
+    :class:`~mbs_models.exudyn.Actuation` (None: no actuation, or one at the response
+    point).  The options are taken as the builder takes them (a bare screw is
+    ``options.as_bare()``; ``supports = "design"`` makes the nut a rigid body):
+
+    * the screw: 6 per node of its mesh (:func:`mbs_models.mesh.screw_mesh`; the torsion and
+      the supported coordinates are locked by constraints, not removed), or the reduced
+      screw's R modal coordinates (:func:`_reduced_screw_size`);
+    * 6 per roller (roller form), 6 for a rigid nut;
+    * 1 for the motor's rotor (a ``drive``).
+
+    The default fidelity's beam model has 306, the per-thread one 654; its reduced screw
+    96 with the force of ``prsa frf`` at the screw end (30 + 66)."""
+    if options.bare:
+        options = options.as_bare()
+    options = resolve_supports(design, options)
+    mesh = screw_mesh(design, options.mesh)
+    if options.screw == "reduced":
+        screw = _reduced_screw_size(design, options, mesh, force_z_m)
+    else:
+        screw = 6 * mesh.node_count
+    if options.bare:
+        return screw
+    rollers = design.roller_count if options.form == "roller" else 0
     nut = 6 if options.nut == "rigid" else 0
-    return 6 * screw_node_count(design, options) + 6 * design.roller_count + nut
+    motor = 1 if options.drive is not None else 0
+    return screw + 6 * rollers + nut + motor
+
+
+def _reduced_screw_size(design: "PRSADesign", options: "ModelOptions", mesh: "ScrewMesh", force_z_m: float | None) -> int:
+    """R of :func:`mbs_models.screw_reduction.reduce_screw` for the builder's load points
+    (the force point and the response point, the last engaged thread), counted: the
+    ``screw_modes`` normal modes, the independent static correction modes and, with
+    torsion, the torsion block.
+
+    * Contact-zone loads: 5 section loads x ``(d + 1)`` Legendre weights over the ``Z``
+      distinct contact sections, ``d = min(ZONE_LOAD_DEGREE, Z - 1)`` (none for a bare
+      screw).  ``Z`` is at least the contact groups per roller, so only for 3 groups or
+      fewer are the contacts built to count their sections.
+    * Unit forces x, y, z per distinct load point, less those the basis already holds:
+      none at a contact section when ``Z <= d + 1`` (the zone loads then span every
+      section load there), and only the free translations at a pinned or clamped end.
+    * Torsion (``has_torsion``): ``min(TORSION_MODES, nodes - 1)`` modes, the unit torques
+      at both end nodes and ``d + 1`` zone torques.
+
+    Points and sections elsewhere are taken as independent: the reduction drops only
+    exactly (to round-off) dependent shapes, and the contacts of every fidelity the
+    commands build sit on mesh nodes (tests/mbs_models/test_exudyn_coordinates.py
+    compares the count with built models)."""
+    nodes = mesh.node_count
+    length = float(mesh.node_z_m[-1])
+    sections = 0
+    contact_z = np.zeros(0)
+    if not options.bare:
+        groups = len(thread_groups(design.threads_per_roller, options.lumped_contacts))
+        if groups <= _ZONE_LOAD_DEGREE + 1:
+            contact_z = np.unique(build_contacts(design, options).z_m)
+        sections = contact_z.size if contact_z.size else groups
+    degree = min(_ZONE_LOAD_DEGREE, sections - 1) if sections else -1
+    static = 5 * (degree + 1)
+    points = [float(mesh.thread_z_m[-1])] + ([] if force_z_m is None else [float(force_z_m)])
+    tolerance = 1e-9 * length
+    distinct: list[float] = []
+    for z in points:
+        if all(abs(z - other) > tolerance for other in distinct):
+            distinct.append(z)
+    for z in distinct:
+        if sections and sections <= degree + 1 and np.any(np.abs(contact_z - z) <= tolerance):
+            continue
+        fixed = 0
+        for end_z, support in ((0.0, options.left_end), (length, options.right_end)):
+            if abs(z - end_z) <= tolerance:
+                fixed = sum(1 for dof in support.fixed_dofs if dof < 3)
+        static += 3 - fixed
+    free = 5 * nodes - len(options.left_end.fixed_dofs) - len(options.right_end.fixed_dofs)
+    bending = min(options.screw_modes + static, free)
+    torsion = 0
+    if options.has_torsion:  # a bare screw's reduction keeps its torsion block (without zone torques)
+        torsion = min(min(_TORSION_MODES, nodes - 1) + 2 + (degree + 1), nodes)
+    return bending + torsion
 
 
 def contact_count(design: "PRSADesign", options: "ModelOptions") -> int:

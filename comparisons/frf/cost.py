@@ -19,10 +19,21 @@ channels, the FFT and the envelope).
 
 Calibration (2-core machine of the project, shared with other jobs while
 measured; docs/performance.md has the quiet-machine figures, up to 3 x faster):
-reduced model (234 coordinates, 110 contacts) 1.4-1.6 ms/step, default fidelity
+the reduced design of tests/reduced.py (234 coordinates, 110 contacts) 1.4-1.6 ms/step, default fidelity
 (306, 330) 1.9-2.5 ms/step, 30 rollers (420, 900) 3.4 ms/step, per-thread
 (654, 1650) 6.1 ms/step; set-up 0.6 s, 0.7 s, 2.4 s, 10.6 s.  The model gives
-these within 20 %; whole runs are estimated to within a factor 2 (README).
+these within 20 %; whole runs are estimated to within a factor 2 (README).  All four
+are beam-screw models, whose coordinates
+:func:`mbs_models.validation.exudyn_coordinates` has always counted as built.  The
+reduced screw (the ``prsa frf`` default) has far fewer (96 at the default fidelity
+against 306: 30 modal coordinates and the rollers; the earlier count gave it the
+beam's), and the same coefficients fit it, checked on the shared machine at a
+load of 4: 0.66-0.96 ms/step measured against 1.04 estimated (default fidelity, its
+Newton tolerance), 1.4-2.3 against 1.7 (per-thread, 96 coordinates, 1650 contacts),
+0.54-0.74 against 0.93 (tests/reduced.py, 110 contacts), set-up 0.76, 2.45 and 0.47 s
+against 0.82, 2.08 and 0.61 s; ``prsa frf --direction up --amplitudes 1`` took 30.8 s
+(1.35 ms/step in both jobs) against 20 s estimated (45 s with the old count), while the
+beam's default model ran at 4.7 ms/step against 2.3 at the same time.
 
 ``RUN_TIME_LIMIT_S`` is the documented limit: a run estimated beyond it is refused
 unless ``--allow-long``; a run that needs more memory than the machine has is
@@ -120,7 +131,8 @@ def _model_size(design: "PRSADesign", spec: "FRFRunSpec") -> tuple[int, int]:
     from mbs_models.validation import contact_count, exudyn_coordinates
 
     options = model_options(spec)
-    return exudyn_coordinates(design, options), contact_count(design, options)
+    # the jobs' model: its actuation at the force point (the reduced screw's static modes)
+    return exudyn_coordinates(design, options, spec.force_z_m), contact_count(design, options)
 
 
 def frf_run_cost(
