@@ -26,6 +26,7 @@ from mbs_models.contacts import build_contacts
 from mbs_models.load_share import three_body_from_design
 from mbs_models.options import ModelOptions
 from mbs_models.parameters import PRSADesign
+from tests.mbs_models.test_chain_against_fe import _hertz_tangents  # the three-body tangents per contact
 
 LOAD_N = 5000.0
 
@@ -55,15 +56,6 @@ def _model(design: PRSADesign, roller_axial: str, tangents=None) -> linear.Linea
         patch.setattr(linear, "build_contacts", contacts)
         patch.setattr(linear, "NUT_BAR_ELEMENTS", design.threads_per_roller - 1)
         return linear.build_linear_model(design, options)
-
-
-def _tangents(design: PRSADesign, solved) -> tuple[np.ndarray, np.ndarray]:
-    meshing = design.thread_meshing()
-    k_s = meshing.screw_side.stiffness_coefficient_n_per_m1p5
-    k_n = meshing.nut_side.stiffness_coefficient_n_per_m1p5
-    d_s = np.maximum(solved.screw_side_approach_m[0], 0.0).ravel()
-    d_n = np.maximum(solved.nut_side_approach_m[0], 0.0).ravel()
-    return 1.5 * k_s * np.sqrt(d_s), 1.5 * k_n * np.sqrt(d_n)
 
 
 def _held_free(model: linear.LinearModel) -> np.ndarray:
@@ -102,7 +94,7 @@ def test_fe_with_elastic_rollers_is_the_three_body_model(loading):
     tangents are stiffer."""
     design = _aligned_design(loading)
     chain = three_body_from_design(design, LOAD_N)
-    tangents = _tangents(design, chain)
+    tangents = _hertz_tangents(design, chain)
     elastic = _model(design, "elastic", tangents)
     assert elastic.layout.roller_bar_dofs == design.threads_per_roller - 1
     assert _fe_stiffness(elastic, lock_rocking=True) == pytest.approx(chain.axial_stiffness_n_per_m, rel=1e-9)
@@ -122,7 +114,7 @@ def test_fe_with_elastic_rollers_is_the_three_body_model_in_the_fe_geometry(load
     design = replace(PRSADesign(), load_share="three-body", loading=loading, axial_preload_n=LOAD_N)
     design = replace(design, nut_length_m=(design.threads_per_roller - 1 + 88) * design.thread_pitch_m)
     chain = three_body_from_design(design, LOAD_N, **{**FE_GEOMETRY, "roller_axial_stiffness_n": None})
-    tangents = _tangents(design, chain)
+    tangents = _hertz_tangents(design, chain)
 
     def contacts(des, opts):
         return replace(build_contacts(des, opts), screw_tangent_n_per_m=tangents[0], nut_tangent_n_per_m=tangents[1])
