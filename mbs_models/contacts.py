@@ -346,14 +346,14 @@ def build_contacts(design: PRSADesign, options: ModelOptions) -> ContactSet:
 #: Why the nonlinear models (Exudyn, harmonic balance) cannot take a three-body share.
 THREE_BODY_NONLINEAR_REFUSAL = (
     "load_share = 'three-body' (or manufacturing errors) gives the contacts of a thread different preloads on "
-    "the screw and the nut side, which the nonlinear models (Exudyn, harmonic balance) cannot hold: their rollers "
-    "are rigid bodies, in equilibrium at the preload only with equal loads on both sides of every roller thread; "
-    "allowed there: load_share = uniform or elastic (the linear model and prsa stiffness take three-body)"
+    "the screw and the nut side, which the nonlinear models (Exudyn, harmonic balance) cannot hold on rigid "
+    "rollers (roller_axial = 'rigid'): those are in equilibrium at the preload only with equal loads on both sides "
+    "of every roller thread; allowed there: load_share = uniform or elastic, or axially elastic rollers "
+    "(--roller-axial elastic, docs/model.md; the linear model and prsa stiffness take three-body either way)"
 )
 
 
-def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False, roller_axial: str = "rigid",
-                            exudyn: bool = True) -> str | None:
+def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False, roller_axial: str = "rigid") -> str | None:
     """Why the nonlinear models cannot be built for ``design`` (None: they can); the check a
     command makes before any work, the same rule as :func:`contact_law_set`.
 
@@ -366,25 +366,21 @@ def nonlinear_model_refusal(design: PRSADesign, error_gaps: bool = False, roller
 
     ``roller_axial`` (``ModelOptions.roller_axial``): with ``"elastic"`` rollers the three-body
     share is the model's own equilibrium (:mod:`mbs_models.roller_bars`), so the harmonic
-    balance (``exudyn = False``) takes it as it is; with manufacturing errors it goes through
-    the errors' equilibrium as on rigid rollers (``error_gaps``; the track, without it, refuses
-    errors).  The Exudyn model (``exudyn = True``) has rigid rollers and refuses elastic ones."""
-    if roller_axial == "elastic" and exudyn:
-        return ("roller_axial = 'elastic' (--roller-axial elastic): the Exudyn model's rollers are rigid bodies; "
-                "allowed there: rigid (prsa hbm, prsa modes and prsa statespace take elastic rollers)")
+    balance and the Exudyn model (:mod:`mbs_models.exudyn.roller_bars`) take it as it is; with manufacturing errors both go
+    through the errors' equilibrium (``error_gaps``) from the three-body share without errors
+    (:func:`mbs_models.error_equilibrium.nonlinear_nominal_design`); the track, without
+    ``error_gaps``, refuses errors."""
     if design.load_share != "three-body":
         return None
     if roller_axial == "elastic" and design.errors.is_zero:
         return None
     if not error_gaps:
-        hint = "; prsa hbm takes it without errors with --roller-axial elastic" if not exudyn else ""
-        return THREE_BODY_NONLINEAR_REFUSAL + hint
+        return THREE_BODY_NONLINEAR_REFUSAL
     if not design.errors.is_zero:
         return None
     return (THREE_BODY_NONLINEAR_REFUSAL + "; prsa hbm and prsa frf take a three-body design with manufacturing errors "
             "([errors]) through the static equilibrium of their rigid-roller model on the two-bar share "
-            "(docs/harmonic_balance.md)" + ("; prsa hbm takes it as it is with --roller-axial elastic (axially "
-                                           "elastic rollers, docs/stiffness_chain.md)" if not exudyn else ""))
+            "(docs/harmonic_balance.md)")
 
 
 def contact_law_set(contacts: ContactSet, options: ModelOptions) -> ContactLawSet:

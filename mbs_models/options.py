@@ -314,9 +314,10 @@ class ModelOptions:
         also an axial bar of its root section with a node per thread group, so the screw side
         and the nut side of a thread can carry different loads, the roller stretching between
         them: the three-body share's rollers, and the only rollers on which the harmonic
-        balance takes ``load_share = "three-body"`` without errors (its preloaded state is then
-        an equilibrium of the model's own bodies).  Linear model and harmonic balance only: the
-        Exudyn model refuses it.
+        balance and the Exudyn model take ``load_share = "three-body"`` without errors (its
+        preloaded state is then an equilibrium of the model's own bodies).  Linear model,
+        harmonic balance and the Exudyn model with the vectorized Hertz contacts
+        (:mod:`mbs_models.exudyn.roller_bars`).
     """
 
     form: Form = "study"

@@ -26,7 +26,8 @@ carried by the roller's stretching.  This module gives the linear model the same
   roller (:attr:`mbs_models.linear.DofLayout.roller_bar_slice`).
 
 With ``roller_axial = "rigid"`` (the default) nothing of this is built and the model is the one
-it was.  The Exudyn model has rigid rollers and refuses ``"elastic"``.
+it was.  The Exudyn model carries the same bars (:mod:`mbs_models.exudyn.roller_bars`, the
+vectorized Hertz contacts only).
 """
 
 from __future__ import annotations

@@ -125,7 +125,9 @@ def exudyn_coordinates(design: "PRSADesign", options: "ModelOptions", force_z_m:
     * the screw: 6 per node of its mesh (:func:`mbs_models.mesh.screw_mesh`; the torsion and
       the supported coordinates are locked by constraints, not removed), or the reduced
       screw's R modal coordinates (:func:`_reduced_screw_size`);
-    * 6 per roller (roller form), 6 for a rigid nut;
+    * 6 per roller (roller form), and with axially elastic rollers (``roller_axial =
+      "elastic"``) one relative axial coordinate per thread group but one on each; 6 for a
+      rigid nut;
     * 1 for the motor's rotor (a ``drive``).
 
     The default fidelity's beam model has 306, the per-thread one 654; its reduced screw
@@ -143,7 +145,10 @@ def exudyn_coordinates(design: "PRSADesign", options: "ModelOptions", force_z_m:
     rollers = design.roller_count if options.form == "roller" else 0
     nut = 6 if options.nut == "rigid" else 0
     motor = 1 if options.drive is not None else 0
-    return screw + 6 * rollers + nut + motor
+    bars = 0
+    if rollers and options.roller_axial == "elastic":  # a relative axial coordinate per thread group but one
+        bars = rollers * max(len(thread_groups(design.threads_per_roller, options.lumped_contacts)) - 1, 0)
+    return screw + 6 * rollers + nut + motor + bars
 
 
 def _reduced_screw_size(design: "PRSADesign", options: "ModelOptions", mesh: "ScrewMesh", force_z_m: float | None) -> int:

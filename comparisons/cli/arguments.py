@@ -203,7 +203,7 @@ def _add_physics(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--roller-axial", choices=("rigid", "elastic"), default=None,
                         help="the rollers axially rigid bodies (default) or also axial bars of their root section with a "
                              "node per thread, which the three-body share needs to be the model's own equilibrium "
-                             "(roller form; linear model and harmonic balance only; docs/stiffness_chain.md)")
+                             "(roller form; the linear model, the harmonic balance and the Exudyn model; docs/model.md)")
 
 
 def _add_preload_state(parser: argparse.ArgumentParser) -> None:
@@ -331,7 +331,7 @@ def _design(args: argparse.Namespace, **overrides: float | None) -> PRSADesign:
 
 
 def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | None = None,
-                 nonlinear: bool | str = False, exudyn: bool = True) -> None:
+                 nonlinear: bool | str = False) -> None:
     """Model sizes (:func:`mbs_models.validation.check_design_size`: the same limit in
     every command) before building; a lumped contact set that cannot hold the assembly
     (:func:`mbs_models.contact_set_check.contact_set_refusal`, with the smallest count
@@ -353,9 +353,8 @@ def _check_model(design: PRSADesign, options: Any, args: argparse.Namespace | No
         raise UsageError(held)
     # nonlinear = "error-gaps": the HB and the Exudyn time domain take three-body designs with errors
     # through the static equilibrium with the errors as gaps (mbs_models.error_equilibrium, exudyn.error_gaps)
-    # exudyn = False: the harmonic balance alone (prsa hbm), which takes axially elastic rollers
-    refusal = (nonlinear_model_refusal(design, error_gaps=nonlinear == "error-gaps", roller_axial=options.roller_axial,
-                                       exudyn=exudyn) if nonlinear else None)
+    refusal = (nonlinear_model_refusal(design, error_gaps=nonlinear == "error-gaps", roller_axial=options.roller_axial)
+               if nonlinear else None)
     if refusal is not None:
         raise UsageError(f"{_design_source(args)}{refusal}")
 

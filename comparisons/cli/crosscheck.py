@@ -61,7 +61,8 @@ def _cmd_crosscheck(args: argparse.Namespace) -> None:
     _geometry_notes(design, args)
     _quiet_exudyn()
     vectorized = (changes.get("compliance") == "series" or changes.get("phasing") == "helical"
-                  or changes.get("drive") is not None)  # the connectors implement neither
+                  or changes.get("drive") is not None
+                  or changes.get("roller_axial") == "elastic")  # the connectors implement none of these
     user_function = "vectorized" if vectorized else "symbolic"
     try:
         result = _solver_step("the Exudyn cross-check", lambda: cross_check(

@@ -87,7 +87,7 @@ def _cmd_hbm(args: argparse.Namespace) -> None:
         options = replace(model_options(spec.frf_spec()), **changes)
     except ValueError as exc:
         raise UsageError(f"{_physics_options_text(args)}: {exc}") from None
-    _check_model(design, options, args, nonlinear="error-gaps" if args.track is None else True, exudyn=False)
+    _check_model(design, options, args, nonlinear="error-gaps" if args.track is None else True)
     out = Path(args.out) if args.out else None
     if out is not None:
         from comparisons.runtime.checkpoints import lock_owner

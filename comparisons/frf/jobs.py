@@ -290,11 +290,12 @@ def run_job(
 
 
 def _nominal(design: PRSADesign, options: Any) -> PRSADesign:
-    """The nominal nonlinear design of a design with errors (its two-bar share, no errors),
-    the one the harmonic balance builds on (:func:`mbs_models.error_equilibrium.nonlinear_nominal_design`)."""
+    """The nominal nonlinear design of a design with errors (no errors; on rigid rollers the
+    two-bar share, on elastic rollers the three-body share), the one the harmonic balance builds
+    on (:func:`mbs_models.error_equilibrium.nonlinear_nominal_design`)."""
     from mbs_models.error_equilibrium import nonlinear_nominal_design
 
-    return nonlinear_nominal_design(design, options.preload_arrangement)
+    return nonlinear_nominal_design(design, options.preload_arrangement, options.roller_axial)
 
 
 def error_static_state(design: PRSADesign, options: Any, model: Any) -> dict[str, Any]:

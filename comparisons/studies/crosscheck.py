@@ -189,7 +189,8 @@ def cross_check(
     linear_hz, labels = _elastic(linear, count)
     same = solve_modes(build_linear_model(design, replace(options, beam_theory="exudyn-linear")), count + 12)
     same_hz, _ = _elastic(same, count)
-    study = solve_modes(build_linear_model(design, replace(options, form="study")), count + 12)
+    # the study form has no roller bodies (nor their axial bars)
+    study = solve_modes(build_linear_model(design, replace(options, form="study", roller_axial="rigid")), count + 12)
     study_hz, _ = _elastic(study, count)
     per_thread = None
     if lumped_contacts is not None:

@@ -4,8 +4,9 @@ Modules: ``system`` (imports, settings, rotations, checks), ``context`` (builder
 ``kinematics`` (contact-point kinematics), ``contacts`` (contact laws, connectors, the
 vectorized contacts), ``screw`` (beam elements, supports, damping, added masses),
 ``reduced_screw`` (the reduced screw: one ``ObjectGenericODE2`` on modal coordinates),
-``bodies`` (rollers, nut), ``drive_train`` (motor, coupling, screw lock), ``driven``
-(:func:`driven_rotation`), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
+``bodies`` (rollers, nut), ``roller_bars`` (axially elastic rollers, ``roller_axial =
+"elastic"``: a bar of relative axial coordinates per roller), ``drive_train`` (motor,
+coupling, screw lock), ``driven`` (:func:`driven_rotation`), ``builder`` (:func:`build_exudyn_model`), ``oscillator``
 (:func:`build_hertz_oscillator`), ``preload`` (:func:`solve_preload`), ``error_gaps``
 (:func:`solve_error_gaps`: manufacturing errors as static gaps), ``linearize``
 (:func:`linearized_modes`), ``energy`` (:func:`mechanical_energy_j`), ``simulate``
@@ -63,7 +64,10 @@ preloaded state reproduces the linear model's frequencies (to ~1e-8 with
   ring gear are the four springs of :func:`mbs_models.linear._carrier_springs`
   (orbit, flank direction, rotation about e_r and spin), as one
   ``ObjectConnectorRigidBodySpringDamper`` to ground with the full 6 x 6 matrix
-  ``sum k g g^T`` (its linearisation is exact).
+  ``sum k g g^T`` (its linearisation is exact).  Axially elastic rollers
+  (``roller_axial = "elastic"``, vectorized Hertz contacts): each roller also a bar of
+  its root section with a node per thread group, the linear model's
+  (:mod:`.roller_bars`).
 * **Nut:** ground, or a rigid body on mounting springs (``RigidBodySpringDamper``,
   ``diag(k_t, k_t, k_t, k_r, k_r, k_r)``), as in the linear model.
 * **Added masses:** ``default_added_mass_kg`` split uniformly on the engaged

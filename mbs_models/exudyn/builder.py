@@ -26,6 +26,7 @@ from .context import _Context, _new_system
 from .drive_train import _add_drive
 from .kinematics import _body_end, _End, _ground_end, _screw_end
 from .reduced_screw import _add_modal_actuation, _add_reduced_screw, _ModalActuation
+from .roller_bars import RollerBarParts, add_roller_bars
 from .screw import _add_screw
 from .system import (
     CONTACT_LAWS,
@@ -46,9 +47,13 @@ def _validate_build(design: PRSADesign, options: ModelOptions, contact_law: str,
     _check_law_implementation(options.damping.contact_damping_model, contact_law, user_function, options.compliance)
     if options.nut == "elastic" and not options.bare:
         raise ValueError("nut = 'elastic' is implemented in the linear model only; allowed here: ground, rigid")
-    if options.roller_axial != "rigid" and not options.bare:
-        raise ValueError("roller_axial = 'elastic' is implemented in the linear model and the harmonic balance only "
-                         "(mbs_models.roller_bars); allowed here: rigid")
+    if options.roller_axial != "rigid" and not options.bare and (contact_law != "hertz" or user_function != "vectorized"):
+        raise ValueError(
+            f"roller_axial = 'elastic' needs contact_law = 'hertz' with user_function = 'vectorized', got "
+            f"contact_law = {contact_law!r}, user_function = {user_function!r} (the bars' coordinates enter the "
+            "vectorized contacts' gap map; the connectors' markers are points of the rigid bodies; "
+            "mbs_models.exudyn.roller_bars); with these, allowed roller_axial: rigid"
+        )
     if options.has_torsion and not options.bare and contact_law == "hertz" and user_function != "vectorized":
         raise ValueError(
             f"torsion and drive need user_function = 'vectorized' with the Hertz law, got {user_function!r} "
@@ -96,8 +101,12 @@ def _add_thread_contacts(
     contacts: ContactSet,
     rollers: list[tuple[int, int]],
     nut: tuple[int, int] | None,
+    bars: RollerBarParts | None = None,
 ) -> _ContactParts:
-    """Screw-side and nut-side springs of every contact and the preload loads."""
+    """Screw-side and nut-side springs of every contact and the preload loads; with the
+    rollers' bars (``roller_axial = "elastic"``) the roller point of each contact also moves
+    with its thread node, and where the sides' preloads differ each roller point takes the
+    dead load ``(F0_n - F0_s) n`` (:mod:`mbs_models.exudyn.roller_bars`)."""
     out = _ContactParts()
     k_s, c_s, k_n, c_n = _contact_coefficients(contacts, options, springs.law)
     nut_centre = np.array([0.0, 0.0, design.nut_centre_m])
@@ -112,6 +121,8 @@ def _add_thread_contacts(
             r = int(contacts.roller_index[c])
             arc_centre = 0.5 * (p + contacts.nut_points_m[c])  # one roller point for both sides
             roller = _body_end(ctx, rollers[r][0], rollers[r][1], contacts.roller_centres_m[r], arc_centre, h_roller)
+            if bars is not None:
+                roller = bars.contact_end(roller, c, r)
             roller_ends.append(roller)
             out.markers["roller_points"].append(roller.marker)
             out.screw_side.append(out.add(springs, screw, roller, n, k_s[c], c_s[c]))
@@ -123,8 +134,11 @@ def _add_thread_contacts(
         else:
             out.screw_side.append(out.add(springs, screw, _ground_end(ctx, p), n, k_s[c], c_s[c]))
         out.loads.append(out.load(springs, screw, f0 * n))
+    nut_preload = contacts.nut_side_preload_n
     for c, roller in enumerate(roller_ends):
-        q, n, f0 = contacts.nut_points_m[c], contacts.normals[c], float(contacts.preload_n[c])
+        q, n, f0 = contacts.nut_points_m[c], contacts.normals[c], float(nut_preload[c])
+        if bars is not None and f0 != float(contacts.preload_n[c]):  # the share's G^T F0 on the roller
+            out.loads.append(out.load(springs, roller, (f0 - float(contacts.preload_n[c])) * n))
         if nut is None:
             far = _ground_end(ctx, q)
         else:
@@ -206,6 +220,7 @@ def build_exudyn_model(
     contacts = build_contacts(design, options)
     rollers: list[tuple[int, int]] = []
     nut: tuple[int, int] | None = None
+    bars: RollerBarParts | None = None
     hertz_law = None if options.bare else contact_law_set(contacts, options)
     springs = _Springs(mbs, contact_law, user_function, hertz_law)
     if ctx.reduced is not None:
@@ -214,9 +229,13 @@ def build_exudyn_model(
     if not options.bare:
         if options.form == "roller":
             rollers = _add_rollers(ctx, design, options, contacts)
+            if options.roller_axial == "elastic":
+                bars = add_roller_bars(ctx, design, contacts, rollers)
+                for node in () if bars is None else bars.nodes:
+                    springs.generic_sizes[node] = bars.bars.dofs_per_roller
         if options.nut == "rigid":
             nut = _add_nut(ctx, design, options)
-        parts = _add_thread_contacts(ctx, springs, design, options, contacts, rollers, nut)
+        parts = _add_thread_contacts(ctx, springs, design, options, contacts, rollers, nut, bars)
     drive_parts = None
     if torsion and options.drive is not None:
         drive_parts = _add_drive(ctx, options.drive, None if nut is None else nut[0])
@@ -298,6 +317,7 @@ def build_exudyn_model(
         _forces=forces,
         _expected_approach_m=approach,
         _expected_preload_n=np.zeros(0) if options.bare else contacts.preload_n,
+        _expected_nut_preload_n=None if options.bare else contacts.nut_preload_n,
         _load_points=np.array(parts.load_points, dtype=int),
         _load_vectors=np.array(parts.load_vectors, dtype=float).reshape(-1, 3),
         _expected_displacement_m=expected_disp,
@@ -308,6 +328,7 @@ def build_exudyn_model(
         reduced_screw=ctx.reduced,
         motor_node=None if drive_parts is None else drive_parts.motor_node,
         motor_constraint=None if drive_parts is None else drive_parts.motor_constraint,
+        roller_bars=bars,
     )
 
 

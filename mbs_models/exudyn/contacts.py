@@ -404,7 +404,9 @@ def _expected_static(
     rollers), which gives every contact of a side the same approach, the mean
     ``a_mean``; so ``g_c = a_c - a_mean`` (0 for a uniform share).  Opposed flanks
     preload each other without any displacement: ``g_c = a_c`` and the expected
-    displacement is 0; so is ``ModelOptions.preload_state = "assembled"`` (and torsion).
+    displacement is 0; so is ``ModelOptions.preload_state = "assembled"`` (and torsion, and
+    sides with different preloads: the three-body share on axially elastic rollers,
+    :mod:`mbs_models.exudyn.roller_bars`).
     """
     f0 = contacts.preload_n
     if law == "hertz":
@@ -418,13 +420,16 @@ def _expected_static(
         series = f0 / contacts.series_tangent_n_per_m
     sides = [series] if options.form == "study" else [screw, nut]
     approach = np.concatenate(sides)
-    if contacts.opposed_flanks or options.has_torsion or options.preload_state == "assembled":
+    if (contacts.opposed_flanks or options.has_torsion or options.preload_state == "assembled"
+            or contacts.nut_preload_n is not None):
         # with torsion the screw's rigid helical motion (turn and advance through the
         # lead) is free: the rigid-body preload state would be a twist of ~0.05 rad
         # (the approach over h_s), beyond the small rotations of the beam's gap map;
         # the whole approach as interference puts the preloaded state at q = 0 with
         # the same contact forces and tangent stiffness (docs/exudyn.md); preload_state =
-        # "assembled" asks for that state (the supports unloaded, as the linear model's)
+        # "assembled" asks for that state (the supports unloaded, as the linear model's); sides with
+        # different preloads (the three-body share on elastic rollers) hold their share only there
+        # (mbs_models.exudyn.roller_bars)
         return approach, approach.copy(), 0.0
     if law == "hertz":
         # exactly 0 for a uniform share (no round-off interference)

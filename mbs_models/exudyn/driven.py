@@ -111,6 +111,9 @@ def _check_model(model: ExudynModel) -> None:
         )
     if model.nut_node is None:
         raise ValueError("a driven rotation needs the nut as a body (nut = 'rigid' or supports = 'design')")
+    if model.roller_bars is not None:
+        raise ValueError("a driven rotation with roller_axial = 'elastic' is not verified (the travelling contacts on "
+                         "the rollers' bars); allowed roller_axial: rigid")
 
 
 def driven_rotation(

@@ -103,7 +103,7 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray,
             return special
     mbs = model.mbs
     groups = {
-        "roller": float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes)),
+        "roller": _roller_energy(model, energy),
         "nut": 0.0 if model.nut_node is None else float(np.sum(energy[mbs.GetNodeODE2Index(model.nut_node) + np.arange(6)])),
     }
     if model.reduced_screw is not None:  # the screw's DOF are T eta: its energy split on them
@@ -122,6 +122,17 @@ def _label(model: ExudynModel, shape: np.ndarray, freq: float, mass: np.ndarray,
     groups["axial"] = float(np.sum(screw_energy[:, 2]))
     return mode_label(freq, groups, deflection, node_mass, model.mesh.node_z_m, model.design.nut_centre_m, rigid_limit_hz,
                       rigid)
+
+
+def _roller_energy(model: ExudynModel, energy: np.ndarray) -> float:
+    """The rollers' share of ``energy``: their rigid-body coordinates, and their bars' (``roller_axial
+    = "elastic"``; the linear model's ``rollers`` group holds both)."""
+    mbs = model.mbs
+    rigid = float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes))
+    if model.roller_bars is None:
+        return rigid
+    count = model.roller_bars.bars.dofs_per_roller
+    return rigid + float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(count)]) for n in model.roller_bars.nodes))
 
 
 def _torsion_label(model: ExudynModel, shape: np.ndarray, energy: np.ndarray, stiffness: np.ndarray) -> str | None:
@@ -172,6 +183,6 @@ def _torsion_label(model: ExudynModel, shape: np.ndarray, energy: np.ndarray, st
         "nut": nut / total,
         "lateral": lateral / total,
         "rotation": rotation / total,
-        "rollers": float(sum(np.sum(energy[mbs.GetNodeODE2Index(n) + np.arange(6)]) for n in model.roller_nodes)) / total,
+        "rollers": _roller_energy(model, energy) / total,
     }
     return torsion_label(shares, twist_strain / strain if strain > 0.0 else 1.0)

@@ -120,6 +120,7 @@ def solve_preload(
         newton_iterations=(iterations[0], iterations[1]),
         solve_time_s=elapsed,
         displacement_scale_m=_displacement_scale_m(model),
+        expected_nut_side_forces_n=model._expected_nut_preload_n,
     )
     model._state.preload = result
     return result

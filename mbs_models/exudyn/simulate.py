@@ -12,6 +12,7 @@ import numpy as np
 from .. import interrupts
 from .builder import _response_map
 from .preload import solve_preload
+from .roller_bars import bar_dof_map
 from .system import _check_int, _check_positive, _dynamic_settings, _exu
 from .types import ExudynModel, StepSample, TimeResult, _ResponseMap, _state_vectors
 
@@ -360,7 +361,8 @@ def ode2_offset_from_linear(model: ExudynModel, displacement: np.ndarray, veloci
     Exudyn ``q0, q1, q2, q3, -q5`` at small rotations; rollers and nut one to one;
     the locked torsion coordinates stay 0).  Reduced screw: the screw's modal
     coordinates by the mass-weighted projection ``eta = T^T M_s u_screw`` (``T^T M_s T
-    = I``: exact for a state in the span of ``T``), rollers and nut one to one.
+    = I``: exact for a state in the span of ``T``), rollers and nut one to one.  Axially
+    elastic rollers: their bars' coordinates one to one (the linear model's last DOF).
     """
     u = np.asarray(displacement, dtype=float)
     v = np.asarray(velocity, dtype=float)
@@ -383,4 +385,8 @@ def ode2_offset_from_linear(model: ExudynModel, displacement: np.ndarray, veloci
         start = int(mbs.GetNodeODE2Index(node))
         dq[start : start + 6] = u[n_screw + 6 * j : n_screw + 6 * j + 6]
         dv[start : start + 6] = v[n_screw + 6 * j : n_screw + 6 * j + 6]
+    if model.roller_bars is not None:  # the linear model's bar DOF come last
+        bars = model.roller_bars
+        bar_ex, bar_lin = bar_dof_map(mbs, bars, u.size - len(bars.nodes) * bars.bars.dofs_per_roller)
+        dq[bar_ex], dv[bar_ex] = u[bar_lin], v[bar_lin]
     return dq, dv

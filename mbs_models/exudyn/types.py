@@ -15,6 +15,7 @@ from ..parameters import PRSADesign
 from ..screw_reduction import ReducedScrew
 from .contacts import _ContactForces, _VectorizedContacts
 from .points import _Kinematics
+from .roller_bars import RollerBarParts, bar_dof_map
 from .system import ContactLaw, _exu
 
 
@@ -200,6 +201,10 @@ class ExudynModel:
     motor_node: int | None = None
     #: an inactive coordinate constraint on the rotor angle (a driven rotation activates it)
     motor_constraint: int | None = None
+    #: the rollers' axial bars (``roller_axial = "elastic"``, :mod:`mbs_models.exudyn.roller_bars`)
+    roller_bars: RollerBarParts | None = None
+    #: the nut sides' preloads where they differ from the screw sides' (the three-body share)
+    _expected_nut_preload_n: np.ndarray | None = None
 
     @property
     def is_preloaded(self) -> bool:
@@ -287,6 +292,9 @@ class ExudynModel:
                 ex.append(mbs.GetNodeODE2Index(self.motor_node))
                 lin.append(base + len(self.screw_nodes))
                 sign.append(1.0)
+        if self.roller_bars is not None:  # the linear model's bar DOF come last
+            bar_ex, bar_lin = bar_dof_map(mbs, self.roller_bars, max(lin) + 1)
+            ex, lin, sign = ex + bar_ex, lin + bar_lin, sign + [1.0] * len(bar_ex)
         return np.array(ex), np.array(lin), np.array(sign)
 
 
@@ -329,6 +337,9 @@ class PreloadResult:
     #: scale of the displacement error when none is expected (opposed flanks): the
     #: mean contact approach over sin(beta) [m]
     displacement_scale_m: float = math.nan
+    #: the nut sides' preloads where they differ from ``expected_forces_n`` (the three-body
+    #: share on axially elastic rollers); None: the same
+    expected_nut_side_forces_n: np.ndarray | None = None
 
     @property
     def displacement_error(self) -> float:
@@ -342,7 +353,8 @@ class PreloadResult:
     def force_error(self) -> float:
         """Largest relative deviation of a contact force from its preload."""
         forces = np.concatenate([self.screw_side_forces_n, self.nut_side_forces_n])
-        expected = np.concatenate([self.expected_forces_n, self.expected_forces_n[: self.nut_side_forces_n.size]])
+        nut = self.expected_forces_n if self.expected_nut_side_forces_n is None else self.expected_nut_side_forces_n
+        expected = np.concatenate([self.expected_forces_n, nut[: self.nut_side_forces_n.size]])
         return float(np.max(np.abs(forces / expected - 1.0)))
 
     def to_dict(self) -> dict[str, Any]:

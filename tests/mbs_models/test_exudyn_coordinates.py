@@ -46,6 +46,8 @@ CASES: dict[str, tuple[ModelOptions, float | None]] = {
     "helical": (BASE.with_(phasing="helical"), None),
     "opposed flanks": (BASE.with_(preload_arrangement="opposed-flanks"), None),
     "coarse x 2": (BASE.with_(mesh=MeshSpec(coarse_refinement=2)), None),
+    "elastic rollers": (BASE.with_(roller_axial="elastic"), None),
+    "elastic rollers, lumped 3": (BASE.with_(roller_axial="elastic").at_contact_fidelity(3), 0.0),
 }
 
 #: the reduced screw: the cases above and those whose static correction modes depend on

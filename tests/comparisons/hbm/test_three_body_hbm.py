@@ -1,8 +1,8 @@
 """The harmonic balance on the three-body load share with axially elastic rollers
 (``--roller-axial elastic``, ``ModelOptions.roller_axial``, :mod:`mbs_models.roller_bars`): the
 share is the model's own equilibrium there (tests/mbs_models/test_roller_bars.py), so the HB
-starts from it as it is; on rigid rollers it is still refused, and the Exudyn commands refuse
-elastic rollers."""
+starts from it as it is; on rigid rollers it is still refused (the Exudyn commands too), with
+the way to run it."""
 
 from __future__ import annotations
 
@@ -81,8 +81,9 @@ def test_a_small_force_peak_is_the_linear_mode_of_the_elastic_roller_model():
     "argv, fragment",
     [
         (["hbm", "--load-share", "three-body"], "--roller-axial elastic"),
-        (["frf", "--roller-axial", "elastic"], "Exudyn model's rollers are rigid"),
-        (["crosscheck", "--roller-axial", "elastic"], "Exudyn model's rollers are rigid"),
+        (["frf", "--load-share", "three-body"], "--roller-axial elastic"),
+        (["crosscheck", "--load-share", "three-body"], "--roller-axial elastic"),
+        (["modes", "--roller-axial", "elastic"], "allowed form: roller (--form roller)"),
         (["hbm", "--roller-axial", "bendy"], "--roller-axial"),
     ],
 )
