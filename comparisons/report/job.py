@@ -5,7 +5,8 @@ Two steps with typed data between them:
 1. :func:`compute_report` runs every part and returns a :class:`ReportData` of
    typed results (stiffness summary, the stiffness chain, modes per preset, parameter
    studies, the Exudyn cross-check, the time-domain FRF run and its linear reference, a
-   tolerance study, the actuator with its motor, the Hertz-oscillator verification);
+   tolerance study, the actuator with its motor, the Hertz-oscillator verification, the
+   predictive preset's harmonic balance at the top force of each mode);
 2. :func:`render_report` builds the report section by section from them
    (:mod:`comparisons.report.sections`): every number and every statement about
    the design, mesh, band or amplitudes comes from these results, and every
@@ -35,6 +36,7 @@ from comparisons.hbm.check import CheckSettings, run_check
 from comparisons.report.actuator_sections import compute_actuator
 from comparisons.report.chain_sections import compute_chain
 from comparisons.report.hbm_sections import reading_runs, run_readings
+from comparisons.report.predictive_sections import compute_predictive, failed_run
 from comparisons.report.quasiperiodic_sections import REPORT_QUASIPERIODIC, compute_quasiperiodic
 from comparisons.report.tolerance_sections import compute_tolerance
 from comparisons.studies.modes import ModesReport, modes_report
@@ -97,6 +99,7 @@ class ReportData:
     hbm_check: Any | None = None
     quasiperiodic: Any | None = None
     readings: Any | None = None
+    predictive: Any | None = None
     chain: Any | None = None
     tolerance: Any | None = None
     actuator: Any | None = None
@@ -137,15 +140,18 @@ def compute_report(
         ("nonlinear FRFs (time domain)", lambda: run_frf(design, spec, frf_dir, progress=progress, workers=workers)),
     ]
     results: dict[str, Any] = {}
-    # one core-bound process beside the main one: the oscillator's verification, then
-    # the compliance readings' HB runs (they need the HB spec, not its result), then the
-    # tolerance study (serial) and the actuator, while the modes, studies, harmonic
-    # balance and time-domain sweeps are computed here
+    # one core-bound process beside the main one: the predictive preset's HB (beside the
+    # main HB, which has one core here), the compliance readings' HB runs (they need the
+    # HB spec, not its result; wanted after the time-domain sweeps), the oscillator's
+    # verification, the tolerance study (serial) and the actuator, while the modes,
+    # studies, harmonic balance and time-domain sweeps are computed here
     background = None
     if not quick and (workers or os.cpu_count() or 1) > 1:
-        background, (verification_future, readings_future, tolerance_future, actuator_future) = _start_in_background(
-            (_background_verification, ()), (_background_readings, (design, hbm_spec)),
-            (_background_timed, (compute_tolerance, design)), (_background_timed, (compute_actuator, design)))
+        background, (predictive_future, readings_future, verification_future, tolerance_future,
+                     actuator_future) = _start_in_background(
+            (_background_timed, (compute_predictive, design, hbm_spec)), (_background_readings, (design, hbm_spec)),
+            (_background_verification, ()), (_background_timed, (compute_tolerance, design)),
+            (_background_timed, (compute_actuator, design)))
     if not quick:
         if background is not None:
             parts.append(("compliance readings (HB, in parallel)", lambda: _with_wall_time(
@@ -169,9 +175,14 @@ def compute_report(
     if background is not None:
         parts.append(("tolerance study (in parallel)", lambda: _with_wall_time(tolerance_future)))
         parts.append(("actuator (in parallel)", lambda: _with_wall_time(actuator_future)))
+        # a failure of the predictive preset's run is its section's, not the report's
+        parts.append(("predictive preset (HB, in parallel)", lambda: _with_wall_time_or(
+            predictive_future, lambda exc: failed_run(hbm_spec, exc))))
     else:
         parts.append(("tolerance study", lambda: compute_tolerance(design)))
         parts.append(("actuator", lambda: compute_actuator(design)))
+        if not quick:
+            parts.append(("predictive preset (HB)", lambda: compute_predictive(design, hbm_spec)))
     bar = None
     if progress:
         from tqdm import tqdm
@@ -198,7 +209,8 @@ def compute_report(
             terminate(background)  # done by now, or an interrupt / failure: stop it
     for key, name in (("Hertz-oscillator verification (in parallel)", "Hertz-oscillator verification"),
                       ("compliance readings (HB, in parallel)", "compliance readings (HB)"),
-                      ("tolerance study (in parallel)", "tolerance study"), ("actuator (in parallel)", "actuator")):
+                      ("tolerance study (in parallel)", "tolerance study"), ("actuator (in parallel)", "actuator"),
+                      ("predictive preset (HB, in parallel)", "predictive preset (HB)")):
         if key in results:
             results[name], timings[key] = results.pop(key)  # the background task's own wall time
     frf: FRFRunResult = results["nonlinear FRFs (time domain)"]
@@ -218,6 +230,7 @@ def compute_report(
         hbm_check=results.get("time-domain check of the HB"),
         quasiperiodic=results.get("quasi-periodic response (time domain)"),
         readings=results.get("compliance readings (HB)"),
+        predictive=results.get("predictive preset (HB)"),
         chain=results["stiffness chain"],
         tolerance=results["tolerance study"],
         actuator=results["actuator"],
@@ -268,6 +281,14 @@ def _with_wall_time(future: Any, then: Callable[[Any], Any] | None = None) -> tu
     """A background task's (result, its own wall time), the result passed through ``then``."""
     result, wall_s = future.result()
     return (result if then is None else then(result)), wall_s
+
+
+def _with_wall_time_or(future: Any, failed: Callable[[BaseException], Any]) -> tuple[Any, float]:
+    """:func:`_with_wall_time`, or ``(failed(exception), 0.0)`` when the task raised."""
+    try:
+        return _with_wall_time(future)
+    except Exception as exc:  # noqa: BLE001 - the section reports it
+        return failed(exc), 0.0
 
 
 def render_report(data: ReportData, out: Path, command: str = "prsa report") -> Path:

@@ -442,7 +442,12 @@ def render(data: Any, out: Path, command: str) -> Path:
     if data.hbm is not None:
         from comparisons.report.hbm_sections import hbm_section
 
-        sections.append(hbm_section(data, files))
+        text = hbm_section(data, files)
+        if getattr(data, "predictive", None) is not None:
+            from comparisons.report.predictive_sections import predictive_section
+
+            text += "\n\n" + predictive_section(data, files)
+        sections.append(text)
     if getattr(data, "quasiperiodic", None) is not None:
         from comparisons.report.quasiperiodic_sections import quasiperiodic_section
 

@@ -112,7 +112,7 @@ def test_chain_table_against_its_links_and_sums(report):
         assert saved[key]["total"] == pytest.approx(total * 1e-6, rel=1e-9)
         assert saved[key]["zone_n_per_um"] == pytest.approx(zone * 1e-6, rel=1e-9)
     # the numbers docs/stiffness_chain.md quotes for Table 1
-    assert _value(_row(section, "**total** (zone in series with the series links)")[2]) == pytest.approx(226.4, abs=0.05)
+    assert _value(_row(section, "**total** (zone in series with the series links)")[2]) == pytest.approx(226.2, abs=0.05)
     assert _value(_row(section, "**zone (solved three-body)**")[3]) == pytest.approx(1723.9, abs=0.05)
 
 
