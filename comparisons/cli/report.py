@@ -55,7 +55,7 @@ def _register_report(sub: Any) -> None:
     """Add ``prsa report`` to the sub-parsers ``sub``."""
     p = sub.add_parser("report", help="the main job: a Markdown report with figures and data")
     p.add_argument("--out", metavar="DIR", type=_output_dir("--out"), default="report", help="output directory (default ./report)")
-    p.add_argument("--quick", action="store_true", help="about 1 minute instead of 3: the same model and harmonic balance; time-domain sweeps only at the highest force, 3x faster, omega h 0.3; no compliance readings, time-domain HB check or oscillator verification")
+    p.add_argument("--quick", action="store_true", help="about 1 minute instead of 3: the same model and harmonic balance; time-domain sweeps only at the highest force, 3x faster, omega h 0.3; no compliance readings, predictive-preset HB, time-domain HB check or oscillator verification")
     p.add_argument("--workers", type=_count("--workers", 1, 64), default=None, help="parallel processes (default: all cores)")
     p.add_argument("--params", metavar="FILE", type=_input_file("--params"), help="design parameters (TOML); default: the study's Table 1")
     _add_allow_long(p)
