@@ -48,6 +48,7 @@ from mbs_models.parameters import PRSADesign
 from mbs_models.presets import DEFAULT_PRESET, get_preset
 from mbs_models.steady_state import Branch, ContactSystem, ContinuationOptions, frequency_response
 from mbs_models.steady_state.elastic_friction import hysteretic
+from mbs_models.steady_state.jenkins_stability import with_jenkins_stability
 
 from comparisons.frf.spec import BandPlan, FRFRunSpec, LinearFacts, model_options, plan_run
 from comparisons.hbm.describe import (change_text, json_value, bifurcation_dict, bifurcation_text, contact_text,
@@ -391,6 +392,8 @@ def solve_branch(task: BranchTask) -> HBMBranch:
                                     time_samples=task.time_samples, coordinate_labels=task.coordinate_labels,
                                     stability_method=task.stability_method, stability=task.stability,  # type: ignore[arg-type]
                                     options=ContinuationOptions(initial_step=min(0.02, task.max_step), max_step=task.max_step))
+        if hysteretic(task.system.friction):  # the Jenkins element's Floquet multipliers, its sliders in the state
+            branch = with_jenkins_stability(task.system, branch)
         friction = branch_friction_damping(task.system, branch)
     return HBMBranch(task.mode, task.label, float(task.amplitude_n), branch, time.perf_counter() - t0, friction)
 

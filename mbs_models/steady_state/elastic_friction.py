@@ -37,10 +37,13 @@ how it was assembled, which the model does not know).
 x G[c, :]``; the generalised-force Jacobian ``sum_n P[:, n] sum_c T_c^T D_n`` is added to
 ``K_nl``.
 
-**Stability.**  Not by the Floquet methods of this package: the Jenkins element has a
-state (the slider position), which neither Hill's method (a pointwise periodic tangent)
-nor the monodromy matrix of :mod:`.monodromy` carries.  :func:`check_stability_supported`
-refuses; ``prsa hbm`` computes such branches with ``stability = False`` and says so.
+**Stability.**  Not by Hill's method (a pointwise periodic tangent) nor the monodromy
+matrix of :mod:`.monodromy`: the Jenkins element has a state (the slider position), which
+neither carries, so :func:`check_stability_supported` refuses them.  The branches are
+solved with ``stability = False`` and their Floquet multipliers then come from
+:mod:`.jenkins_stability` (the monodromy of the discrete variational march with the
+friction-force perturbations in the state; :func:`.jenkins_stability.with_jenkins_stability`),
+which ``prsa hbm`` does for every point of a friction branch.
 """
 
 from __future__ import annotations
@@ -248,5 +251,6 @@ def hysteretic(friction: object) -> bool:
 def check_stability_supported(friction: object) -> None:
     """Raise ValueError for a hysteretic friction law (module docstring, "Stability")."""
     if hysteretic(friction):
-        raise ValueError("stability with the elastic-Coulomb friction (a Jenkins element has a state that the Floquet "
-                         "methods do not carry) is not available; allowed stability = False")
+        raise ValueError("Hill's method and the monodromy of mbs_models.steady_state.monodromy do not carry the "
+                         "elastic-Coulomb friction's sliders; allowed stability = False, then the Jenkins element's "
+                         "own Floquet multipliers (mbs_models.steady_state.jenkins_stability.with_jenkins_stability)")

@@ -144,7 +144,10 @@ def test_stuck_contacts_give_the_stuck_linear_mode():
     spec = HBMSpec(modes=1, amplitudes_n=(1e-4,), harmonics=3, backbones=False, friction_coefficient=0.1)
     result = run_hbm(REDUCED, spec)
     (hb,) = result.branches
-    assert not hb.branch.stability_computed and "stability not computed" in result.to_text()
+    # the Jenkins element's own Floquet multipliers (mbs_models.steady_state.jenkins_stability): a
+    # stuck linear system far below slip is stable at every point
+    assert hb.branch.stability_computed and np.all(hb.branch.stable)
+    assert "stability not computed" not in result.to_text()
     assert np.all(hb.friction.sliding_fraction == 0.0)
     assert np.all(np.abs(hb.friction.damping_ratio) < 1e-12)
     stuck_hz = result.to_dict()["friction"]["1"]["stuck_linear_hz"]
