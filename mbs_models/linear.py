@@ -43,7 +43,7 @@ from .labels import RIGID_BODY_LIMIT_HZ, mode_label, rigid_body_limit_hz, rigid_
 from .mesh import ScrewMesh, screw_mesh
 from .options import NUT_BAR_ELEMENTS, ModelOptions
 from .parameters import PRSADesign
-from .roller_bars import RollerBars, bar_element_matrices, roller_bars
+from .roller_bars import RollerBars, roller_bars
 from .supports import resolve_supports
 
 
@@ -385,11 +385,10 @@ def build_linear_model(design: PRSADesign, options: ModelOptions = ModelOptions(
             for g6, k in _carrier_springs(theta, design.contact_angle_rad, options):
                 stiffness[sl, sl] += k * np.outer(g6, g6)
             if bars is not None:  # the axial mass and stiffness of its bar on a = T [uz, b]
-                transform = bars.transform(i)
-                bar_k, bar_m = bar_element_matrices(bars.node_z_m[i], bars.axial_stiffness_n, m_r)
+                bar_m, bar_k = bars.axial_matrices(i, m_r)
                 index = np.concatenate([[sl.start + 2], np.arange(layout.roller_bar_slice(i).start, layout.roller_bar_slice(i).stop)])
-                mass[np.ix_(index, index)] += transform.T @ bar_m @ transform
-                stiffness[np.ix_(index, index)] += transform.T @ bar_k @ transform
+                mass[np.ix_(index, index)] += bar_m
+                stiffness[np.ix_(index, index)] += bar_k
     if nut is not None:
         _add_nut_body(mass, stiffness, layout, nut, design, options)
     if drive is not None:

@@ -98,6 +98,14 @@ class RollerBars:
         t[others, 1 + np.arange(self.nodes - 1)] = 1.0
         return t
 
+    def axial_matrices(self, roller: int, roller_mass_kg: float) -> tuple[np.ndarray, np.ndarray]:
+        """(mass, stiffness) of roller ``roller``'s bar on ``[uz, b...]``: ``T^T M_bar T`` and
+        ``T^T K_bar T`` (:func:`bar_element_matrices`, :meth:`transform`); the axial mass
+        ``1^T M_bar 1`` is ``roller_mass_kg``."""
+        k_bar, m_bar = bar_element_matrices(self.node_z_m[roller], self.axial_stiffness_n, roller_mass_kg)
+        transform = self.transform(roller)
+        return transform.T @ m_bar @ transform, transform.T @ k_bar @ transform
+
 
 def bar_element_matrices(node_z_m: np.ndarray, axial_stiffness_n: float,
                          mass_kg: float) -> tuple[np.ndarray, np.ndarray]:

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..contacts import ContactSet
 from ..parameters import PRSADesign
-from ..roller_bars import RollerBars, bar_element_matrices, roller_bars
+from ..roller_bars import RollerBars, roller_bars
 from .context import _Context
 from .kinematics import _End
 from .system import _eii, _exu
@@ -79,15 +79,14 @@ class RollerBarParts:
 def roller_bar_matrices(bars: RollerBars, roller: int, roller_mass_kg: float) -> tuple[np.ndarray, np.ndarray]:
     """(mass, stiffness) of roller ``roller``'s bar object on ``[6 rigid-node coordinates,
     nodes - 1 relative coordinates]``: ``T^T M_bar T`` less ``m_r`` in ``u_z``, and ``T^T K_bar T``."""
-    k_bar, m_bar = bar_element_matrices(bars.node_z_m[roller], bars.axial_stiffness_n, roller_mass_kg)
-    transform = bars.transform(roller)
+    bar_m, bar_k = bars.axial_matrices(roller, roller_mass_kg)
     size = 6 + bars.dofs_per_roller
     index = np.concatenate([[2], 6 + np.arange(bars.dofs_per_roller)])
     mass = np.zeros((size, size))
     stiffness = np.zeros((size, size))
-    mass[np.ix_(index, index)] = transform.T @ m_bar @ transform
+    mass[np.ix_(index, index)] = bar_m
     mass[2, 2] = 0.0  # the whole axial mass m_r (1^T M_bar 1) is the rigid body's
-    stiffness[np.ix_(index, index)] = transform.T @ k_bar @ transform
+    stiffness[np.ix_(index, index)] = bar_k
     return mass, stiffness
 
 

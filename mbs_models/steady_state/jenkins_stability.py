@@ -91,15 +91,14 @@ from .branch import (
     stable_peak,
 )
 from .elastic_friction import ElasticCoulombFriction, hysteretic
-from .fourier import FourierBasis, default_time_samples
+from .fourier import default_time_samples
 from .friction import along_tangents
 from .monodromy import (
     DEFAULT_SAMPLES_PER_STEP,
     MAX_SAMPLES_PER_STEP,
-    _gauss_legendre,
-    _impulse_weights,
     _synthesis,
     batched_expm,
+    step_moments,
 )
 from .system import ContactSystem
 from .validation import check_harmonics, check_integer, check_number, check_time_samples
@@ -461,32 +460,8 @@ def _moments(system: ContactSystem, q: FloatArray, omega: float, harmonics: int,
     the stiffness with the springs ``k_t`` of the contacts that stick at the step's end
     (``stuck`` (N, n_c), 1 or 0; constant over the step)."""
     r = system.coordinate_count
-    derivative = FourierBasis.build(harmonics).derivative
-    h = 2.0 * math.pi / omega / n
-    step_rad = 2.0 * math.pi / n
-    starts = np.arange(n) * step_rad
-    offsets, weights = _gauss_legendre(m)
-    tau = (starts[:, None] + offsets[None, :] * step_rad).ravel()
-    e = _synthesis(harmonics, tau)
-    g = system.gap_map
-    delta = system.approach0_m + (e @ q) @ g.T
-    rate = (e @ (omega * (derivative @ q))) @ g.T
-    _, k_d, k_r = system.law.evaluate(delta, rate)
-    w0 = h * weights
-    w1 = (offsets - 0.5) * w0
-    k_d = np.asarray(k_d, dtype=float).reshape(n, m, -1)
-    k_r = np.asarray(k_r, dtype=float).reshape(n, m, -1)
-    kd0, kd1 = np.einsum("nmc,m->nc", k_d, w0), np.einsum("nmc,m->nc", k_d, w1)
-    kr0, kr1 = np.einsum("nmc,m->nc", k_r, w0), np.einsum("nmc,m->nc", k_r, w1)
-    if saltation:
-        impulses = _impulse_weights(system, delta, rate, tau, starts, step_rad)
-        if impulses is not None:
-            kd0, kd1 = kd0 + impulses[0], kd1 + impulses[1]
-    outer = system.gap_outer
-    k0 = h * system.stiffness_matrix[None] + (kd0 @ outer).reshape(n, r, r)
-    k1 = (kd1 @ outer).reshape(n, r, r)
-    c0 = h * system.damping_matrix[None] + (kr0 @ outer).reshape(n, r, r)
-    c1 = (kr1 @ outer).reshape(n, r, r)
+    parts = step_moments(system, q, omega, harmonics, n, m, saltation=saltation)
+    k0, k1, c0, c1, h = parts.stiffness0, parts.stiffness1, parts.damping0, parts.damping1, parts.step_s
     friction = system.friction
     if friction is not None:
         maps = friction.tangent_maps

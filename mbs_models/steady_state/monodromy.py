@@ -66,6 +66,7 @@ eigenproblem (one core).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from collections.abc import Callable
 
 import numpy as np
@@ -179,6 +180,56 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
     m = check_integer("samples_per_step", samples_per_step, 1, MAX_SAMPLES_PER_STEP)
     r = system.coordinate_count
     q = np.asarray(coefficients, dtype=float).reshape(2 * harmonics + 1, r)
+    parts = step_moments(system, q, omega, harmonics, n, m, include_damping=include_damping, saltation=saltation)
+    stiffness0, stiffness1, damping0, damping1 = parts.stiffness0, parts.stiffness1, parts.damping0, parts.damping1
+    h, w0, w1, delta, velocity, g = parts.step_s, parts.w0, parts.w1, parts.delta, parts.velocity, system.gap_map
+    friction = system.friction if include_damping else None
+    if friction is not None:
+        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
+        slip = friction.slip_velocities(velocity)
+        _, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
+                                                  slip)
+
+        def moments(values: FloatArray, outer_ab: FloatArray) -> tuple[FloatArray, FloatArray]:
+            per_step = values.reshape(n, m, -1)
+            v0, v1 = np.einsum("nmc,m->nc", per_step, w0), np.einsum("nmc,m->nc", per_step, w1)
+            return (v0 @ outer_ab).reshape(n, r, r), (v1 @ outer_ab).reshape(n, r, r)
+
+        for a in range(2):  # (step_moments' arrays are this call's own: added to in place)
+            k0_a, k1_a = moments(df_ddelta[a], friction.outer(a, g))
+            stiffness0 += k0_a
+            stiffness1 += k1_a
+            for b in range(2):
+                c0_ab, c1_ab = moments(df_dslip[a, b], friction.outer(a, b))
+                damping0 += c0_ab
+                damping1 += c1_ab
+    return magnus_monodromy(system.mass_matrix, (stiffness0, stiffness1), (damping0, damping1), h)
+
+
+@dataclass(frozen=True, eq=False)
+class StepMoments:
+    """Per Magnus step of an HB solution's linearisation (:func:`step_moments`): the zeroth and
+    first moments of the stiffness and damping of the structure and the normal contacts (with
+    the saltation impulses), and what the friction terms are built from."""
+
+    stiffness0: FloatArray  # (N, R, R): int K dt over the step (with h K_s)
+    stiffness1: FloatArray  # (N, R, R): int (t - t_mid) / h K dt
+    damping0: FloatArray
+    damping1: FloatArray
+    step_s: float  # h, the step [s]
+    w0: FloatArray  # (m,) quadrature weights of int A dt
+    w1: FloatArray  # (m,) of int (t - t_mid) / h A dt
+    delta: FloatArray  # (N m, n_c) approaches at the quadrature samples
+    velocity: FloatArray | None  # (N m, R) generalised velocities there (None without damping)
+
+
+def step_moments(system: ContactSystem, q: FloatArray, omega: float, harmonics: int, n: int, m: int, *,
+                 include_damping: bool = True, saltation: bool = True) -> StepMoments:
+    """The moments of A(t) over each of ``n`` Magnus steps (``m`` Gauss-Legendre samples a step)
+    from the structure and the normal contact law, the saltation impulses at contact crossings
+    included (module docstring); ``q`` (2H + 1, R).  The friction's own terms are not in it:
+    :func:`monodromy_matrix` and :mod:`.jenkins_stability` add them each their way."""
+    r = system.coordinate_count
     derivative = FourierBasis.build(harmonics).derivative
     h = 2.0 * math.pi / omega / n
     step_rad = 2.0 * math.pi / n
@@ -209,29 +260,7 @@ def monodromy_matrix(system: ContactSystem, coefficients: FloatArray, omega_rad_
         damping1 = (kr1 @ outer).reshape(n, r, r)
     else:
         damping0 = damping1 = np.zeros((n, r, r))
-    friction = system.friction if include_damping else None
-    if friction is not None:
-        normal, normal_k, _ = system.law.evaluate(delta, np.zeros_like(delta))
-        slip = friction.slip_velocities(velocity)
-        _, df_ddelta, df_dslip = friction.evaluate(np.asarray(normal, dtype=float), np.asarray(normal_k, dtype=float),
-                                                  slip)
-
-        def moments(values: FloatArray, outer_ab: FloatArray) -> tuple[FloatArray, FloatArray]:
-            per_step = values.reshape(n, m, -1)
-            v0, v1 = np.einsum("nmc,m->nc", per_step, w0), np.einsum("nmc,m->nc", per_step, w1)
-            return (v0 @ outer_ab).reshape(n, r, r), (v1 @ outer_ab).reshape(n, r, r)
-
-        stiffness0, stiffness1 = stiffness0.copy(), stiffness1.copy()
-        damping0, damping1 = damping0.copy(), damping1.copy()
-        for a in range(2):
-            k0_a, k1_a = moments(df_ddelta[a], friction.outer(a, g))
-            stiffness0 += k0_a
-            stiffness1 += k1_a
-            for b in range(2):
-                c0_ab, c1_ab = moments(df_dslip[a, b], friction.outer(a, b))
-                damping0 += c0_ab
-                damping1 += c1_ab
-    return magnus_monodromy(system.mass_matrix, (stiffness0, stiffness1), (damping0, damping1), h)
+    return StepMoments(stiffness0, stiffness1, damping0, damping1, h, w0, w1, delta, velocity)
 
 
 def magnus_monodromy(mass: FloatArray, stiffness_moments: tuple[FloatArray, FloatArray],
