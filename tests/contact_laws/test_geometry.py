@@ -59,8 +59,12 @@ def test_study_formula_equals_tensor_form(k1, k2, k3, k4, gamma):
         return
     assume(a_ref > 1e-6)
     curv = relative_curvature(first, second)
-    assert curv.a_per_m == pytest.approx(a_ref, rel=1e-9, abs=1e-9)
-    assert curv.b_per_m == pytest.approx(b_ref, rel=1e-9, abs=1e-9)
+    # near a double eigenvalue of the summed curvature tensor (e.g. k1 = k4, k2 = 0, k3 -> 0,
+    # gamma = 0) the split B - A comes from the square root of a difference of nearly equal
+    # numbers and keeps only sqrt(eps) of |k| (a hypothesis case differed by 8.7e-8 of 60 /m)
+    split = 4.0 * np.sqrt(np.finfo(float).eps) * max(abs(k1), abs(k2), abs(k3), abs(k4))
+    assert curv.a_per_m == pytest.approx(a_ref, rel=1e-9, abs=1e-9 + split)
+    assert curv.b_per_m == pytest.approx(b_ref, rel=1e-9, abs=1e-9 + split)
 
 
 def _geometry(beta, helix=True, **kw):
